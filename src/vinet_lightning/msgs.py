@@ -1,0 +1,276 @@
+"""ROS 2 message definitions (``ros2msg`` text, dependencies appended) for the logs we write.
+
+Standard types are the ROS 2 Humble definitions (as ``rosbags`` generates them); the project's own
+types live in the ``vinet_msgs`` package. Writers register these with ``mcap_ros2``; readers get
+them from each log's schema records, so third-party tools (``rosbags``, Foxglove) decode them too.
+"""
+
+from __future__ import annotations
+
+__all__ = ["MSGDEFS", "TERRAIN_PREDICTION", "TRACK_PWM"]
+
+
+COMPRESSED_IMAGE = """\
+std_msgs/Header header
+string format
+uint8[] data
+================================================================================
+MSG: std_msgs/Header
+builtin_interfaces/Time stamp
+string frame_id
+================================================================================
+MSG: builtin_interfaces/Time
+int32 sec
+uint32 nanosec
+"""
+
+IMAGE = """\
+std_msgs/Header header
+uint32 height
+uint32 width
+string encoding
+uint8 is_bigendian
+uint32 step
+uint8[] data
+================================================================================
+MSG: std_msgs/Header
+builtin_interfaces/Time stamp
+string frame_id
+================================================================================
+MSG: builtin_interfaces/Time
+int32 sec
+uint32 nanosec
+"""
+
+CAMERA_INFO = """\
+std_msgs/Header header
+uint32 height
+uint32 width
+string distortion_model
+float64[] d
+float64[9] k
+float64[9] r
+float64[12] p
+uint32 binning_x
+uint32 binning_y
+sensor_msgs/RegionOfInterest roi
+================================================================================
+MSG: std_msgs/Header
+builtin_interfaces/Time stamp
+string frame_id
+================================================================================
+MSG: builtin_interfaces/Time
+int32 sec
+uint32 nanosec
+================================================================================
+MSG: sensor_msgs/RegionOfInterest
+uint32 x_offset
+uint32 y_offset
+uint32 height
+uint32 width
+bool do_rectify
+"""
+
+IMU = """\
+std_msgs/Header header
+geometry_msgs/Quaternion orientation
+float64[9] orientation_covariance
+geometry_msgs/Vector3 angular_velocity
+float64[9] angular_velocity_covariance
+geometry_msgs/Vector3 linear_acceleration
+float64[9] linear_acceleration_covariance
+================================================================================
+MSG: std_msgs/Header
+builtin_interfaces/Time stamp
+string frame_id
+================================================================================
+MSG: builtin_interfaces/Time
+int32 sec
+uint32 nanosec
+================================================================================
+MSG: geometry_msgs/Quaternion
+float64 x
+float64 y
+float64 z
+float64 w
+================================================================================
+MSG: geometry_msgs/Vector3
+float64 x
+float64 y
+float64 z
+"""
+
+TF_MESSAGE = """\
+geometry_msgs/TransformStamped[] transforms
+================================================================================
+MSG: geometry_msgs/TransformStamped
+std_msgs/Header header
+string child_frame_id
+geometry_msgs/Transform transform
+================================================================================
+MSG: std_msgs/Header
+builtin_interfaces/Time stamp
+string frame_id
+================================================================================
+MSG: builtin_interfaces/Time
+int32 sec
+uint32 nanosec
+================================================================================
+MSG: geometry_msgs/Transform
+geometry_msgs/Vector3 translation
+geometry_msgs/Quaternion rotation
+================================================================================
+MSG: geometry_msgs/Vector3
+float64 x
+float64 y
+float64 z
+================================================================================
+MSG: geometry_msgs/Quaternion
+float64 x
+float64 y
+float64 z
+float64 w
+"""
+
+TWIST = """\
+geometry_msgs/Vector3 linear
+geometry_msgs/Vector3 angular
+================================================================================
+MSG: geometry_msgs/Vector3
+float64 x
+float64 y
+float64 z
+"""
+
+ODOMETRY = """\
+std_msgs/Header header
+string child_frame_id
+geometry_msgs/PoseWithCovariance pose
+geometry_msgs/TwistWithCovariance twist
+================================================================================
+MSG: std_msgs/Header
+builtin_interfaces/Time stamp
+string frame_id
+================================================================================
+MSG: builtin_interfaces/Time
+int32 sec
+uint32 nanosec
+================================================================================
+MSG: geometry_msgs/PoseWithCovariance
+geometry_msgs/Pose pose
+float64[36] covariance
+================================================================================
+MSG: geometry_msgs/Pose
+geometry_msgs/Point position
+geometry_msgs/Quaternion orientation
+================================================================================
+MSG: geometry_msgs/Point
+float64 x
+float64 y
+float64 z
+================================================================================
+MSG: geometry_msgs/Quaternion
+float64 x
+float64 y
+float64 z
+float64 w
+================================================================================
+MSG: geometry_msgs/TwistWithCovariance
+geometry_msgs/Twist twist
+float64[36] covariance
+================================================================================
+MSG: geometry_msgs/Twist
+geometry_msgs/Vector3 linear
+geometry_msgs/Vector3 angular
+================================================================================
+MSG: geometry_msgs/Vector3
+float64 x
+float64 y
+float64 z
+"""
+
+PATH = """\
+std_msgs/Header header
+geometry_msgs/PoseStamped[] poses
+================================================================================
+MSG: std_msgs/Header
+builtin_interfaces/Time stamp
+string frame_id
+================================================================================
+MSG: builtin_interfaces/Time
+int32 sec
+uint32 nanosec
+================================================================================
+MSG: geometry_msgs/PoseStamped
+std_msgs/Header header
+geometry_msgs/Pose pose
+================================================================================
+MSG: geometry_msgs/Pose
+geometry_msgs/Point position
+geometry_msgs/Quaternion orientation
+================================================================================
+MSG: geometry_msgs/Point
+float64 x
+float64 y
+float64 z
+================================================================================
+MSG: geometry_msgs/Quaternion
+float64 x
+float64 y
+float64 z
+float64 w
+"""
+
+STRING = """\
+string data
+"""
+
+_HEADER_DEPS = """\
+================================================================================
+MSG: std_msgs/Header
+builtin_interfaces/Time stamp
+string frame_id
+================================================================================
+MSG: builtin_interfaces/Time
+int32 sec
+uint32 nanosec
+"""
+
+# Per-track motor command. Convention: signed duty cycle in [-1, 1] per track; +1 drives that
+# track forward at full voltage, 0 is no voltage. (The paper's S in [0, 1]^m is |duty| with the
+# sign as direction; we keep the sign so reversing is one number.)
+TRACK_PWM = (
+    """\
+std_msgs/Header header
+float32 left
+float32 right
+"""
+    + _HEADER_DEPS
+)
+
+# A terrain classifier's output at one time (written by the runtime as /terrain/prediction).
+TERRAIN_PREDICTION = (
+    """\
+std_msgs/Header header
+string terrain
+int32 class_index
+float32 confidence
+string[] class_names
+float32[] probabilities
+"""
+    + _HEADER_DEPS
+)
+
+MSGDEFS: dict[str, str] = {
+    "sensor_msgs/msg/CompressedImage": COMPRESSED_IMAGE,
+    "sensor_msgs/msg/Image": IMAGE,
+    "sensor_msgs/msg/CameraInfo": CAMERA_INFO,
+    "sensor_msgs/msg/Imu": IMU,
+    "tf2_msgs/msg/TFMessage": TF_MESSAGE,
+    "geometry_msgs/msg/Twist": TWIST,
+    "nav_msgs/msg/Odometry": ODOMETRY,
+    "nav_msgs/msg/Path": PATH,
+    "std_msgs/msg/String": STRING,
+    "vinet_msgs/msg/TrackPwm": TRACK_PWM,
+    "vinet_msgs/msg/TerrainPrediction": TERRAIN_PREDICTION,
+}

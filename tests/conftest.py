@@ -1,0 +1,11 @@
+"""Shared test setup: small thread pools (2-core CI), offline, no stray MLflow/Optuna stores."""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("OMP_NUM_THREADS", "2")
+os.environ.setdefault("MKL_NUM_THREADS", "2")
+os.environ.setdefault("HF_HUB_OFFLINE", "1")
+os.environ.setdefault("JSONARGPARSE_DEPRECATION_WARNINGS", "off")
+os.environ.setdefault("MPLBACKEND", "Agg")
