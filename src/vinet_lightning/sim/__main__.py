@@ -1,0 +1,117 @@
+"""Command line of the simulated terrain world: record one log, a dataset, or summarise them."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from vinet_lightning.cli import user_errors_exit
+
+EPILOG = """\
+examples:
+  python -m vinet_lightning.sim record --world grass --duration 30 --seed 1 --out out/grass.mcap
+  python -m vinet_lightning.sim record --world transition --driver track:figure8 --out out/t.mcap
+  python -m vinet_lightning.sim record --world mulch --driver excite --no-camera --out out/x.mcap
+  python -m vinet_lightning.sim dataset --profile demo --out out/sim_demo --workers 2
+  python -m vinet_lightning.sim summary out/sim_demo
+  python -m vinet_lightning.sim list
+
+worlds: a file in conf/sim/worlds/ (transition, patchwork, mulch_soil_artificial_grass, ...),
+a single-terrain field `field_<terrain>` (or just the terrain name), or a path to a .yaml.
+Logs are ROS 2 MCAP (see TEAM.md / ARCHITECTURE.md for the topics); same seed -> same messages.
+"""
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m vinet_lightning.sim", description=__doc__,
+                                epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = p.add_subparsers(dest="cmd", required=True, metavar="{record,dataset,summary,list}")
+
+    r = sub.add_parser("record", help="simulate one world and write one MCAP log",
+                       formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    r.add_argument("--world", required=True,
+                   help="world name, field_<terrain>, a terrain name, or a path to a world .yaml")
+    r.add_argument("--duration", type=float, default=30.0, help="simulated seconds")
+    r.add_argument("--seed", type=int, default=0, help="random seed (same seed -> same log)")
+    r.add_argument("--driver", default="wander",
+                   help="wander (random cmd_vel, perception), excite (random PWM, GP data), "
+                        "zero, or track:{line,circle,figure8,sine} (pure pursuit from the start)")
+    r.add_argument("--kind", choices=["perception", "excitation", "tracking"], default=None,
+                   help="metadata kind (default: from the driver)")
+    r.add_argument("--out", required=True, help="output .mcap path")
+    r.add_argument("--no-camera", action="store_true", help="skip camera frames (much faster)")
+    r.add_argument("--no-imu", action="store_true", help="skip the IMU topic")
+    r.add_argument("--force", action="store_true", help="overwrite an existing output")
+    r.add_argument("--quiet", action="store_true", help="no progress bar")
+
+    d = sub.add_parser("dataset", help="record a dataset profile (many logs) in parallel",
+                       formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    d.add_argument("--profile", default="default",
+                   help="profile in conf/sim/datasets/ (default = paper-sized, demo = small, "
+                        "test = tiny) or a path to a profile .yaml")
+    d.add_argument("--out", required=True, help="output folder (dataset.json + perception/, "
+                                                 "excitation/ logs)")
+    d.add_argument("--workers", type=int, default=1, help="parallel worker processes")
+    d.add_argument("--force", action="store_true", help="replace an existing output folder")
+    d.add_argument("--quiet", action="store_true", help="no progress bar")
+
+    s = sub.add_parser("summary", help="print what a dataset folder or log contains")
+    s.add_argument("target", help="dataset folder, folder of .mcap logs, or one .mcap log")
+
+    sub.add_parser("list", help="list terrains, worlds, drivers and dataset profiles")
+    return p
+
+
+@user_errors_exit
+def main(argv: list[str] | None = None) -> int:
+    """Entry point; user mistakes print ``error: ...`` and exit 2."""
+    args = _parser().parse_args(argv)
+    if args.cmd == "record":
+        from tqdm import tqdm
+
+        from vinet_lightning.errors import UserError
+        from vinet_lightning.sim.recorder import record
+
+        if not args.duration > 0:
+            raise UserError(f"--duration: must be > 0 seconds, got {args.duration}")
+        with tqdm(total=round(args.duration, 3), unit="sim s", desc="record",
+                  disable=args.quiet) as bar:
+            def progress(t: float) -> None:
+                bar.n = round(min(t, args.duration), 3)
+                bar.refresh()
+
+            res = record(args.world, args.out, duration_s=args.duration, seed=args.seed,
+                         driver=args.driver, camera=not args.no_camera, imu=not args.no_imu,
+                         force=args.force, kind=args.kind, progress=progress)
+        print(f"wrote {res.path}: world {res.world}, {res.kind}, {res.duration_s:.1f} s, "
+              f"{res.frames} frames, terrains {','.join(res.terrains)}")
+        print("messages: " + ", ".join(f"{t} {n}" for t, n in sorted(res.counts.items())))
+    elif args.cmd == "dataset":
+        from vinet_lightning.errors import UserError
+        from vinet_lightning.sim.dataset import record_dataset
+        from vinet_lightning.sim.summary import format_summary, summarize
+
+        if args.workers < 1:
+            raise UserError(f"--workers: must be >= 1, got {args.workers}")
+        record_dataset(args.profile, args.out, force=args.force, workers=args.workers,
+                       progress=not args.quiet)
+        print(format_summary(summarize(args.out)))
+    elif args.cmd == "summary":
+        from vinet_lightning.sim.summary import format_summary, summarize
+
+        print(format_summary(summarize(args.target)))
+    elif args.cmd == "list":
+        from vinet_lightning.sim.dataset import list_profiles
+        from vinet_lightning.sim.recorder import DRIVERS
+        from vinet_lightning.sim.terrain import load_terrains
+        from vinet_lightning.sim.world import list_worlds
+
+        print("terrains: " + ", ".join(load_terrains()))
+        print("worlds:   " + ", ".join(list_worlds()))
+        print("drivers:  " + ", ".join(DRIVERS))
+        print("profiles: " + ", ".join(list_profiles()))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,129 @@
+"""The IMU: specific force and angular rate in imu_link from the motion, the terrain under the
+tracks (through a compliance-dependent suspension), drivetrain vibration, gravity, noise, bias."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from vinet_lightning.sim.roughness import TrackProfile, make_track_profile
+from vinet_lightning.sim.robot import Robot
+from vinet_lightning.sim.world import World
+
+__all__ = ["ImuData", "make_profiles", "simulate_imu"]
+
+G = 9.81
+
+
+@dataclass
+class ImuData:
+    """IMU samples: times (s), specific force (m/s^2), rate (rad/s), orientation (x, y, z, w)."""
+
+    t: np.ndarray  # (N,)
+    accel: np.ndarray  # (N, 3)
+    gyro: np.ndarray  # (N, 3)
+    quat: np.ndarray  # (N, 4)
+
+
+def make_profiles(world: World, robot: Robot, rng: np.random.Generator) -> list[tuple[TrackProfile, TrackProfile]]:
+    """Per terrain of the world, independent (left, right) track profiles."""
+    return [(make_track_profile(t.physical.roughness, robot.body, rng),
+             make_track_profile(t.physical.roughness, robot.body, rng)) for t in world.terrains]
+
+
+def _by_terrain(idx: np.ndarray, s: np.ndarray, profiles, side: int, which: str) -> np.ndarray:
+    out = np.zeros_like(s)
+    for k in np.unique(idx):
+        m = idx == k
+        out[m] = profiles[k][side].sample(s[m], which)
+    return out
+
+
+def simulate_imu(history: dict[str, np.ndarray], world: World, robot: Robot,
+                 profiles, rng: np.random.Generator) -> ImuData:
+    """IMU samples at ``robot.imu.rate_hz`` over the physics ``history`` (columns by name)."""
+    cfg, body, sus = robot.imu, robot.body, robot.suspension
+    t_h = history["t"]
+    dt = 1.0 / cfg.rate_hz
+    t = np.arange(0.0, t_h[-1] + 1e-9, dt)
+    h = {k: np.interp(t, t_h, v) for k, v in history.items() if k not in ("t", "terrain", "yaw")}
+    yaw = np.interp(t, t_h, np.unwrap(history["yaw"]))
+    half_b = 0.5 * body.gauge
+    c, s = np.cos(yaw), np.sin(yaw)
+    # terrain under each track (transitions can put the two tracks on different ground)
+    idx_l = world.terrain_index_at(h["x"] - s * half_b, h["y"] + c * half_b)
+    idx_r = world.terrain_index_at(h["x"] + s * half_b, h["y"] - c * half_b)
+    idx_c = world.terrain_index_at(h["x"], h["y"])
+    z_l = _by_terrain(idx_l, h["s_l"], profiles, 0, "heave")
+    z_r = _by_terrain(idx_r, h["s_r"], profiles, 1, "heave")
+    p_l = _by_terrain(idx_l, h["s_l"], profiles, 0, "pitch")
+    p_r = _by_terrain(idx_r, h["s_r"], profiles, 1, "pitch")
+    # The pitch input flips with the direction of travel (the front half leads).
+    direction = np.where(h["v"] >= 0, 1.0, -1.0)
+    inputs = np.stack([0.5 * (z_l + z_r), 0.5 * (p_l + p_r) * direction, (z_l - z_r) / body.gauge])
+    d_inputs = np.gradient(inputs, dt, axis=1)
+    compliance = np.array([tt.physical.compliance for tt in world.terrains])[idx_c]
+    wn = 2 * np.pi * (sus.natural_freq_hard + (sus.natural_freq_soft - sus.natural_freq_hard) * compliance)
+    zeta = sus.damping_hard + (sus.damping_soft - sus.damping_hard) * compliance
+    pos, vel, acc = _suspension(inputs, d_inputs, wn, zeta, dt)
+    z_acc, pitch, roll = acc[0], pos[1], pos[2]
+    pitch_rate, roll_rate, pitch_acc, roll_acc = vel[1], vel[2], acc[1], acc[2]
+
+    # track links hit the ground at v/p Hz; hard ground transmits more of it
+    v_tr = 0.5 * (np.abs(h["v_l"]) + np.abs(h["v_r"]))
+    link = (body.link_vibration * (1.0 - 0.8 * compliance) * (v_tr / 0.5)
+            * np.sin(2 * np.pi * 0.5 * (h["s_l"] + h["s_r"]) / body.link_pitch))
+    v_full = robot.motor.no_load_speed * body.sprocket_radius
+    motor = cfg.motor_vibration * (v_tr / v_full)[:, None] * rng.standard_normal((len(t), 3))
+    motor *= np.array([0.5, 0.5, 1.0])
+
+    lever = cfg.mount_xyz[2]
+    ax = h["vdot"] + lever * pitch_acc + 0.3 * link + motor[:, 0]
+    ay = h["v"] * h["w"] - lever * roll_acc + motor[:, 1]
+    az = z_acc + link + motor[:, 2]
+    # specific force = a - g expressed in the body: R(pitch, roll)^T (0, 0, g)
+    cp, sp, cr, sr = np.cos(pitch), np.sin(pitch), np.cos(roll), np.sin(roll)
+    accel = np.stack([ax - G * sp, ay + G * cp * sr, az + G * cp * cr], axis=1)
+    gyro = np.stack([roll_rate, pitch_rate, h["w"]], axis=1)
+
+    n = len(t)
+    bw = math.sqrt(cfg.rate_hz / 2.0)
+    accel += cfg.accel_noise_density * bw * rng.standard_normal((n, 3))
+    gyro += cfg.gyro_noise_density * bw * rng.standard_normal((n, 3))
+    walk_scale = math.sqrt(dt / 100.0)  # wanders by about the instability over 100 s
+    accel += cfg.accel_bias_sigma * rng.standard_normal(3) + np.cumsum(
+        cfg.accel_bias_instability * walk_scale * rng.standard_normal((n, 3)), axis=0)
+    gyro += cfg.gyro_bias_sigma * rng.standard_normal(3) + np.cumsum(
+        cfg.gyro_bias_instability * walk_scale * rng.standard_normal((n, 3)), axis=0)
+    return ImuData(t=t, accel=accel, gyro=gyro, quat=_quat(roll, pitch, yaw))
+
+
+def _suspension(u: np.ndarray, du: np.ndarray, wn: np.ndarray, zeta: np.ndarray, dt: float):
+    """Body response to ground input per channel: x'' = wn^2 (u - x) + 2 zeta wn (u' - x'),
+    semi-implicit Euler (stable for wn*dt < 2); wn, zeta vary with the terrain underneath."""
+    n = u.shape[1]
+    pos, vel, acc = np.zeros_like(u), np.zeros_like(u), np.zeros_like(u)
+    k1 = (wn * wn).tolist()
+    k2 = (2 * zeta * wn).tolist()
+    for ch in range(u.shape[0]):
+        uu, dd = u[ch].tolist(), du[ch].tolist()
+        x, v = uu[0], 0.0
+        px, pv, pa = [0.0] * n, [0.0] * n, [0.0] * n
+        for i in range(n):
+            a = k1[i] * (uu[i] - x) + k2[i] * (dd[i] - v)
+            v += a * dt
+            x += v * dt
+            px[i], pv[i], pa[i] = x, v, a
+        pos[ch], vel[ch], acc[ch] = px, pv, pa
+    return pos, vel, acc
+
+
+def _quat(roll: np.ndarray, pitch: np.ndarray, yaw: np.ndarray) -> np.ndarray:
+    """(x, y, z, w) quaternions of ZYX Euler angles."""
+    cr, sr = np.cos(roll / 2), np.sin(roll / 2)
+    cp, sp = np.cos(pitch / 2), np.sin(pitch / 2)
+    cy, sy = np.cos(yaw / 2), np.sin(yaw / 2)
+    return np.stack([sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy,
+                     cr * cp * sy - sr * sp * cy, cr * cp * cy + sr * sp * sy], axis=1)

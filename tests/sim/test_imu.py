@@ -1,0 +1,72 @@
+"""IMU sanity: gravity at rest, vibration energy grows with roughness and with speed."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import ConstantPwm
+
+from vinet_lightning.sim import Simulator
+from vinet_lightning.sim.imu import make_profiles, simulate_imu
+from vinet_lightning.sim.simulator import HISTORY_FIELDS
+
+
+def _imu(terrain: str, duty: float, seconds: float = 8.0, seed: int = 0):
+    sim = Simulator(terrain, seed=seed, camera=False)
+    ro = sim.run(ConstantPwm(duty, duty), seconds, keep_history=True)
+    hist = {k: ro.history[:, i] for i, k in enumerate(HISTORY_FIELDS)}
+    imu = simulate_imu(hist, sim.world, sim.robot, make_profiles(sim.world, sim.robot,
+                                                                   sim.rngs["profile"]), sim.rngs["imu"])
+    return imu, ro
+
+
+def _band_energy(x: np.ndarray, rate: float, lo: float, hi: float) -> float:
+    """Mean power of x between lo and hi Hz (the 30 Hz resampled IMU keeps < 15 Hz)."""
+    x = x - x.mean()
+    f = np.fft.rfftfreq(len(x), 1.0 / rate)
+    p = np.abs(np.fft.rfft(x)) ** 2
+    return float(p[(f >= lo) & (f < hi)].sum() / len(x) ** 2)
+
+
+def test_level_robot_at_rest_reads_gravity_on_z():
+    imu, _ = _imu("concrete", 0.0, seconds=2.0)
+    mean = imu.accel.mean(axis=0)
+    assert mean[2] == pytest.approx(9.81, abs=0.05)
+    assert abs(mean[0]) < 0.05 and abs(mean[1]) < 0.05
+    assert np.abs(imu.gyro.mean(axis=0)).max() < 0.01
+    assert len(imu.t) == 401  # 200 Hz over 2 s, both ends
+    np.testing.assert_allclose(np.linalg.norm(imu.quat, axis=1), 1.0)
+
+
+def test_forward_acceleration_shows_on_x_when_starting():
+    imu, _ = _imu("concrete", 0.8, seconds=1.0)
+    assert imu.accel[:40, 0].mean() > 0.5  # the first 0.2 s: speeding up
+
+
+def test_vibration_grows_with_roughness():
+    energy = {}
+    for terrain in ("black_carpet", "concrete", "soil", "rocky_surface"):
+        imu, _ = _imu(terrain, 0.7)
+        a = imu.accel[200:]  # skip the start
+        energy[terrain] = sum(_band_energy(a[:, k], 200.0, 0.5, 15.0) for k in range(3))
+    assert energy["black_carpet"] < energy["concrete"] < energy["soil"] < energy["rocky_surface"]
+    assert energy["rocky_surface"] > 10 * energy["black_carpet"]
+
+
+@pytest.mark.parametrize("terrain", ["grass", "small_rocks"])
+def test_vibration_grows_with_speed(terrain):
+    slow, ro_slow = _imu(terrain, 0.4)
+    fast, ro_fast = _imu(terrain, 0.95)
+    assert ro_fast.twist[-1, 0] > 1.5 * ro_slow.twist[-1, 0]
+    e_slow = _band_energy(slow.accel[200:, 2], 200.0, 0.5, 100.0)
+    e_fast = _band_energy(fast.accel[200:, 2], 200.0, 0.5, 100.0)
+    assert e_fast > 2 * e_slow
+
+
+def test_terrains_differ_below_15_hz_at_driving_speed():
+    """What survives the 30 Hz resampling must still tell smooth from rough ground."""
+    e = {}
+    for terrain in ("smooth_tiles", "mulch"):
+        imu, _ = _imu(terrain, 0.6)
+        e[terrain] = _band_energy(imu.gyro[200:, 1], 200.0, 0.5, 15.0)
+    assert e["mulch"] > 5 * e["smooth_tiles"]
