@@ -1,0 +1,150 @@
+"""``python -m vinet_lightning.data``: ``prepare`` the sample cache, ``inspect`` a log."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+
+from vinet_lightning.cli import user_errors_exit
+
+__all__ = ["main"]
+
+
+def _parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(
+        prog="python -m vinet_lightning.data",
+        description="ROS 2 logs (.mcap, rosbag2 dirs) -> cached, aligned VINet samples.",
+    )
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--config", help="preprocessing YAML (default: conf/data/default.yaml)")
+    common.add_argument("--topics", help="topic map: a name in conf/data/topics/ or a YAML path")
+    common.add_argument("--pairing", choices=["nearest", "same_time"],
+                        help="nearest: IMU window from when the robot passes the patch (training); "
+                        "same_time: window ending at the frame (run time)")  # fmt: skip
+    common.add_argument("--sidecar", help="YAML/CSV mapping logs (and time ranges) to terrains")
+    p = sub.add_parser("prepare", parents=[common], help="build the cache and print a summary",
+                       description="Preprocess every log into the cache (only what changed) and "
+                       "print samples per terrain and split and frames dropped per reason.")  # fmt: skip
+    p.add_argument("sources", nargs="+", help=".mcap files, rosbag2 dirs, folders or globs")
+    p.add_argument("--cache-dir", help="cache folder (default from the config: cache/data)")
+    p.add_argument("--workers", type=int, help="logs preprocessed in parallel (processes)")
+    p.add_argument("--skip-bad", action="store_true",
+                   help="skip logs that cannot be used (reported) instead of failing")  # fmt: skip
+    p.add_argument("--block-s", type=float, default=10.0, help="split block length, s (summary)")
+    p.add_argument("--seed", type=int, default=0, help="split seed (summary)")
+    p.add_argument("--json", help="also write the summary as JSON to this file")
+    q = sub.add_parser("inspect", parents=[common], help="topics, rates, gaps of a log; a sheet",
+                       description="Describe what a log holds; with --sheet, preprocess it and "
+                       "draw a PNG contact sheet of patches with their IMU windows.")  # fmt: skip
+    q.add_argument("log", help="one .mcap file or rosbag2 directory")
+    q.add_argument("--sheet", help="write a PNG contact sheet of samples here")
+    q.add_argument("-n", type=int, default=24, help="samples on the sheet (default 24)")
+    q.add_argument("--json", action="store_true", help="print the description as JSON")
+    return ap
+
+
+def _cfg(args: argparse.Namespace):
+    from vinet_lightning.data.settings import load_prep_config
+
+    over: dict = {}
+    if args.topics:
+        over["topics"] = args.topics
+    if args.pairing:
+        over["pairing"] = {"mode": args.pairing}
+    if args.sidecar:
+        over["labels"] = {"sidecar": args.sidecar}
+    if getattr(args, "cache_dir", None):
+        over["cache_dir"] = args.cache_dir
+    if getattr(args, "workers", None):
+        over["workers"] = args.workers
+    return load_prep_config(args.config, **over)
+
+
+def _prepare(args: argparse.Namespace) -> int:
+    from vinet_lightning.data.cache import build_cache
+    from vinet_lightning.data.labels import TERRAINS
+    from vinet_lightning.data.splits import SPLITS, SplitSpec, assign_splits
+
+    t0 = time.perf_counter()
+    cfg = _cfg(args)
+    cs = build_cache(args.sources, cfg, skip_bad=args.skip_bad)
+    idx = [np.load(e.dir / "index.npy") for e in cs.entries]
+    index = np.concatenate(idx) if idx else np.zeros(0, dtype=[("t", "f8"), ("terrain", "U32"), ("img", "i8")])
+    log_id = np.concatenate([np.full(len(a), i) for i, a in enumerate(idx)]) if idx else np.zeros(0, int)
+    terrain = index["terrain"].astype(str)
+    table: dict = {"logs": len(cs.entries), "built": cs.built, "samples": len(index),
+                   "cache": str(cs.root), "fingerprint": cs.fingerprint, "splits": {}}  # fmt: skip
+    for name in ("cls5", "cls11"):
+        spec = SplitSpec(name, block_s=args.block_s, seed=args.seed)
+        sp = assign_splits(log_id, index["t"], terrain, spec)
+        table["splits"][name] = {
+            s: dict(Counter(terrain[sp == code].tolist())) for s, code in SPLITS.items()
+        }
+    dropped: Counter = Counter()
+    frames = 0
+    warns = []
+    for e in cs.entries:
+        dropped.update(e.meta["dropped"])
+        frames += e.meta["frames"]
+        warns.extend(e.meta["warnings"])
+    table.update(frames=frames, dropped=dict(dropped), warnings=warns)
+    names = [t for t in TERRAINS if t in set(terrain)] + sorted(set(terrain) - set(TERRAINS))
+    print(f"{len(cs.entries)} logs ({cs.built} built now), {len(index)} samples from {frames} "
+          f"frames, cache {cs.root}")  # fmt: skip
+    hdr = f"{'terrain':<16}{'total':>7} | cls5 {'train':>6}{'val':>6}{'test':>6} | cls11 {'train':>6}{'val':>6}{'test':>6}"
+    print(hdr)
+    print("-" * len(hdr))
+    for n in names:
+        c5, c11 = table["splits"]["cls5"], table["splits"]["cls11"]
+        print(
+            f"{n:<16}{int((terrain == n).sum()):>7} |      "
+            + "".join(f"{c5[s].get(n, 0):>6}" for s in SPLITS)
+            + " |       "
+            + "".join(f"{c11[s].get(n, 0):>6}" for s in SPLITS)
+        )
+    print("dropped frames: " + (", ".join(f"{k}: {v}" for k, v in sorted(dropped.items())) or "none"))
+    for w in warns[:20]:
+        print(f"warning: {w}")
+    if len(warns) > 20:
+        print(f"... {len(warns) - 20} more warnings (see meta.json of each cache entry)")
+    if args.json:
+        from vinet_lightning.atomic import atomic_write_json
+
+        atomic_write_json(args.json, table)
+    print(f"done in {time.perf_counter() - t0:.2f} s")
+    return 0
+
+
+def _inspect(args: argparse.Namespace) -> int:
+    from vinet_lightning.data.inspect import contact_sheet, describe_log, format_description
+
+    d = describe_log(args.log)
+    print(json.dumps(d, indent=1, default=float) if args.json else format_description(d))
+    if args.sheet:
+        out = contact_sheet(args.log, _cfg(args), args.sheet, n=args.n)
+        print(f"contact sheet: {out}")
+    return 0
+
+
+@user_errors_exit
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of ``python -m vinet_lightning.data``."""
+    import warnings
+
+    from vinet_lightning.data.reader import LogWarning
+
+    # log problems are summarised by the commands themselves; no Python warning spam
+    warnings.simplefilter("ignore", LogWarning)
+    args = _parser().parse_args(argv)
+    return _prepare(args) if args.cmd == "prepare" else _inspect(args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

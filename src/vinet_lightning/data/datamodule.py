@@ -1,0 +1,267 @@
+"""VINetDataModule: cached samples → split, labelled, normalised dict batches (batch contract).
+
+Batches: ``image`` float32 (B,3,P,P) RGB in [0,1]; ``imu`` float32 (B,D,C) normalised with
+train-split statistics (C = 6 IMU, or 8 with pwm_left, pwm_right); ``label`` int64 (semantic
+index among ``class_names`` for train/val; in the ``cls5`` test split the navigation label);
+``semantic`` int64 (index into ``terrain_names``); ``index`` int64 (global row: position in the
+concatenation of the cache entries' indexes, in ``self.entries`` order).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import warnings
+from pathlib import Path
+from typing import Any
+
+import lightning as L
+import numpy as np
+from torch.utils.data import DataLoader
+
+from vinet_lightning.data.augment import Augment
+from vinet_lightning.data.cache import CacheSet, build_cache
+from vinet_lightning.data.dataset import CachedBatches, batch_sampler
+from vinet_lightning.data.labels import TERRAINS, load_label_table
+from vinet_lightning.data.settings import load_prep_config
+from vinet_lightning.data.splits import SPLITS, TEST, TRAIN, VAL, SplitSpec, assign_splits
+from vinet_lightning.errors import ConfigError
+
+__all__ = ["VINetDataModule"]
+
+
+class VINetDataModule(L.LightningDataModule):
+    """Lightning datamodule over the sample cache of a set of logs (see module docstring)."""
+
+    def __init__(
+        self,
+        sources: list[str] | str = "out/sim_demo",
+        split: str = "cls5",
+        label_table: str = "paper",
+        modality: str = "both",
+        imu_channels: int = 8,
+        batch_size: int = 128,
+        num_workers: int = 2,
+        prep_config: str | None = None,
+        cache_dir: str | None = None,
+        pairing: str | None = None,
+        val_fraction: float = 0.15,
+        test_fraction: float = 0.3,
+        block_s: float = 10.0,
+        guard_s: float = 3.0,
+        folds: int = 0,
+        fold: int = 0,
+        seed: int = 0,
+        augment: bool = False,
+        drop_last: bool = False,
+        prepare_workers: int | None = None,
+    ) -> None:
+        """Args:
+        sources: logs: .mcap files, rosbag2 dirs, folders or globs.
+        split: ``cls5`` or ``cls11``. label_table: conf/labels/<name>.yaml (navigation labels).
+        modality: ``both``, ``image`` or ``imu`` (imu keeps camera-less logs' samples).
+        imu_channels: 6 (IMU) or 8 (IMU + 2 PWM; samples of logs without PWM are skipped).
+        prep_config: preprocessing YAML (default conf/data/default.yaml); cache_dir, pairing
+        (``nearest``/``same_time``) override it. val/test_fraction, block_s, guard_s, folds, fold,
+        seed: see ``splits.SplitSpec``. augment: train-time augmentations (never on val/test).
+        """
+        super().__init__()
+        if modality not in ("both", "image", "imu"):
+            raise ConfigError(f"modality: {modality!r} is not one of 'both', 'image', 'imu'")
+        if imu_channels not in (6, 8):
+            raise ConfigError(f"imu_channels: {imu_channels} must be 6 or 8")
+        self.sources = [sources] if isinstance(sources, str) else list(sources)
+        self.spec = SplitSpec(split, val_fraction, test_fraction, block_s, guard_s, folds, fold, seed)
+        self.label_table = label_table
+        self.modality = modality
+        self.imu_channels = imu_channels
+        self.batch_size, self.num_workers = batch_size, num_workers
+        self.drop_last, self.augment = drop_last, augment
+        over: dict[str, Any] = {}
+        if cache_dir:
+            over["cache_dir"] = cache_dir
+        if pairing:
+            over["pairing"] = {"mode": pairing}
+        if prepare_workers:
+            over["workers"] = prepare_workers
+        self.prep = load_prep_config(prep_config, **over)
+        self.seed = seed
+        self._restored: dict[str, Any] | None = None
+        self.cache: CacheSet | None = None
+        self.class_names: list[str] = []
+        self.terrain_names: list[str] = []
+        self.imu_mean: list[float] = []
+        self.imu_std: list[float] = []
+        self.fingerprint = ""
+        self.split_rows: dict[str, np.ndarray] = {}
+        self.skipped: dict[str, int] = {}
+
+    @property
+    def num_classes(self) -> int:
+        """Number of target classes (5 for cls5, 11 for cls11)."""
+        return len(self.class_names)
+
+    def prepare_data(self) -> None:
+        """Build missing cache entries (rank 0 only under DDP)."""
+        build_cache(self.sources, self.prep, progress=True)
+
+    def setup(self, stage: str | None = None) -> None:
+        """Load the cache index, label, split, compute normalisation (idempotent)."""
+        if self.cache is not None:
+            return
+        cs = build_cache(self.sources, self.prep, progress=False)
+        self.cache = cs
+        self.entries = cs.entries
+        idx = [np.load(e.dir / "index.npy") for e in cs.entries]
+        index = np.concatenate(idx) if idx else np.zeros(0)
+        log_id = np.concatenate([np.full(len(a), i) for i, a in enumerate(idx)]) if idx else np.zeros(0, int)
+        terrain = index["terrain"].astype(str) if len(index) else np.zeros(0, str)
+        extra = sorted(set(terrain.tolist()) - set(TERRAINS))
+        self.terrain_names = list(TERRAINS) + extra
+        tpos = {n: i for i, n in enumerate(self.terrain_names)}
+        semantic = np.array([tpos[n] for n in terrain], dtype=np.int64)
+        usable = np.ones(len(index), dtype=bool)
+        if self.modality in ("both", "image"):
+            self.skipped["no_image"] = int((index["img"] < 0).sum())
+            usable &= index["img"] >= 0
+        if self.modality != "image" and self.imu_channels == 8:
+            self.skipped["no_pwm"] = int((usable & ~index["has_pwm"]).sum())
+            usable &= index["has_pwm"]
+        self.fingerprint = cs.fingerprint
+        if self._restored and self._restored.get("fingerprint") == self.fingerprint:
+            split = np.full(len(index), -1, dtype=np.int8)
+            for name, rows in self._restored["split"].items():
+                split[np.asarray(rows, dtype=np.int64)] = SPLITS[name]
+        else:
+            if self._restored:
+                warnings.warn("restored datamodule state is for another cache; split recomputed",
+                              stacklevel=2)  # fmt: skip
+            split = np.full(len(index), -1, dtype=np.int8)
+            rows = np.flatnonzero(usable)
+            split[rows] = assign_splits(log_id[rows], index["t"][rows], terrain[rows], self.spec)
+        table = load_label_table(self.label_table)
+        self._table = table
+        labels = np.full(len(index), -1, dtype=np.int64)
+        if self.spec.name == "cls5":
+            self.class_names = list(table.classes)
+            pos = {n: i for i, n in enumerate(self.class_names)}
+            tv = np.flatnonzero((split == TRAIN) | (split == VAL))
+            labels[tv] = [pos[n] for n in terrain[tv]]
+            for n in np.unique(terrain[split == TEST]):
+                first = np.flatnonzero((split == TEST) & (terrain == n))[0]
+                where = f"first sample: {cs.entries[log_id[first]].log} at t={index['t'][first]:.3f} s"
+                labels[(split == TEST) & (terrain == n)] = table.nav_index(str(n), where)
+        else:
+            self.class_names = list(TERRAINS)
+            used = split >= 0
+            labels[used] = semantic[used]
+        self.split_rows = {name: np.flatnonzero(split == code) for name, code in SPLITS.items()}
+        if len(self.split_rows["train"]) == 0 and stage in (None, "fit"):
+            raise ConfigError(
+                f"split {self.spec.name}: no training samples in {self.sources} "
+                f"(terrains found: {sorted(set(terrain.tolist())) or 'none'}; modality "
+                f"{self.modality}, imu_channels {self.imu_channels})"
+            )
+        if self._restored and self._restored.get("imu_mean"):
+            mean = np.asarray(self._restored["imu_mean"], dtype=np.float64)
+            std = np.asarray(self._restored["imu_std"], dtype=np.float64)
+        else:
+            mean, std = self._imu_stats(self.split_rows["train"], cs)
+        self.imu_mean = [float(x) for x in mean[: self.imu_channels]]
+        self.imu_std = [float(x) for x in std[: self.imu_channels]]
+        self._labels, self._semantic = labels, semantic
+        self._index = index
+
+    def _imu_stats(self, rows: np.ndarray, cs: CacheSet) -> tuple[np.ndarray, np.ndarray]:
+        """Per-channel mean and std over every time step of the train rows (two passes, float64,
+        NaN-aware so logs without PWM do not poison the PWM channels)."""
+        offsets = np.cumsum([0] + [int(e.meta["samples"]) for e in cs.entries])
+
+        def chunks():
+            for k, e in enumerate(cs.entries):
+                local = rows[(rows >= offsets[k]) & (rows < offsets[k + 1])] - offsets[k]
+                if len(local):
+                    imu = np.load(e.dir / "imu.npy", mmap_mode="r")
+                    for a in range(0, len(local), 4096):
+                        yield np.asarray(imu[local[a : a + 4096]], dtype=np.float64).reshape(-1, 8)
+
+        s, n = np.zeros(8), np.zeros(8)
+        for x in chunks():
+            s += np.nansum(x, 0)
+            n += np.isfinite(x).sum(0)
+        if not n.any():
+            return np.zeros(8), np.ones(8)
+        mean = s / np.maximum(n, 1)
+        ss = np.zeros(8)
+        for x in chunks():
+            ss += np.nansum((x - mean) ** 2, 0)
+        std = np.sqrt(ss / np.maximum(n, 1))
+        # a constant channel (e.g. PWM of a straight run) must not blow up after normalising
+        return mean, np.maximum(std, 1e-3)
+
+    def dataset(self, split: str, augment: bool = False) -> CachedBatches:
+        """The batched dataset of one split (``train``, ``val``, ``test``) after ``setup()``."""
+        if self.cache is None:
+            self.setup()
+        aug = Augment(seed=self.seed) if augment else None
+        return CachedBatches(
+            self.entries, self.split_rows[split], self._labels, self._semantic,
+            np.asarray(self.imu_mean), np.asarray(self.imu_std), self.imu_channels,
+            with_image=self.modality != "imu", patch_px=self.prep.patch.size_px, augment=aug,
+        )  # fmt: skip
+
+    def _loader(self, split: str, train: bool) -> DataLoader:
+        ds = self.dataset(split, augment=train and self.augment)
+        sampler = batch_sampler(len(ds), self.batch_size, train, self.seed, train and self.drop_last)
+        return DataLoader(
+            ds, batch_size=None, sampler=sampler, num_workers=self.num_workers,
+            persistent_workers=self.num_workers > 0, pin_memory=False,
+        )  # fmt: skip
+
+    def train_dataloader(self) -> DataLoader:
+        """Shuffled (seeded) training batches, augmented if ``augment``."""
+        return self._loader("train", True)
+
+    def val_dataloader(self) -> DataLoader:
+        """Validation batches in order, never augmented."""
+        return self._loader("val", False)
+
+    def test_dataloader(self) -> DataLoader:
+        """Test batches in order (cls5: unknown terrains, labels = navigation labels)."""
+        return self._loader("test", False)
+
+    def predict_dataloader(self) -> DataLoader:
+        """Same as the test batches."""
+        return self._loader("test", False)
+
+    def summary(self) -> dict[str, dict[str, int]]:
+        """Samples per split and terrain (after ``setup()``)."""
+        out: dict[str, dict[str, int]] = {}
+        for name, rows in self.split_rows.items():
+            t, c = np.unique(self._index["terrain"][rows], return_counts=True)
+            out[name] = {str(a): int(b) for a, b in zip(t, c)}
+        return out
+
+    def state_dict(self) -> dict[str, Any]:
+        """Normalisation, split rows and what they refer to (saved in checkpoints)."""
+        return {
+            "fingerprint": self.fingerprint,
+            "imu_mean": list(self.imu_mean),
+            "imu_std": list(self.imu_std),
+            "imu_channels": self.imu_channels,
+            "class_names": list(self.class_names),
+            "label_table": self.label_table,
+            "split_spec": dataclasses.asdict(self.spec),
+            "split": {k: v.tolist() for k, v in self.split_rows.items()},
+        }
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        """Restore normalisation (and the split, when the cache is the same) before setup."""
+        self._restored = dict(state)
+        if self.cache is not None:  # already set up: apply normalisation now
+            self.imu_mean = list(state["imu_mean"])[: self.imu_channels]
+            self.imu_std = list(state["imu_std"])[: self.imu_channels]
+
+    @property
+    def prep_root(self) -> Path | None:
+        """The cache folder of this preprocessing config (after setup)."""
+        return self.cache.root if self.cache else None
