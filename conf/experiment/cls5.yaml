@@ -1,0 +1,28 @@
+# Paper setting "5 known surfaces and 6 unknown surfaces" (Table cls5_comp): train/val on the
+# known terrains (classes p0..p4), test on the unknown terrains against their navigation labels
+# (conf/labels/<label_table>.yaml). Compose with a profile:
+#   python -m vinet_lightning fit  --config conf/experiment/cls5.yaml --config conf/profile/cpu_smoke.yaml
+#   python -m vinet_lightning test --config conf/experiment/cls5.yaml --config conf/profile/cpu_smoke.yaml \
+#       --ckpt_path runs/cls5/checkpoints/best.ckpt
+# Baselines: add --config conf/model/imu_only.yaml (or image_only.yaml); SVM-PCA:
+#   python -m vinet_lightning svm --config conf/experiment/cls5.yaml
+trainer:
+  default_root_dir: runs/cls5
+  logger:
+    class_path: vinet_lightning.lit.mlflow_logging.VINetMLFlowLogger
+    init_args:
+      experiment_name: cls5
+model:
+  net:
+    num_classes: 5
+    imu_dims: 8
+data:
+  class_path: vinet_lightning.data.VINetDataModule
+  init_args:
+    sources: out/train/logs     # folder of MCAP logs (make train writes the simulated dataset here)
+    split: cls5
+    label_table: paper          # conf/labels/paper.yaml (or an eq. (1) table such as sim_eq1)
+    modality: both              # same samples for VINet and both branch baselines
+    imu_channels: 8             # must equal model.net.imu_dims
+    batch_size: 128
+    num_workers: 2

@@ -1,0 +1,4 @@
+# Ablation: no cross-entropy on the branches' intermediate heads.
+model:
+  loss:
+    inter_ce: false

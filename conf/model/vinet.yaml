@@ -1,0 +1,29 @@
+# VINet as in the paper (Implementation Details): every field of VINetConfig / LossConfig.
+# Loaded as defaults by `python -m vinet_lightning`; experiments and profiles override parts.
+model:
+  net:
+    num_classes: 5
+    modality: both            # both | image | imu
+    backbone: efficientnet_b0 # any timm model name
+    pretrained: "off"         # "off" | timm | lite0_pypi | path/to/weights.(pth|safetensors)
+    patch_size: 128
+    imu_dims: 8               # 6 = IMU, 8 = IMU + PWM (left, right)
+    window: 60                # D
+    sample_rate: 0.8333333333333334  # f_s = 5/6 of eq. (3)
+    shared_dim: 256           # d (paper: 256 and 512)
+    attn_dim: 64
+    imu_hidden: 32
+    head_hidden: 128
+    dropout: 0.2
+    denoise: true             # eq. (3); false = plain attention (ablation)
+    learned_weighting: true   # false = concatenation (ablation)
+  loss:
+    inter_ce: true            # CE on each branch's intermediate head
+    shared_embedding: true    # MSE of eq. (6) between F_img and F_imu
+    ce_weight: 1.0
+    inter_ce_weight: 1.0
+    mse_weight: 1.0
+    label_smoothing: 0.0
+  lr: 3.0e-4                  # Adam
+  lr_decay: 0.95              # ExponentialLR per epoch
+  weight_decay: 0.0

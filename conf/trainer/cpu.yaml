@@ -1,0 +1,4 @@
+# Force CPU (CI, laptops).
+trainer:
+  accelerator: cpu
+  devices: 1

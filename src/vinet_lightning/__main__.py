@@ -1,0 +1,138 @@
+"""`python -m vinet_lightning fit|validate|test|predict|svm --config conf/...`: the training CLI."""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+os.environ.setdefault("JSONARGPARSE_DEPRECATION_WARNINGS", "off")
+
+from lightning.pytorch import LightningDataModule
+from lightning.pytorch.cli import LightningCLI
+
+from vinet_lightning.cli import user_errors_exit
+from vinet_lightning.config import conf_path
+from vinet_lightning.lit.mlflow_logging import LogConfigToMLflow
+from vinet_lightning.lit.module import VINetModule
+
+__all__ = ["VINetCLI", "main"]
+
+_LOGGER_CLASSES = ("VINetMLFlowLogger", "MLFlowLogger")
+
+
+def run_name_for(net: Any, experiment: str, stage: str) -> str:
+    """A name a person can find in the MLflow UI, e.g.
+    ``cls5-both-efficientnet_b0-imu8-d256-fit-20261212-0930``; ablations add ``-no_<switch>``."""
+    get = (lambda k, d=None: net.get(k, d)) if hasattr(net, "get") else (lambda k, d=None: d)
+    parts = [experiment, str(get("modality", "both"))]
+    if get("modality", "both") != "imu":
+        parts.append(str(get("backbone", "efficientnet_b0")))
+        if get("pretrained", "off") != "off":
+            parts.append("pre")
+    if get("modality", "both") != "image":
+        parts.append(f"imu{get('imu_dims', 8)}")
+    parts.append(f"d{get('shared_dim', 256)}")
+    if get("denoise", True) is False:
+        parts.append("no_denoise")
+    if get("learned_weighting", True) is False:
+        parts.append("concat")
+    parts += [stage, time.strftime("%Y%m%d-%H%M%S")]
+    return "-".join(parts)
+
+
+def _checkpoint_run_id(path: str) -> str | None:
+    import torch
+
+    try:
+        ckpt = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception:  # unreadable here: Lightning reports it properly later
+        return None
+    section = ckpt.get("vinet") if isinstance(ckpt, dict) else None
+    return section.get("mlflow_run_id") if isinstance(section, dict) else None
+
+
+class VINetCLI(LightningCLI):
+    """LightningCLI over :class:`VINetModule` and any LightningDataModule (``data.class_path``).
+
+    Before instantiation it names the MLflow run and, for ``--ckpt_path`` from an MLflow-logged
+    training, continues that run, so ``fit`` and a later ``test`` of its checkpoint share one run.
+    """
+
+    #: replaces modality/backbone in run names (e.g. ``svm_pca`` for the SVM baseline)
+    model_label: str | None = None
+
+    def before_instantiate_classes(self) -> None:
+        """Fill the logger's run name / run id from the configuration and checkpoint."""
+        cfg = self.config[self.subcommand] if self.subcommand else self.config
+        logger = cfg.get("trainer", {}).get("logger")
+        if logger is None or not hasattr(logger, "class_path"):
+            return
+        if not str(logger.class_path).endswith(_LOGGER_CLASSES):
+            return
+        init = logger.init_args
+        ckpt = cfg.get("ckpt_path")
+        if ckpt and not init.get("run_id") and Path(str(ckpt)).is_file():
+            run_id = _checkpoint_run_id(str(ckpt))
+            if run_id:
+                init["run_id"] = run_id
+                return
+        if not init.get("run_name"):
+            net = cfg.get("model", {}).get("net", {})
+            experiment = str(init.get("experiment_name", "vinet"))
+            stage = self.subcommand or "run"
+            if self.model_label:
+                imu = net.get("imu_dims", 8) if hasattr(net, "get") else 8
+                init["run_name"] = "-".join(
+                    [experiment, self.model_label, f"imu{imu}", time.strftime("%Y%m%d-%H%M%S")]
+                )
+            else:
+                init["run_name"] = run_name_for(net, experiment, stage)
+
+
+#: loaded before any --config, so conf/ holds every default and experiments only what differs
+DEFAULT_CONFIGS = (("trainer", "default.yaml"), ("model", "vinet.yaml"))
+
+
+def cli(
+    args: list[str] | None = None, run: bool = True, cli_class: type[VINetCLI] | None = None
+) -> VINetCLI:
+    """Build (and by default run) the CLI on ``args`` (``sys.argv[1:]`` when None)."""
+    cli_class = cli_class or VINetCLI
+    defaults = [str(conf_path(*parts)) for parts in DEFAULT_CONFIGS]
+    if run:
+        kwargs = {
+            c: {"default_config_files": defaults} for c in ("fit", "validate", "test", "predict")
+        }
+    else:
+        kwargs = {"default_config_files": defaults}
+    return cli_class(
+        VINetModule,
+        LightningDataModule,
+        subclass_mode_data=True,
+        save_config_callback=LogConfigToMLflow,
+        save_config_kwargs={"overwrite": True},
+        args=args,
+        run=run,
+        auto_configure_optimizers=False,
+        parser_kwargs=kwargs,
+    )
+
+
+@user_errors_exit
+def main(argv: list[str] | None = None) -> int:
+    """Entry point: LightningCLI subcommands, plus ``svm`` (the SVM-PCA baseline on the same data)."""
+    args = list(sys.argv[1:] if argv is None else argv)
+    if args and args[0] == "svm":
+        from vinet_lightning.lit.svm_run import run_svm
+
+        run_svm(args[1:])
+        return 0
+    cli(None if argv is None else args)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
