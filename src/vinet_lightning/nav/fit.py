@@ -1,0 +1,146 @@
+"""Fit one controller per known terrain: {S, u} pairs (sim excitation or logs) → GP → bundle."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+import numpy as np
+
+from vinet_lightning.control.controller import TerrainController
+from vinet_lightning.control.gp import GPSettings
+from vinet_lightning.control.settings import load_gp_settings, load_nmpc_settings
+from vinet_lightning.control.terrain_gp import TerrainGP
+from vinet_lightning.errors import LogError, UserError
+
+__all__ = [
+    "KNOWN",
+    "excitation_pairs",
+    "fit_controllers",
+    "load_controllers",
+    "pairs_from_log",
+    "pairs_from_streams",
+]
+
+KNOWN = ("black_carpet", "concrete", "grass", "soil", "mulch")  # p0..p4, the paper's order
+
+
+def _pair(t_pwm: np.ndarray, pwm: np.ndarray, t_odom: np.ndarray, vw: np.ndarray, lag_s: float):
+    """PWM applied at t paired with the twist measured at t + lag (the motors' response time)."""
+    tq = t_pwm + lag_s
+    keep = (tq >= t_odom[0]) & (tq <= t_odom[-1])
+    u = np.stack([np.interp(tq[keep], t_odom, vw[:, 0]), np.interp(tq[keep], t_odom, vw[:, 1])], 1)
+    return u, pwm[keep]
+
+
+def excitation_pairs(
+    terrain: str, duration_s: float = 80.0, seed: int = 0, lag_s: float = 0.1
+) -> tuple[np.ndarray, np.ndarray]:
+    """{u, S} pairs from a simulated excitation run on ``field_<terrain>`` (20 Hz: 80 s → 1,600).
+
+    u is the odometry twist [v, ω] (with the simulator's odometry noise), S the applied PWM.
+    """
+    from vinet_lightning.sim import ExcitationDriver, load_robot, load_world, rollout
+
+    robot = load_robot()
+    world = load_world(f"field_{terrain}")
+    driver = ExcitationDriver(robot, world.bounds, seed=seed)
+    ro = rollout(world, driver, duration_s, seed=seed)
+    rng = np.random.default_rng(seed + 1)
+    noise = np.array([robot.odom.v_noise, robot.odom.w_noise])
+    twist = ro.twist + noise * rng.standard_normal(ro.twist.shape)
+    return _pair(ro.t, ro.pwm, ro.t, twist, lag_s)
+
+
+def pairs_from_streams(streams, lag_s: float = 0.1, where: str = "log") -> tuple[np.ndarray, np.ndarray]:
+    """{u, S} pairs from a log's /cmd_pwm and /odom (``vinet_lightning.data.Streams``)."""
+    odom, pwm = streams.odom, streams.pwm
+    if len(odom) < 2 or len(pwm) < 2:
+        raise LogError(
+            f"{where}: needs /odom and /cmd_pwm messages to fit a GP (found {len(odom)} odom, "
+            f"{len(pwm)} pwm); record an excitation log on this terrain"
+        )
+    return _pair(pwm[:, 0], pwm[:, 1:3], odom[:, 0], odom[:, 4:6], lag_s)
+
+
+def pairs_from_log(path: str | os.PathLike[str], lag_s: float = 0.1) -> tuple[str, np.ndarray, np.ndarray]:
+    """(terrain, u, S) from one excitation log; the terrain comes from its `vinet_sim` metadata
+    (a single terrain) or else from the ground-truth topic (the majority)."""
+    from vinet_lightning.data import load_streams
+
+    s = load_streams(path, require=("odom", "pwm"))
+    meta = (s.metadata or {}).get("vinet_sim", {})
+    names = [n for n in str(meta.get("terrains", "")).split(",") if n]
+    if len(names) == 1:
+        terrain = names[0]
+    elif s.terrain is not None and len(s.terrain):
+        vals, counts = np.unique(s.terrain["name"], return_counts=True)
+        terrain = str(vals[np.argmax(counts)])
+    else:
+        raise LogError(f"{path}: cannot tell the terrain (no vinet_sim.terrains metadata and no "
+                       "/terrain/ground_truth); record one terrain per excitation log")
+    u, pwm = pairs_from_streams(s, lag_s, str(path))
+    return terrain, u, pwm
+
+
+def fit_controllers(
+    out: str | os.PathLike[str],
+    terrains: Sequence[str] = KNOWN,
+    logs: Sequence[str | os.PathLike[str]] | None = None,
+    duration_s: float = 80.0,
+    seed: int = 0,
+    gp_settings: GPSettings | None = None,
+    nmpc_conf: str | os.PathLike[str] | None = None,
+    torchscript: bool = True,
+    progress: Callable[[str], None] | None = None,
+) -> dict[str, TerrainController]:
+    """Fit a GP per terrain and write ``out/<terrain>/`` bundles (GP + NMPC settings + solver).
+
+    With ``logs`` (excitation MCAP files or a dataset folder's excitation/*.mcap) the pairs come
+    from /cmd_pwm and /odom; without, from a simulated excitation run per terrain.
+    """
+    gs = gp_settings or load_gp_settings()
+    pairs: dict[str, list[tuple[np.ndarray, np.ndarray]]] = {t: [] for t in terrains}
+    if logs:
+        for path in logs:
+            terrain, u, pwm = pairs_from_log(path)
+            if terrain in pairs:
+                pairs[terrain].append((u, pwm))
+        missing = [t for t, v in pairs.items() if not v]
+        if missing:
+            raise UserError(f"no excitation log for {', '.join(missing)} among {len(logs)} logs; "
+                            "record them (sim dataset) or pass --terrains")
+    out = Path(out)
+    result = {}
+    for terrain in terrains:
+        if progress:
+            progress(terrain)
+        if logs:
+            u = np.concatenate([p[0] for p in pairs[terrain]])
+            pwm = np.concatenate([p[1] for p in pairs[terrain]])
+        else:
+            u, pwm = excitation_pairs(terrain, duration_s, seed)
+        gp = TerrainGP.fit(terrain, u, pwm, gs)
+        ctl = TerrainController.build(terrain, gp, load_nmpc_settings(terrain, nmpc_conf))
+        ctl.save(out / terrain, torchscript=torchscript)
+        result[terrain] = ctl
+    return result
+
+
+def load_controllers(
+    bundles: str | os.PathLike[str], terrains: Sequence[str] | None = None
+) -> dict[str, TerrainController]:
+    """The bundles under ``bundles/`` (all, or the named terrains), in the paper's p0..p4 order."""
+    root = Path(bundles)
+    if not root.is_dir():
+        raise UserError(f"{root}: no controller bundles; run `python -m vinet_lightning.nav fit`")
+    found = sorted(p.name for p in root.iterdir() if (p / "manifest.json").is_file())
+    want = list(terrains) if terrains else found
+    missing = [t for t in want if t not in found]
+    if missing:
+        raise UserError(f"{root}: no bundle for {', '.join(missing)} (found: {', '.join(found) or 'none'});"
+                        " run nav fit for them")
+    order = {t: i for i, t in enumerate(KNOWN)}
+    want.sort(key=lambda t: (order.get(t, len(order)), t))
+    return {t: TerrainController.load(root / t) for t in want}
