@@ -48,13 +48,14 @@ def test_ground_fills_the_frame_without_horizon(robot):
 
 def test_rendered_marker_appears_where_predicted():
     robot = load_robot()
-    robot = dataclasses.replace(robot, camera=dataclasses.replace(robot.camera, noise_sigma=0.0,
-                                                                   motion_blur=False))
+    robot = dataclasses.replace(
+        robot, camera=dataclasses.replace(robot.camera, noise_sigma=0.0, motion_blur=False)
+    )
     world = load_world("concrete")
     n, res = robot.texture.tile_px, robot.texture.resolution_m
     tex = np.full((n, n, 3), 120, np.uint8)
     col, row = 300, 200  # marker centre in texture pixels -> world (col*res, row*res) mod period
-    tex[row - 6:row + 7, col - 6:col + 7] = (255, 0, 0)
+    tex[row - 6 : row + 7, col - 6 : col + 7] = (255, 0, 0)
     rng = np.random.default_rng
     r = GroundRenderer(world, robot, rng(0), rng(1), rng(2), textures={"concrete": tex})
     marker_w = np.array([(col + 0.5) * res, (row + 0.5) * res])
@@ -76,3 +77,31 @@ def test_camera_looking_at_the_horizon_is_refused():
         CameraConfig(pitch_deg=15.0)
     with pytest.raises(ConfigError, match="pitch_deg"):
         CameraConfig(pitch_deg=95.0)
+
+
+def test_frames_show_the_terrain_the_map_has_ahead():
+    """On a transition, each pixel shows the texture of the terrain the world map has at its
+    ground point, and the bottom of the frame is the ground the robot is about to drive over."""
+    robot = load_robot()
+    robot = dataclasses.replace(
+        robot, camera=dataclasses.replace(robot.camera, noise_sigma=0.0, motion_blur=False)
+    )
+    world = load_world("transition")  # concrete for x < 0, grass beyond an irregular edge
+    n = robot.texture.tile_px
+    red, blue = np.zeros((n, n, 3), np.uint8), np.zeros((n, n, 3), np.uint8)
+    red[..., 0], blue[..., 2] = 200, 200
+    rng = np.random.default_rng
+    r = GroundRenderer(
+        world, robot, rng(0), rng(1), rng(2), textures={"concrete": red, "grass": blue}
+    )
+    pose = (-0.8, 0.3, 0.1)  # the edge is about 0.8 m ahead
+    img = r.render(0.0, *pose).astype(int)
+    wx, wy = r.ground_points(*pose)
+    truth = world.terrain_at(wx, wy)
+    shown = np.where(img[..., 0] > img[..., 2], "concrete", "grass")
+    assert (truth == "grass").mean() > 0.15 and (truth == "concrete").mean() > 0.15
+    assert (shown == truth).mean() > 0.99
+    # the bottom centre of the frame lies straight ahead, within a couple of robot lengths
+    bx, by = CameraModel(robot).pixel_ground()
+    h, w = bx.shape
+    assert 0.2 < bx[h - 1, w // 2] < 1.0 and abs(by[h - 1, w // 2]) < 0.01

@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
-from conftest import ConstantPwm
 
+from conftest import ConstantPwm
 from vinet_lightning.sim import Simulator
 from vinet_lightning.sim.imu import make_profiles, simulate_imu
 from vinet_lightning.sim.simulator import HISTORY_FIELDS
@@ -15,8 +17,13 @@ def _imu(terrain: str, duty: float, seconds: float = 8.0, seed: int = 0):
     sim = Simulator(terrain, seed=seed, camera=False)
     ro = sim.run(ConstantPwm(duty, duty), seconds, keep_history=True)
     hist = {k: ro.history[:, i] for i, k in enumerate(HISTORY_FIELDS)}
-    imu = simulate_imu(hist, sim.world, sim.robot, make_profiles(sim.world, sim.robot,
-                                                                   sim.rngs["profile"]), sim.rngs["imu"])
+    imu = simulate_imu(
+        hist,
+        sim.world,
+        sim.robot,
+        make_profiles(sim.world, sim.robot, sim.rngs["profile"]),
+        sim.rngs["imu"],
+    )
     return imu, ro
 
 
@@ -70,3 +77,35 @@ def test_terrains_differ_below_15_hz_at_driving_speed():
         imu, _ = _imu(terrain, 0.6)
         e[terrain] = _band_energy(imu.gyro[200:, 1], 200.0, 0.5, 15.0)
     assert e["mulch"] > 5 * e["smooth_tiles"]
+
+
+# Roughness classes of the catalogue, smoothest first; what a 30 Hz IMU keeps (< 12 Hz after the
+# anti-aliasing filter of data/) must order them, with whole classes apart.
+ROUGHNESS_CLASSES = [
+    ["black_carpet", "green_carpet", "artificial_grass", "smooth_tiles"],
+    ["concrete", "asphalt", "grass"],
+    ["soil", "mulch"],
+    ["rocky_surface", "wood_rocks", "small_rocks"],
+]
+
+
+def test_roughness_classes_separate_below_12_hz_when_wandering():
+    from vinet_lightning.sim import WanderDriver
+
+    energy = {}
+    for terrain in (t for cls in ROUGHNESS_CLASSES for t in cls):
+        sim = Simulator(terrain, seed=1, camera=False)
+        ro = sim.run(WanderDriver(sim.robot, sim.world.bounds, seed=1), 20.0, keep_history=True)
+        hist = {k: ro.history[:, i] for i, k in enumerate(HISTORY_FIELDS)}
+        imu = simulate_imu(
+            hist,
+            sim.world,
+            sim.robot,
+            make_profiles(sim.world, sim.robot, sim.rngs["profile"]),
+            sim.rngs["imu"],
+        )
+        assert 0.2 < np.abs(ro.twist[:, 0]).mean() < 0.6  # driving speeds
+        energy[terrain] = sum(_band_energy(imu.gyro[200:, k], 200.0, 0.5, 12.0) for k in (0, 1))
+    for smoother, rougher in itertools.pairwise(ROUGHNESS_CLASSES):
+        top = max(energy[t] for t in smoother)
+        assert top * 1.5 < min(energy[t] for t in rougher), (smoother, rougher, energy)

@@ -6,8 +6,8 @@ import itertools
 
 import numpy as np
 import pytest
-from conftest import ConstantPwm
 
+from conftest import ConstantPwm
 from vinet_lightning.sim import KNOWN_TERRAINS, PurePursuitDriver, reference_path, rollout
 
 

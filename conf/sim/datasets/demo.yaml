@@ -1,22 +1,24 @@
-# A small dataset that records in well under a minute: a few seconds per known terrain, one
-# unknown terrain, one transition, and short excitation logs for the known terrains.
+# A small dataset for `make demo` (well under a minute with 2 workers): 16 s per perception
+# terrain (all 11, so cls5 has unknown terrains to test on), one transition, and 40 s random-PWM
+# excitation per known terrain (800 {S, u} pairs: enough for a demo-sized GP fit).
 name: demo
 description: small dataset for the demo and integration tests
 seed: 0
 groups:
   - kind: perception
-    terrains: [black_carpet, concrete, grass, soil, mulch, rocky_surface]
+    terrains: [black_carpet, concrete, grass, soil, mulch, green_carpet, rocky_surface,
+               wood_rocks, asphalt, small_rocks, smooth_tiles]
     count: 1
-    duration_s: 6.0
+    duration_s: 16.0
     driver: wander
   - kind: perception
     worlds: [transition]
     count: 1
-    duration_s: 8.0
+    duration_s: 10.0
     driver: wander
   - kind: excitation
     terrains: [black_carpet, concrete, grass, soil, mulch]
     count: 1
-    duration_s: 20.0
+    duration_s: 40.0
     driver: excite
     camera: false

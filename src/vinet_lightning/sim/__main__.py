@@ -23,34 +23,58 @@ Logs are ROS 2 MCAP (see TEAM.md / ARCHITECTURE.md for the topics); same seed ->
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="python -m vinet_lightning.sim", description=__doc__,
-                                epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = argparse.ArgumentParser(
+        prog="python -m vinet_lightning.sim",
+        description=__doc__,
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     sub = p.add_subparsers(dest="cmd", required=True, metavar="{record,dataset,summary,list}")
 
-    r = sub.add_parser("record", help="simulate one world and write one MCAP log",
-                       formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    r.add_argument("--world", required=True,
-                   help="world name, field_<terrain>, a terrain name, or a path to a world .yaml")
+    r = sub.add_parser(
+        "record",
+        help="simulate one world and write one MCAP log",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    r.add_argument(
+        "--world",
+        required=True,
+        help="world name, field_<terrain>, a terrain name, or a path to a world .yaml",
+    )
     r.add_argument("--duration", type=float, default=30.0, help="simulated seconds")
     r.add_argument("--seed", type=int, default=0, help="random seed (same seed -> same log)")
-    r.add_argument("--driver", default="wander",
-                   help="wander (random cmd_vel, perception), excite (random PWM, GP data), "
-                        "zero, or track:{line,circle,figure8,sine} (pure pursuit from the start)")
-    r.add_argument("--kind", choices=["perception", "excitation", "tracking"], default=None,
-                   help="metadata kind (default: from the driver)")
+    r.add_argument(
+        "--driver",
+        default="wander",
+        help="wander (random cmd_vel, perception), excite (random PWM, GP data), "
+        "zero, or track:{line,circle,figure8,sine} (pure pursuit from the start)",
+    )
+    r.add_argument(
+        "--kind",
+        choices=["perception", "excitation", "tracking"],
+        default=None,
+        help="metadata kind (default: from the driver)",
+    )
     r.add_argument("--out", required=True, help="output .mcap path")
     r.add_argument("--no-camera", action="store_true", help="skip camera frames (much faster)")
     r.add_argument("--no-imu", action="store_true", help="skip the IMU topic")
     r.add_argument("--force", action="store_true", help="overwrite an existing output")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
 
-    d = sub.add_parser("dataset", help="record a dataset profile (many logs) in parallel",
-                       formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    d.add_argument("--profile", default="default",
-                   help="profile in conf/sim/datasets/ (default = paper-sized, demo = small, "
-                        "test = tiny) or a path to a profile .yaml")
-    d.add_argument("--out", required=True, help="output folder (dataset.json + perception/, "
-                                                 "excitation/ logs)")
+    d = sub.add_parser(
+        "dataset",
+        help="record a dataset profile (many logs) in parallel",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    d.add_argument(
+        "--profile",
+        default="default",
+        help="profile in conf/sim/datasets/ (default = paper-sized, demo = small, "
+        "test = tiny) or a path to a profile .yaml",
+    )
+    d.add_argument(
+        "--out", required=True, help="output folder (dataset.json + perception/, excitation/ logs)"
+    )
     d.add_argument("--workers", type=int, default=1, help="parallel worker processes")
     d.add_argument("--force", action="store_true", help="replace an existing output folder")
     d.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -74,17 +98,30 @@ def main(argv: list[str] | None = None) -> int:
 
         if not args.duration > 0:
             raise UserError(f"--duration: must be > 0 seconds, got {args.duration}")
-        with tqdm(total=round(args.duration, 3), unit="sim s", desc="record",
-                  disable=args.quiet) as bar:
+        with tqdm(
+            total=round(args.duration, 3), unit="sim s", desc="record", disable=args.quiet
+        ) as bar:
+
             def progress(t: float) -> None:
                 bar.n = round(min(t, args.duration), 3)
                 bar.refresh()
 
-            res = record(args.world, args.out, duration_s=args.duration, seed=args.seed,
-                         driver=args.driver, camera=not args.no_camera, imu=not args.no_imu,
-                         force=args.force, kind=args.kind, progress=progress)
-        print(f"wrote {res.path}: world {res.world}, {res.kind}, {res.duration_s:.1f} s, "
-              f"{res.frames} frames, terrains {','.join(res.terrains)}")
+            res = record(
+                args.world,
+                args.out,
+                duration_s=args.duration,
+                seed=args.seed,
+                driver=args.driver,
+                camera=not args.no_camera,
+                imu=not args.no_imu,
+                force=args.force,
+                kind=args.kind,
+                progress=progress,
+            )
+        print(
+            f"wrote {res.path}: world {res.world}, {res.kind}, {res.duration_s:.1f} s, "
+            f"{res.frames} frames, terrains {','.join(res.terrains)}"
+        )
         print("messages: " + ", ".join(f"{t} {n}" for t, n in sorted(res.counts.items())))
     elif args.cmd == "dataset":
         from vinet_lightning.errors import UserError
@@ -93,8 +130,9 @@ def main(argv: list[str] | None = None) -> int:
 
         if args.workers < 1:
             raise UserError(f"--workers: must be >= 1, got {args.workers}")
-        record_dataset(args.profile, args.out, force=args.force, workers=args.workers,
-                       progress=not args.quiet)
+        record_dataset(
+            args.profile, args.out, force=args.force, workers=args.workers, progress=not args.quiet
+        )
         print(format_summary(summarize(args.out)))
     elif args.cmd == "summary":
         from vinet_lightning.sim.summary import format_summary, summarize

@@ -29,7 +29,9 @@ class CameraModel:
         p = math.radians(cfg.pitch_deg)
         # optical axes in a level body frame, then pitched down about +y (ROS: +pitch = nose down)
         r_opt = np.array([[0, 0, 1], [-1, 0, 0], [0, -1, 0]], dtype=float)
-        r_pitch = np.array([[math.cos(p), 0, math.sin(p)], [0, 1, 0], [-math.sin(p), 0, math.cos(p)]])
+        r_pitch = np.array(
+            [[math.cos(p), 0, math.sin(p)], [0, 1, 0], [-math.sin(p), 0, math.cos(p)]]
+        )
         self.R_bc = r_pitch @ r_opt  # columns: optical axes expressed in base_link
         self.c_b = np.asarray(cfg.mount_xyz, dtype=float)  # camera centre in base_link
 
@@ -61,17 +63,29 @@ class CameraModel:
         """sensor_msgs/CameraInfo fields (no distortion) without the header."""
         k = self.K
         p = np.hstack([k, np.zeros((3, 1))])
-        return {"height": self.height, "width": self.width, "distortion_model": "plumb_bob",
-                "d": [0.0] * 5, "k": k.ravel().tolist(), "r": np.eye(3).ravel().tolist(),
-                "p": p.ravel().tolist(), "binning_x": 0, "binning_y": 0,
-                "roi": {"x_offset": 0, "y_offset": 0, "height": 0, "width": 0, "do_rectify": False}}
+        return {
+            "height": self.height,
+            "width": self.width,
+            "distortion_model": "plumb_bob",
+            "d": [0.0] * 5,
+            "k": k.ravel().tolist(),
+            "r": np.eye(3).ravel().tolist(),
+            "p": p.ravel().tolist(),
+            "binning_x": 0,
+            "binning_y": 0,
+            "roi": {"x_offset": 0, "y_offset": 0, "height": 0, "width": 0, "do_rectify": False},
+        }
 
 
 def _rot_to_quat(r: np.ndarray) -> tuple[float, float, float, float]:
     w = math.sqrt(max(0.0, 1 + r[0, 0] + r[1, 1] + r[2, 2])) / 2
     if w > 1e-6:
-        return ((r[2, 1] - r[1, 2]) / (4 * w), (r[0, 2] - r[2, 0]) / (4 * w),
-                (r[1, 0] - r[0, 1]) / (4 * w), w)
+        return (
+            (r[2, 1] - r[1, 2]) / (4 * w),
+            (r[0, 2] - r[2, 0]) / (4 * w),
+            (r[1, 0] - r[0, 1]) / (4 * w),
+            w,
+        )
     i = int(np.argmax(np.diag(r)))
     j, k = (i + 1) % 3, (i + 2) % 3
     q = [0.0, 0.0, 0.0]
@@ -90,20 +104,36 @@ class GroundRenderer:
     lighting, white balance, motion blur and sensor noise.
     """
 
-    def __init__(self, world: World, robot: Robot, tex_rng: np.random.Generator,
-                 light_rng: np.random.Generator, noise_rng: np.random.Generator,
-                 textures: dict[str, np.ndarray] | None = None):
+    def __init__(
+        self,
+        world: World,
+        robot: Robot,
+        tex_rng: np.random.Generator,
+        light_rng: np.random.Generator,
+        noise_rng: np.random.Generator,
+        textures: dict[str, np.ndarray] | None = None,
+    ):
         self.world, self.robot, self.cam = world, robot, CameraModel(robot)
         tcfg, lcfg = robot.texture, robot.lighting
         self.res, self.n = tcfg.resolution_m, tcfg.tile_px
         self.gx, self.gy = (a.astype(np.float32) for a in self.cam.pixel_ground())
         textures = textures or {}
-        self.mips = [mip_levels(textures.get(t.name) if t.name in textures else
-                                make_texture(t.visual, self.n, self.res, tex_rng), _LEVELS)
-                     for t in world.terrains]
+        self.mips = [
+            mip_levels(
+                textures.get(t.name)
+                if t.name in textures
+                else make_texture(t.visual, self.n, self.res, tex_rng),
+                _LEVELS,
+            )
+            for t in world.terrains
+        ]
         # mip level per image row from the ground footprint of a pixel (grows towards the top)
-        foot = np.maximum(np.abs(np.gradient(self.gx, axis=0)), np.abs(np.gradient(self.gy, axis=1)))
-        level = np.clip(np.floor(np.log2(np.maximum(foot.max(axis=1) / self.res, 1.0))), 0, _LEVELS - 1)
+        foot = np.maximum(
+            np.abs(np.gradient(self.gx, axis=0)), np.abs(np.gradient(self.gy, axis=1))
+        )
+        level = np.clip(
+            np.floor(np.log2(np.maximum(foot.max(axis=1) / self.res, 1.0))), 0, _LEVELS - 1
+        )
         self.row_level = level.astype(int)
         self.light_res = 0.05
         self.light = shading_map(256, light_rng, light_rng.uniform(*lcfg.shadow_strength))
@@ -113,7 +143,9 @@ class GroundRenderer:
         self.drift, self.noise_rng = lcfg.drift, noise_rng
         # metres on the ground per pixel (vertical) at the image centre, for motion blur length
         c = self.cam.height // 2
-        self.center_foot = float(abs(self.gx[c + 1, self.cam.width // 2] - self.gx[c, self.cam.width // 2]))
+        self.center_foot = float(
+            abs(self.gx[c + 1, self.cam.width // 2] - self.gx[c, self.cam.width // 2])
+        )
 
     def ground_points(self, x: float, y: float, yaw: float) -> tuple[np.ndarray, np.ndarray]:
         """World coordinates (float32, H x W) of every pixel's ground point at pose (x, y, yaw)."""
@@ -123,7 +155,6 @@ class GroundRenderer:
     def render(self, t: float, x: float, y: float, yaw: float, speed: float = 0.0) -> np.ndarray:
         """One RGB uint8 frame at time ``t`` and pose (x, y, yaw) driving at ``speed`` m/s."""
         wx, wy = self.ground_points(x, y, yaw)
-        h, w = wx.shape
         if len(self.mips) == 1:
             img = self._sample(0, wx, wy)
         else:
@@ -136,11 +167,13 @@ class GroundRenderer:
         lx = np.mod(wx / self.light_res, 256).astype(np.float32)
         ly = np.mod(wy / self.light_res, 256).astype(np.float32)
         light = cv2.remap(self.light, lx, ly, cv2.INTER_LINEAR, borderMode=cv2.BORDER_WRAP)
-        drift = 1.0 + self.drift * math.sin(0.21 * t + self.drift_phase[0]) * math.cos(0.07 * t + self.drift_phase[1])
+        drift = 1.0 + self.drift * math.sin(0.21 * t + self.drift_phase[0]) * math.cos(
+            0.07 * t + self.drift_phase[1]
+        )
         img = img.astype(np.float32) * (light * (self.gain * drift))[..., None] * self.wb
         blur = self.robot.camera.exposure_s * abs(speed) / max(self.center_foot, 1e-6)
         if self.robot.camera.motion_blur and blur >= 1.5:
-            k = int(round(blur))
+            k = int(round(blur))  # noqa: RUF046 (numpy 1.x round() gives a float)
             kernel = np.full((k, 1), 1.0 / k, np.float32)  # forward motion streaks vertically
             img = cv2.filter2D(img, -1, kernel, borderType=cv2.BORDER_REFLECT)
         sigma = self.robot.camera.noise_sigma

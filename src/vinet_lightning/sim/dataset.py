@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import multiprocessing
 import os
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
@@ -77,8 +78,10 @@ def load_profile(name_or_path: str) -> DatasetProfile:
     if not (path.suffix in (".yaml", ".yml") and path.is_file()):
         path = conf_path("sim", "datasets", f"{name_or_path}.yaml")
         if not path.is_file():
-            raise ConfigError(f"unknown dataset profile {name_or_path!r}; valid profiles: "
-                              f"{', '.join(list_profiles())} (or a path to a profile .yaml)")
+            raise ConfigError(
+                f"unknown dataset profile {name_or_path!r}; valid profiles: "
+                f"{', '.join(list_profiles())} (or a path to a profile .yaml)"
+            )
     data = load_yaml(path)
     prof = from_dict(DatasetProfile, data, str(path))
     cat = load_terrains()
@@ -112,16 +115,37 @@ def _record_one(spec: LogSpec, root: str) -> dict:
     cv2.setNumThreads(1)  # parallelism comes from the worker processes
     from vinet_lightning.sim.recorder import record
 
-    res = record(spec.world, Path(root) / spec.rel_path, duration_s=spec.duration_s,
-                 seed=spec.seed, driver=spec.driver, camera=spec.camera, imu=spec.imu,
-                 kind=spec.kind, force=True)
-    return {"path": spec.rel_path, "kind": spec.kind, "world": spec.world,
-            "terrains": res.terrains, "seed": spec.seed, "duration_s": res.duration_s,
-            "frames": res.frames, "driver": spec.driver, "messages": res.counts}
+    res = record(
+        spec.world,
+        Path(root) / spec.rel_path,
+        duration_s=spec.duration_s,
+        seed=spec.seed,
+        driver=spec.driver,
+        camera=spec.camera,
+        imu=spec.imu,
+        kind=spec.kind,
+        force=True,
+    )
+    return {
+        "path": spec.rel_path,
+        "kind": spec.kind,
+        "world": spec.world,
+        "terrains": res.terrains,
+        "seed": spec.seed,
+        "duration_s": res.duration_s,
+        "frames": res.frames,
+        "driver": spec.driver,
+        "messages": res.counts,
+    }
 
 
-def record_dataset(profile: str | DatasetProfile, out: str | os.PathLike[str], force: bool = False,
-                   workers: int = 1, progress: bool = True) -> dict:
+def record_dataset(
+    profile: str | DatasetProfile,
+    out: str | os.PathLike[str],
+    force: bool = False,
+    workers: int = 1,
+    progress: bool = True,
+) -> dict:
     """Record every log of ``profile`` into ``out`` (written to a temporary folder and renamed
     when complete) and write ``out/dataset.json``; returns its content."""
     from tqdm import tqdm
@@ -137,25 +161,42 @@ def record_dataset(profile: str | DatasetProfile, out: str | os.PathLike[str], f
     robot = load_robot()
     for s in specs:  # bad driver names fail before any work
         make_driver(s.driver, robot, load_world(s.world), s.seed)
-    total = sum(s.duration_s for s in specs)
+    total = round(sum(s.duration_s for s in specs), 1)
     entries: dict[str, dict] = {}
     with atomic_path(out) as tmp:
         tmp.mkdir(parents=True)
         bar = tqdm(total=total, unit="sim s", desc=f"dataset {prof.name}", disable=not progress)
+
+        def advance(s: LogSpec) -> None:
+            bar.n = round(bar.n + s.duration_s, 1)  # no 236.79999999999998 in the bar
+            bar.refresh()
+
         if workers <= 1:
             for s in specs:
                 entries[s.rel_path] = _record_one(s, str(tmp))
-                bar.update(s.duration_s)
+                advance(s)
         else:
-            with ProcessPoolExecutor(max_workers=workers) as pool:
+            # spawn, not fork: a forked child inherits OpenCV/OpenMP thread state and can deadlock
+            ctx = multiprocessing.get_context("spawn")
+            with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
                 futs = {pool.submit(_record_one, s, str(tmp)): s for s in specs}
-                for fut in as_completed(futs):
-                    s = futs[fut]
-                    entries[s.rel_path] = fut.result()
-                    bar.update(s.duration_s)
+                try:
+                    for fut in as_completed(futs):
+                        s = futs[fut]
+                        entries[s.rel_path] = fut.result()
+                        advance(s)
+                except BaseException:  # a failed log or Ctrl-C: do not record the rest first
+                    for fut in futs:
+                        fut.cancel()
+                    raise
         bar.close()
         logs = [entries[s.rel_path] for s in specs]
-        manifest = {"profile": prof.name, "description": prof.description, "seed": prof.seed,
-                    "sim_version": SIM_VERSION, "logs": logs}
+        manifest = {
+            "profile": prof.name,
+            "description": prof.description,
+            "seed": prof.seed,
+            "sim_version": SIM_VERSION,
+            "logs": logs,
+        }
         atomic_write_json(tmp / "dataset.json", manifest)
     return manifest
