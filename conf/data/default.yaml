@@ -10,7 +10,7 @@ max_imu_gap_s: 0.1           # a longer gap between IMU messages splits the seri
 rotate_imu_to_base: true     # express IMU in base_link using /tf_static (or the topic map's imu_extrinsics)
 patch:
   size_px: 128               # output patch side (pixels)
-  side_m: 0.6                # metric side of the ground square
+  side_m: 0.5                # metric side of the ground square (0.6 leaves the sim camera's view in turns)
   lookahead_s: 2.0           # the patch centre: where odometry v, w lead in this time ...
   min_lookahead_m: 0.6       # ... with the arc length clamped to these bounds, so slow driving
   max_lookahead_m: 1.0       #     does not put it under the robot nor fast driving out of view

@@ -7,7 +7,6 @@ import json
 import sys
 import time
 from collections import Counter
-from pathlib import Path
 
 import numpy as np
 
@@ -38,6 +37,12 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--skip-bad", action="store_true",
                    help="skip logs that cannot be used (reported) instead of failing")  # fmt: skip
     p.add_argument("--block-s", type=float, default=10.0, help="split block length, s (summary)")
+    p.add_argument(
+        "--guard-s",
+        type=float,
+        default=3.0,
+        help="samples this close to another split's are left out, s (summary)",
+    )
     p.add_argument("--seed", type=int, default=0, help="split seed (summary)")
     p.add_argument("--json", help="also write the summary as JSON to this file")
     q = sub.add_parser("inspect", parents=[common], help="topics, rates, gaps of a log; a sheet",
@@ -76,14 +81,24 @@ def _prepare(args: argparse.Namespace) -> int:
     cfg = _cfg(args)
     cs = build_cache(args.sources, cfg, skip_bad=args.skip_bad)
     idx = [np.load(e.dir / "index.npy") for e in cs.entries]
-    index = np.concatenate(idx) if idx else np.zeros(0, dtype=[("t", "f8"), ("terrain", "U32"), ("img", "i8")])
-    log_id = np.concatenate([np.full(len(a), i) for i, a in enumerate(idx)]) if idx else np.zeros(0, int)
+    index = (
+        np.concatenate(idx)
+        if idx
+        else np.zeros(0, dtype=[("t", "f8"), ("terrain", "U32"), ("img", "i8")])
+    )
+    log_id = (
+        np.concatenate([np.full(len(a), i) for i, a in enumerate(idx)]) if idx else np.zeros(0, int)
+    )
     terrain = index["terrain"].astype(str)
+    cam = index["img"] >= 0  # the datamodule's default modality (both) splits camera samples
     table: dict = {"logs": len(cs.entries), "built": cs.built, "samples": len(index),
-                   "cache": str(cs.root), "fingerprint": cs.fingerprint, "splits": {}}  # fmt: skip
+                   "camera_samples": int(cam.sum()), "cache": str(cs.root),
+                   "fingerprint": cs.fingerprint, "splits": {},
+                   "imu_only": dict(Counter(terrain[~cam].tolist()))}  # fmt: skip
     for name in ("cls5", "cls11"):
-        spec = SplitSpec(name, block_s=args.block_s, seed=args.seed)
-        sp = assign_splits(log_id, index["t"], terrain, spec)
+        spec = SplitSpec(name, block_s=args.block_s, guard_s=args.guard_s, seed=args.seed)
+        sp = np.full(len(index), -1, dtype=np.int8)
+        sp[cam] = assign_splits(log_id[cam], index["t"][cam], terrain[cam], spec)
         table["splits"][name] = {
             s: dict(Counter(terrain[sp == code].tolist())) for s, code in SPLITS.items()
         }
@@ -96,20 +111,25 @@ def _prepare(args: argparse.Namespace) -> int:
         warns.extend(e.meta["warnings"])
     table.update(frames=frames, dropped=dict(dropped), warnings=warns)
     names = [t for t in TERRAINS if t in set(terrain)] + sorted(set(terrain) - set(TERRAINS))
-    print(f"{len(cs.entries)} logs ({cs.built} built now), {len(index)} samples from {frames} "
-          f"frames, cache {cs.root}")  # fmt: skip
-    hdr = f"{'terrain':<16}{'total':>7} | cls5 {'train':>6}{'val':>6}{'test':>6} | cls11 {'train':>6}{'val':>6}{'test':>6}"
+    print(f"{len(cs.entries)} logs ({cs.built} built now), {len(index)} samples ({int(cam.sum())} "
+          f"with a patch) from {frames} frames, cache {cs.root}")  # fmt: skip
+    print("splits over samples with a patch; imu-only: samples of camera-less logs (IMU models)")
+    hdr = (f"{'terrain':<16}{'patch':>7}{'imu-only':>9} | cls5 {'train':>6}{'val':>6}{'test':>6} "
+           f"| cls11 {'train':>6}{'val':>6}{'test':>6}")  # fmt: skip
     print(hdr)
     print("-" * len(hdr))
     for n in names:
         c5, c11 = table["splits"]["cls5"], table["splits"]["cls11"]
         print(
-            f"{n:<16}{int((terrain == n).sum()):>7} |      "
+            f"{n:<16}{int((cam & (terrain == n)).sum()):>7}{int((~cam & (terrain == n)).sum()):>9} |      "
             + "".join(f"{c5[s].get(n, 0):>6}" for s in SPLITS)
             + " |       "
             + "".join(f"{c11[s].get(n, 0):>6}" for s in SPLITS)
         )
-    print("dropped frames: " + (", ".join(f"{k}: {v}" for k, v in sorted(dropped.items())) or "none"))
+    print(
+        "dropped (frames, or IMU-only anchors): "
+        + (", ".join(f"{k}: {v}" for k, v in sorted(dropped.items())) or "none")
+    )
     for w in warns[:20]:
         print(f"warning: {w}")
     if len(warns) > 20:

@@ -41,7 +41,9 @@ class CacheEntry:
 
     def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(images, imu, index) memory-mapped read-only."""
-        return tuple(np.load(self.dir / f"{k}.npy", mmap_mode="r") for k in ("images", "imu", "index"))
+        return tuple(
+            np.load(self.dir / f"{k}.npy", mmap_mode="r") for k in ("images", "imu", "index")
+        )
 
 
 @dataclass
@@ -107,7 +109,9 @@ def _write_entry(log: str, cfg: PrepConfig, final: str) -> dict[str, Any]:
         "examples": s.examples,
         "info": s.info,
         "warnings": s.warnings,
-        "terrain_counts": {t: int(n) for t, n in zip(*np.unique(s.index["terrain"], return_counts=True))},
+        "terrain_counts": {
+            t: int(n) for t, n in zip(*np.unique(s.index["terrain"], return_counts=True))
+        },
     }
     with atomic_path(final) as tmp:
         tmp.mkdir(parents=True)
@@ -162,7 +166,12 @@ def build_cache(
     except (OSError, json.JSONDecodeError):
         memo = {}
     n_memo = json.dumps(memo, sort_keys=True)
-    digests = {log: log_hash(log, memo) for log in logs}
+    # hashlib releases the GIL on large blocks: threads hash several logs at once (each log's
+    # files are distinct memo keys, so the shared dict is only ever written per key)
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(max(1, workers or cfg.workers)) as pool:
+        digests = dict(zip(logs, pool.map(lambda lg: log_hash(lg, memo), logs)))
     if json.dumps(memo, sort_keys=True) != n_memo:
         atomic_write_json(memo_path, memo)
     todo = [log for log in logs if not (root / digests[log] / "meta.json").is_file()]
@@ -197,6 +206,8 @@ def _run(todo: list[Path], cfg: PrepConfig, root: Path, digests: dict, workers: 
             bar.update()
     else:
         import multiprocessing as mp
+
+        import vinet_lightning.data.samples  # noqa: F401  (imported once, inherited by the forks)
 
         # fork: works from any script (no __main__ guard needed); the workers only use numpy,
         # scipy and OpenCV (single-threaded), not the parent's torch thread pools

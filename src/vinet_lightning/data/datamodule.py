@@ -20,7 +20,7 @@ from torch.utils.data import DataLoader
 
 from vinet_lightning.data.augment import Augment
 from vinet_lightning.data.cache import CacheSet, build_cache
-from vinet_lightning.data.dataset import CachedBatches, batch_sampler
+from vinet_lightning.data.dataset import CachedBatches, VINetLoader, batch_sampler
 from vinet_lightning.data.labels import TERRAINS, load_label_table
 from vinet_lightning.data.settings import load_prep_config
 from vinet_lightning.data.splits import SPLITS, TEST, TRAIN, VAL, SplitSpec, assign_splits
@@ -70,7 +70,9 @@ class VINetDataModule(L.LightningDataModule):
         if imu_channels not in (6, 8):
             raise ConfigError(f"imu_channels: {imu_channels} must be 6 or 8")
         self.sources = [sources] if isinstance(sources, str) else list(sources)
-        self.spec = SplitSpec(split, val_fraction, test_fraction, block_s, guard_s, folds, fold, seed)
+        self.spec = SplitSpec(
+            split, val_fraction, test_fraction, block_s, guard_s, folds, fold, seed
+        )
         self.label_table = label_table
         self.modality = modality
         self.imu_channels = imu_channels
@@ -113,7 +115,11 @@ class VINetDataModule(L.LightningDataModule):
         self.entries = cs.entries
         idx = [np.load(e.dir / "index.npy") for e in cs.entries]
         index = np.concatenate(idx) if idx else np.zeros(0)
-        log_id = np.concatenate([np.full(len(a), i) for i, a in enumerate(idx)]) if idx else np.zeros(0, int)
+        log_id = (
+            np.concatenate([np.full(len(a), i) for i, a in enumerate(idx)])
+            if idx
+            else np.zeros(0, int)
+        )
         terrain = index["terrain"].astype(str) if len(index) else np.zeros(0, str)
         extra = sorted(set(terrain.tolist()) - set(TERRAINS))
         self.terrain_names = list(TERRAINS) + extra
@@ -148,7 +154,9 @@ class VINetDataModule(L.LightningDataModule):
             labels[tv] = [pos[n] for n in terrain[tv]]
             for n in np.unique(terrain[split == TEST]):
                 first = np.flatnonzero((split == TEST) & (terrain == n))[0]
-                where = f"first sample: {cs.entries[log_id[first]].log} at t={index['t'][first]:.3f} s"
+                where = (
+                    f"first sample: {cs.entries[log_id[first]].log} at t={index['t'][first]:.3f} s"
+                )
                 labels[(split == TEST) & (terrain == n)] = table.nav_index(str(n), where)
         else:
             self.class_names = list(TERRAINS)
@@ -211,8 +219,11 @@ class VINetDataModule(L.LightningDataModule):
 
     def _loader(self, split: str, train: bool) -> DataLoader:
         ds = self.dataset(split, augment=train and self.augment)
-        sampler = batch_sampler(len(ds), self.batch_size, train, self.seed, train and self.drop_last)
-        return DataLoader(
+        ds.uint8_images = self.num_workers > 0  # workers send uint8; VINetLoader converts
+        sampler = batch_sampler(
+            len(ds), self.batch_size, train, self.seed, train and self.drop_last
+        )
+        return VINetLoader(
             ds, batch_size=None, sampler=sampler, num_workers=self.num_workers,
             persistent_workers=self.num_workers > 0, pin_memory=False,
         )  # fmt: skip

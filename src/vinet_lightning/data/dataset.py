@@ -8,15 +8,17 @@ at tens of thousands of samples per second.
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Callable, Sequence
 
 import numpy as np
 import torch
-from torch.utils.data import BatchSampler, Dataset, RandomSampler, SequentialSampler
+import torch.utils.data
+from torch.utils.data import BatchSampler, DataLoader, Dataset, RandomSampler, SequentialSampler
 
 from vinet_lightning.data.cache import CacheEntry
 
-__all__ = ["CachedBatches", "batch_sampler"]
+__all__ = ["CachedBatches", "VINetLoader", "batch_sampler", "to_float_images"]
 
 
 class CachedBatches(Dataset):
@@ -46,6 +48,7 @@ class CachedBatches(Dataset):
         self.with_image = with_image
         self.p = patch_px
         self.augment = augment
+        self.uint8_images = False  # set by the datamodule for worker processes (VINetLoader)
         sizes = [int(e.meta["samples"]) for e in self.entries]
         self.offsets = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
         self._arrays: list | None = None  # opened lazily (after fork, in each worker)
@@ -59,40 +62,62 @@ class CachedBatches(Dataset):
 
     def _open(self) -> list:
         if self._arrays is None:
-            self._arrays = [e.arrays() for e in self.entries]
+            # images stay memory-mapped; the small IMU windows and index live in RAM
+            self._arrays = []
+            for e in self.entries:
+                images, imu, index = e.arrays()
+                self._arrays.append((images, np.ascontiguousarray(imu), np.asarray(index)))
         return self._arrays
 
     def __getitem__(self, positions: Sequence[int] | int) -> dict[str, torch.Tensor]:
-        """A batch for positions (into ``rows``); an int gives a batch of one."""
+        """A batch for positions (into ``rows``); an int gives a batch of one.
+
+        The batch comes sorted by cache row (the same samples, in storage order), so each
+        entry's rows are gathered and converted in one pass straight into the output.
+        """
         pos = np.atleast_1d(np.asarray(positions, dtype=np.int64))
-        gid = self.rows[pos]
+        gid = np.sort(self.rows[pos])
         arrays = self._open()
         b = len(gid)
-        imu = np.empty((b, arrays[0][1].shape[1] if arrays else 60, self.c), dtype=np.float32)
-        img = np.zeros((b, 3, self.p, self.p), dtype=np.uint8) if self.with_image else None
+        # in a DataLoader worker, allocate the big outputs in shared memory up front: the
+        # batch then crosses to the main process without another copy
+        shared = torch.utils.data.get_worker_info() is not None
+        # uint8_images: leave the 4x larger float conversion to the receiving process (see
+        # VINetLoader), so worker -> main traffic is the patches' own bytes
+        u8 = self.uint8_images and self.augment is None
+        d = arrays[0][1].shape[1] if arrays else 60
+        imu_t = _empty((b, d, self.c), torch.float32, shared)
+        img_t = (_empty((b, 3, self.p, self.p), torch.uint8 if u8 else torch.float32, shared)
+                 if self.with_image else None)  # fmt: skip
+        imu, img = imu_t.numpy(), (img_t.numpy() if img_t is not None else None)
         ent = np.searchsorted(self.offsets, gid, side="right") - 1
-        for e in np.unique(ent):
-            sel = np.flatnonzero(ent == e)
-            local = gid[sel] - self.offsets[e]
-            order = np.argsort(local, kind="stable")
-            sel, local = sel[order], local[order]
+        bounds = np.flatnonzero(np.diff(np.concatenate([[-1], ent, [len(self.entries)]])))
+        for a, z in itertools.pairwise(bounds):
+            e = ent[a]
+            local = gid[a:z] - self.offsets[e]
             images, imu_e, index = arrays[e]
-            imu[sel] = imu_e[local, :, : self.c]
+            np.subtract(imu_e[local, :, : self.c], self.mean, out=imu[a:z])
             if img is not None:
                 rows = index["img"][local]
-                ok = rows >= 0
-                if ok.any():
-                    img[sel[ok]] = images[rows[ok]]
-        imu -= self.mean
+                if (rows >= 0).all():
+                    if u8:
+                        np.take(images, rows, axis=0, out=img[a:z])  # one copy, into shm
+                    else:
+                        np.multiply(images[rows], _INV255, out=img[a:z])
+                else:  # IMU-only samples of a camera-less log: a black patch
+                    img[a:z] = 0
+                    ok = np.flatnonzero(rows >= 0)
+                    if len(ok):
+                        img[a + ok] = images[rows[ok]] if u8 else images[rows[ok]] * _INV255
         imu *= self.inv_std
         out = {
-            "imu": torch.from_numpy(imu),
+            "imu": imu_t,
             "label": torch.from_numpy(self.labels[gid].astype(np.int64)),
             "semantic": torch.from_numpy(self.semantic[gid].astype(np.int64)),
             "index": torch.from_numpy(gid),
         }
-        if img is not None:
-            out["image"] = torch.from_numpy(img).mul(1.0 / 255.0)  # uint8 * float -> float32
+        if img_t is not None:
+            out["image"] = img_t
         else:
             out["image"] = torch.zeros(1, 3, self.p, self.p).expand(b, -1, -1, -1)
         if self.augment is not None:
@@ -100,7 +125,35 @@ class CachedBatches(Dataset):
         return out
 
 
-def batch_sampler(n: int, batch_size: int, shuffle: bool, seed: int, drop_last: bool) -> BatchSampler:
+_INV255 = np.float32(1.0 / 255.0)
+
+
+def to_float_images(batch: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
+    """The batch with a uint8 ``image`` converted to float32 in [0, 1] (others unchanged)."""
+    img = batch.get("image")
+    if img is not None and img.dtype == torch.uint8:
+        out = np.empty(tuple(img.shape), dtype=np.float32)
+        np.multiply(img.numpy(), _INV255, out=out)
+        batch = {**batch, "image": torch.from_numpy(out)}
+    return batch
+
+
+class VINetLoader(DataLoader):
+    """A DataLoader whose workers send uint8 patches; they become float32 here (the contract)."""
+
+    def __iter__(self):  # type: ignore[override]
+        for batch in super().__iter__():
+            yield to_float_images(batch)
+
+
+def _empty(shape: tuple[int, ...], dtype: torch.dtype, shared: bool) -> torch.Tensor:
+    t = torch.empty(shape, dtype=dtype)
+    return t.share_memory_() if shared else t
+
+
+def batch_sampler(
+    n: int, batch_size: int, shuffle: bool, seed: int, drop_last: bool
+) -> BatchSampler:
     """Batches of positions in [0, n): shuffled with a seeded generator, or in order."""
     if shuffle:
         g = torch.Generator()

@@ -18,9 +18,12 @@ import numpy as np
 __all__ = [
     "Camera",
     "StaticTf",
+    "arc_point",
     "lookahead_point",
     "patch_ground_points",
     "patch_homography",
+    "patches_in_view",
+    "plane_homography",
     "quat_to_matrix",
     "warp_patch",
 ]
@@ -57,7 +60,9 @@ class StaticTf:
         for _, msg in msgs:
             for tf in msg.transforms:
                 tr, q = tf.transform.translation, tf.transform.rotation
-                self.add(tf.header.frame_id, tf.child_frame_id, (tr.x, tr.y, tr.z), (q.x, q.y, q.z, q.w))
+                self.add(
+                    tf.header.frame_id, tf.child_frame_id, (tr.x, tr.y, tr.z), (q.x, q.y, q.z, q.w)
+                )
 
     def _to_root(self, frame: str) -> tuple[str, np.ndarray]:
         m = np.eye(4)
@@ -92,17 +97,18 @@ class Camera:
     r_cb: np.ndarray  # (3, 3)
     t_cb: np.ndarray  # (3,)
 
-    @property
-    def distorted(self) -> bool:
-        """Whether the lens model has non-zero distortion (patches then need a remap)."""
-        return bool(len(self.d)) and bool(np.any(np.abs(self.d) > 1e-12))
+    def __post_init__(self) -> None:
+        # whether the lens model has non-zero distortion (patches then need a remap)
+        self.distorted = bool(len(self.d)) and bool(np.any(np.abs(self.d) > 1e-12))
 
     def project(self, pts_base: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Image pixels (N, 2) of base-frame points (N, 3), and their depth along the axis."""
         pc = pts_base @ self.r_cb.T + self.t_cb
         z = pc[:, 2]
         if self.distorted:
-            uv, _ = cv2.projectPoints(pc.reshape(-1, 1, 3), np.zeros(3), np.zeros(3), self.k, self.d)
+            uv, _ = cv2.projectPoints(
+                pc.reshape(-1, 1, 3), np.zeros(3), np.zeros(3), self.k, self.d
+            )
             return uv.reshape(-1, 2), z
         with np.errstate(divide="ignore", invalid="ignore"):
             uvw = pc @ self.k.T
@@ -119,6 +125,14 @@ def lookahead_point(
     the patch beyond the camera's view); returns the point and the heading there.
     """
     s = np.clip(np.abs(v) * horizon_s, min_m, max_m)
+    return arc_point(x, y, yaw, v, w, s)
+
+
+def arc_point(
+    x: np.ndarray, y: np.ndarray, yaw: np.ndarray, v: np.ndarray, w: np.ndarray, s: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The point and heading at arc length ``s`` along the circle of curvature w / v."""
+    v, w, s = np.asarray(v, float), np.asarray(w, float), np.asarray(s, float)
     with np.errstate(divide="ignore", invalid="ignore"):
         kappa = np.where(np.abs(v) > 1e-6, w / np.where(np.abs(v) > 1e-6, v, 1.0), 0.0)
     dpsi = kappa * s
@@ -148,6 +162,16 @@ def patch_ground_points(cx: float, cy: float, psi: float, side: float, n: int) -
     return p0 + j[..., None] * a + i[..., None] * b
 
 
+def plane_homography(
+    cam: Camera, cx: float, cy: float, psi: float, side: float, n: int, ground_z: float
+) -> np.ndarray:
+    """Homography (3, 3) from patch pixels to (undistorted) image pixels."""
+    p0, a, b = _patch_axes(cx, cy, psi, side, n)
+    p0 = p0 + np.array([0.0, 0.0, ground_z])
+    r, t = cam.r_cb, cam.t_cb
+    return cam.k @ np.stack([r @ a, r @ b, r @ p0 + t], axis=1)
+
+
 def patch_homography(
     cam: Camera, cx: float, cy: float, psi: float, side: float, n: int, ground_z: float
 ) -> tuple[np.ndarray, bool]:
@@ -156,10 +180,9 @@ def patch_homography(
     (cx, cy, psi): patch centre and heading in the base frame of the frame's time.
     In view: all four corners in front of the camera and inside the image.
     """
+    h = plane_homography(cam, cx, cy, psi, side, n, ground_z)
     p0, a, b = _patch_axes(cx, cy, psi, side, n)
     p0 = p0 + np.array([0.0, 0.0, ground_z])
-    r, t = cam.r_cb, cam.t_cb
-    h = cam.k @ np.stack([r @ a, r @ b, r @ p0 + t], axis=1)
     corners = p0 + np.array([[0, 0], [n - 1, 0], [0, n - 1], [n - 1, n - 1]]) @ np.stack([a, b])
     corners = corners + np.outer([-0.5, 0.5, -0.5, 0.5], a) + np.outer([-0.5, -0.5, 0.5, 0.5], b)
     uv, z = cam.project(corners)
@@ -172,6 +195,27 @@ def patch_homography(
         and np.all(uv[:, 1] <= cam.height - 0.5)
     )
     return h, inside
+
+
+def patches_in_view(
+    cam: Camera, cx: np.ndarray, cy: np.ndarray, psi: np.ndarray, side: float, ground_z: float
+) -> np.ndarray:
+    """Vectorised in-view test of many candidate patches (centres and headings in base_link):
+    all four outer corners in front of the camera and inside the image (as patch_homography)."""
+    cx, cy, psi = (np.atleast_1d(np.asarray(a, dtype=float)) for a in (cx, cy, psi))
+    f = np.stack([np.cos(psi), np.sin(psi)], -1)  # (K, 2)
+    lft = np.stack([-np.sin(psi), np.cos(psi)], -1)
+    h = side / 2
+    signs = np.array([[1, 1], [1, -1], [-1, 1], [-1, -1]], dtype=float)  # (front, left) corners
+    xy = np.stack([cx, cy], -1)[:, None, :] + h * (signs[None, :, :1] * f[:, None, :]
+                                                    + signs[None, :, 1:] * lft[:, None, :])  # fmt: skip
+    pts = np.concatenate([xy, np.full((*xy.shape[:2], 1), ground_z)], -1).reshape(-1, 3)
+    uv, z = cam.project(pts)
+    uv, z = uv.reshape(-1, 4, 2), z.reshape(-1, 4)
+    ok = (z > 1e-3) & np.isfinite(uv).all(-1)
+    ok &= (uv[..., 0] >= -0.5) & (uv[..., 0] <= cam.width - 0.5)
+    ok &= (uv[..., 1] >= -0.5) & (uv[..., 1] <= cam.height - 0.5)
+    return ok.all(-1)
 
 
 def warp_patch(

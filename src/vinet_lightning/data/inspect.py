@@ -50,13 +50,16 @@ def format_description(d: dict[str, Any]) -> str:
     """A readable table of :func:`describe_log`'s result."""
     lines = [f"{d['path']}  ({d['kind']}, {d['duration_s']:.1f} s)"]
     w = max([len(t) for t in d["topics"]] + [5])
-    lines.append(f"  {'topic':<{w}}  {'type':<34} {'msgs':>7} {'rate Hz':>8} {'max gap s':>9} {'gaps':>5}")
+    lines.append(
+        f"  {'topic':<{w}}  {'type':<34} {'msgs':>7} {'rate Hz':>8} {'max gap s':>9} {'gaps':>5}"
+    )
     for topic, r in d["topics"].items():
         rate = f"{r['rate_hz']:.1f}" if "rate_hz" in r else "-"
         gap = f"{r['max_gap_s']:.3f}" if "max_gap_s" in r else "-"
         lines.append(
             f"  {topic:<{w}}  {r['type']:<34} {r['messages']:>7} {rate:>8} {gap:>9} "
-            f"{r.get('gaps', 0):>5}" + (f"  ({r['backwards']} backwards)" if r.get("backwards") else "")
+            f"{r.get('gaps', 0):>5}"
+            + (f"  ({r['backwards']} backwards)" if r.get("backwards") else "")
         )
     for name, rec in d["metadata"].items():
         lines.append(f"  metadata {name}: " + ", ".join(f"{k}={v}" for k, v in rec.items()))
@@ -103,7 +106,9 @@ def contact_sheet(path: str | Path, cfg: PrepConfig, out: str | Path, n: int = 2
         if k == 0:
             ax2.legend(fontsize=5, loc="upper right")
     dropped = ", ".join(f"{k} {v}" for k, v in sorted(s.dropped.items())) or "none"
-    fig.suptitle(f"{Path(path).name}: {m} samples of {s.frames} frames; dropped: {dropped}", fontsize=8)
+    fig.suptitle(
+        f"{Path(path).name}: {m} samples of {s.frames} frames; dropped: {dropped}", fontsize=8
+    )
     fig.tight_layout()
     out = Path(out)
     with atomic_path(out) as tmp:

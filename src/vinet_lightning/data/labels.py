@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import csv
 import fnmatch
+import itertools
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -103,7 +104,7 @@ def load_sidecar(path: str | Path) -> list[_Entry]:
             except ValueError:
                 raise ConfigError(f"{path} line {n}: start_s/end_s must be numbers") from None
             entries.append(_Entry(r["log"].strip(), [(s, e, r["terrain"].strip())]))
-        return entries
+        return _merge(entries, path)
     doc = load_yaml(path) or {}
     for i, item in enumerate(doc.get("logs", [])):
         where = f"{path}: logs[{i}]"
@@ -120,7 +121,27 @@ def load_sidecar(path: str | Path) -> list[_Entry]:
             if not rng:
                 raise ConfigError(f"{where}: give `terrain` or a non-empty `ranges`")
             entries.append(_Entry(str(item["log"]), rng))
-    return entries
+    return _merge(entries, path)
+
+
+def _merge(entries: list[_Entry], path: Path) -> list[_Entry]:
+    """One entry per log pattern (rows of a CSV add ranges to it); overlapping ranges raise."""
+    by: dict[str, _Entry] = {}
+    for e in entries:
+        by.setdefault(e.pattern, _Entry(e.pattern, [])).ranges.extend(e.ranges)
+    for e in by.values():
+        rs = sorted(e.ranges, key=lambda r: -np.inf if r[0] is None else r[0])
+        for a, b in itertools.pairwise(rs):
+            end_a = np.inf if a[1] is None else a[1]
+            start_b = -np.inf if b[0] is None else b[0]
+            if start_b < end_a:
+                raise ConfigError(
+                    f"{path}: log {e.pattern!r}: time ranges overlap ({a[2]} until "
+                    f"{'the end' if a[1] is None else a[1]} s, {b[2]} from "
+                    f"{'the start' if b[0] is None else b[0]} s); make them disjoint"
+                )
+        e.ranges = rs
+    return list(by.values())
 
 
 @dataclass

@@ -10,11 +10,13 @@ from __future__ import annotations
 
 import glob
 import io
+import struct
 import warnings
 import zlib
-from collections.abc import Collection, Iterable
+from collections.abc import Collection, Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
@@ -23,6 +25,22 @@ import yaml
 from vinet_lightning.errors import LogError
 
 __all__ = ["LogData", "LogWarning", "find_logs", "log_files", "read_log"]
+
+
+class LazyMessages(Sequence):
+    """(log time, message) pairs of one topic, decoded from raw payloads when accessed."""
+
+    def __init__(self, raw: list[tuple[int, bytes]], decode: Any) -> None:
+        self.raw, self.decode = raw, decode
+
+    def __len__(self) -> int:
+        return len(self.raw)
+
+    def __getitem__(self, i: Any) -> Any:
+        if isinstance(i, slice):
+            return [(t, self.decode(d, t)) for t, d in self.raw[i]]
+        t, d = self.raw[i]
+        return t, self.decode(d, t)
 
 
 class LogWarning(UserWarning):
@@ -40,6 +58,9 @@ class LogData:
     messages: dict[str, list[tuple[int, Any]]] = field(default_factory=dict)  # decoded, file order
     metadata: dict[str, dict[str, str]] = field(default_factory=dict)
     warnings: list[str] = field(default_factory=list)
+    # topics of high-rate fixed-layout types: undecoded payloads (decoded in bulk by streams;
+    # their ``messages`` entry decodes one by one on access)
+    raw: dict[str, list[tuple[int, bytes]]] = field(default_factory=dict)
 
     def warn(self, text: str) -> None:
         """Record and emit a LogWarning prefixed with this log's path."""
@@ -69,9 +90,7 @@ def find_logs(sources: str | Path | Iterable[str | Path]) -> list[Path]:
                 bags = {q.parent for q in p.rglob("metadata.yaml")}
                 hits.extend(sorted(bags))
                 hits.extend(
-                    q
-                    for q in sorted(p.rglob("*.mcap"))
-                    if not any(b in q.parents for b in bags)
+                    q for q in sorted(p.rglob("*.mcap")) if not any(b in q.parents for b in bags)
                 )
                 hits.extend(sorted(p.rglob("*.bag")))
             elif p.is_file() and p.suffix in (".mcap", ".bag"):
@@ -107,6 +126,13 @@ def read_log(
         if not meta.is_file():
             raise LogError(f"{path}: a directory without metadata.yaml is not a rosbag2 log")
         info = _bag_info(meta)
+        mode = str(info.get("compression_mode", "") or "").upper()
+        if mode == "MESSAGE":
+            raise LogError(
+                f"{meta}: compression_mode MESSAGE (each message compressed) is not supported; "
+                "decompress the bag first (`ros2 bag convert`) or record with -s mcap and "
+                "storage-level compression"
+            )
         if info.get("storage_identifier") == "mcap":
             data = LogData(path=path, kind="rosbag2")
             for rel in info.get("relative_file_paths", []):
@@ -134,48 +160,47 @@ def _finish(data: LogData) -> None:
     data.times = {k: np.asarray(v, dtype=np.int64) for k, v in data.times.items()}
 
 
-def _read_mcap(
-    file: Path, data: LogData, topics: Collection[str] | None, decode: bool
-) -> None:
+def _read_mcap(file: Path, data: LogData, topics: Collection[str] | None, decode: bool) -> None:
     """Stream one MCAP file's records into ``data``, surviving truncation and bad chunks."""
-    from mcap.records import Channel, Chunk, Footer, Message, Metadata, Schema
-    from mcap.stream_reader import StreamReader
+    from mcap.records import Channel, Metadata, Schema
     from mcap_ros2.decoder import DecoderFactory
 
     if not file.is_file():
         raise LogError(f"{file}: no such file (listed in the rosbag2 metadata)")
     schemas: dict[int, Schema] = {}
     channels: dict[int, Channel] = {}
-    decoders: dict[int, Any] = {}
+    raws: dict[int, list] = {}  # channel id -> the raw list of its topic
+    routes: dict[int, tuple] = {}  # channel id -> (its topic's times, raw list or None)
     factory = DecoderFactory()
     n_msgs = 0
     last_t = 0
     times = data.times
     messages = data.messages
 
-    def on_message(rec: Message) -> None:
+    def on_message(ch_id: int, t_log: int, payload: Any) -> None:
         nonlocal n_msgs, last_t
-        ch = channels.get(rec.channel_id)
+        ch = channels.get(ch_id)
         if ch is None:
-            data.warn(f"message on unknown channel id {rec.channel_id} at t={rec.log_time} skipped")
+            data.warn(f"message on unknown channel id {ch_id} at t={t_log / 1e9:.6f} s skipped")
             return
         n_msgs += 1
-        last_t = max(last_t, rec.log_time)
-        times.setdefault(ch.topic, []).append(rec.log_time)
+        if t_log > last_t:
+            last_t = t_log
+        times[ch.topic].append(t_log)
         if not decode or (topics is not None and ch.topic not in topics):
+            routes[ch_id] = (times[ch.topic], None)
             return
-        dec = decoders.get(ch.id)
-        if dec is None:
+        raw = raws.get(ch_id)
+        if raw is None:
+            # messages are kept as bytes and decoded when used (high-rate fixed-layout types
+            # in bulk by streams, others one by one): most of a log is never decoded
             dec = _mcap_decoder(factory, file, ch, schemas.get(ch.schema_id))
-            decoders[ch.id] = dec
-        try:
-            msg = dec(rec.data)
-        except Exception as exc:  # a single undecodable message is a broken log
-            raise LogError(
-                f"{file}: topic {ch.topic}: cannot decode message at log time "
-                f"{rec.log_time / 1e9:.6f} s as {data.types.get(ch.topic)}: {exc}"
-            ) from None
-        messages.setdefault(ch.topic, []).append((rec.log_time, msg))
+            if ch.topic not in data.raw:
+                data.raw[ch.topic] = []
+                messages[ch.topic] = LazyMessages(data.raw[ch.topic], _checked(dec, file, ch.topic))
+            raw = raws[ch_id] = data.raw[ch.topic]
+            routes[ch_id] = (times[ch.topic], raw)
+        raw.append((t_log, bytes(payload)))
 
     def on_record(rec: Any) -> None:
         if isinstance(rec, Schema):
@@ -184,22 +209,30 @@ def _read_mcap(
             channels[rec.id] = rec
             schema = schemas.get(rec.schema_id)
             data.types.setdefault(rec.topic, schema.name if schema else "")
-            times.setdefault(rec.topic, [])
-        elif isinstance(rec, Message):
-            on_message(rec)
+            if not isinstance(times.get(rec.topic), list):
+                times[rec.topic] = list(times.get(rec.topic, []))
+        elif isinstance(rec, tuple):
+            on_message(*rec)
         elif isinstance(rec, Metadata):
             data.metadata[rec.name] = dict(rec.metadata)
 
-    fh = file.open("rb")
+    if file.suffix == ".zstd":  # rosbag2 --compression-mode file: a zstd-compressed .mcap
+        import zstandard
+
+        try:
+            with file.open("rb") as zf:
+                fh: Any = io.BytesIO(zstandard.ZstdDecompressor().stream_reader(zf).read())
+        except zstandard.ZstdError as exc:
+            raise LogError(f"{file}: cannot decompress ({exc})") from None
+    else:
+        fh = file.open("rb", buffering=1 << 20)
     if fh.read(8) != b"\x89MCAP0\r\n":
         fh.close()
         raise LogError(f"{file}: not an MCAP file (bad magic bytes)")
-    fh.seek(0)
-    reader = StreamReader(fh, emit_chunks=True, record_size_limit=2**31)
     saw_footer = False
     try:
-        for rec in reader.records:
-            if isinstance(rec, Chunk):
+        for rec in _file_records(fh):
+            if isinstance(rec, SimpleNamespace):
                 try:
                     recs = list(_chunk_records(_chunk_bytes(rec)))
                 except Exception as exc:
@@ -210,8 +243,18 @@ def _read_mcap(
                     )
                     continue
                 for r in recs:
+                    if r.__class__ is tuple:
+                        route = routes.get(r[0])
+                        if route is not None:  # the hot path: a channel seen before
+                            n_msgs += 1
+                            if r[1] > last_t:
+                                last_t = r[1]
+                            route[0].append(r[1])
+                            if route[1] is not None:
+                                route[1].append((r[1], bytes(r[2])))
+                            continue
                     on_record(r)
-            elif isinstance(rec, Footer):
+            elif rec == "footer":
                 saw_footer = True
             else:
                 on_record(rec)
@@ -227,6 +270,60 @@ def _read_mcap(
         fh.close()
     if not saw_footer and not data.warnings:
         data.warn(f"no footer after {n_msgs} messages: recovered what precedes the break")
+
+
+def _file_records(fh: Any) -> Iterable[Any]:
+    """Top-level records after the magic: chunks (as namespaces, body unparsed), schemas,
+    channels, metadata and "footer"; message indexes and summary records are skipped unread
+    (a reader that parses them spends more time there than on the messages). Raises EOFError
+    where the file ends inside a record."""
+    from mcap.data_stream import ReadDataStream
+    from mcap.opcode import Opcode
+    from mcap.records import Channel, Metadata, Schema
+
+    head = struct.Struct("<BQ")
+    chunk_head = struct.Struct("<QQQII")
+    while True:
+        h = fh.read(9)
+        if not h:
+            return
+        if len(h) < 9:
+            raise EOFError("file ends inside a record header")
+        opcode, length = head.unpack(h)
+        if opcode == Opcode.FOOTER:
+            yield "footer"
+            return
+        if opcode in (Opcode.CHUNK, Opcode.SCHEMA, Opcode.CHANNEL, Opcode.METADATA, Opcode.MESSAGE):
+            body = fh.read(length)
+            if len(body) < length:
+                raise EOFError(f"file ends inside a record of {length} bytes")
+            if opcode == Opcode.CHUNK:
+                t0, t1, size, crc, n = chunk_head.unpack_from(body, 0)
+                comp = body[32 : 32 + n].decode()
+                (n_rec,) = struct.unpack_from("<Q", body, 32 + n)
+                a = 40 + n
+                yield SimpleNamespace(message_start_time=t0, message_end_time=t1,
+                                      uncompressed_size=size, uncompressed_crc=crc,
+                                      compression=comp, data=body[a : a + n_rec])  # fmt: skip
+            elif opcode == Opcode.MESSAGE:
+                yield from _chunk_records(h + body)
+            else:
+                cls = {Opcode.SCHEMA: Schema, Opcode.CHANNEL: Channel, Opcode.METADATA: Metadata}
+                yield cls[opcode].read(ReadDataStream(io.BytesIO(body)))
+        else:
+            fh.seek(length, io.SEEK_CUR)
+
+
+def _checked(dec: Any, file: Path, topic: str) -> Any:
+    def decode(d: bytes, t: int) -> Any:
+        try:
+            return dec(d)
+        except Exception as exc:  # a single undecodable message is a broken log
+            raise LogError(
+                f"{file}: topic {topic}: cannot decode message at log time {t / 1e9:.6f} s: {exc}"
+            ) from None
+
+    return decode
 
 
 def _chunk_bytes(chunk: Any) -> bytes:
@@ -251,26 +348,36 @@ def _chunk_bytes(chunk: Any) -> bytes:
 
 
 def _chunk_records(raw: bytes) -> Iterable[Any]:
-    """Records inside a decompressed chunk; a broken record raises (the chunk is skipped)."""
+    """Records inside a decompressed chunk; a broken record raises (the chunk is skipped).
+
+    Message records (nearly all of them) are parsed with ``struct`` directly and yielded as
+    (channel id, log time, payload view): the generic record reader costs more than decoding.
+    """
     from mcap.data_stream import ReadDataStream
     from mcap.opcode import Opcode
-    from mcap.records import Channel, Message, Schema
+    from mcap.records import Channel, Schema
 
-    stream = ReadDataStream(io.BytesIO(raw))
+    view = memoryview(raw)
     end = len(raw)
-    while stream.count < end:
-        opcode = stream.read1()
-        length = stream.read8()
-        if stream.count + length > end:
+    head = struct.Struct("<BQ")
+    msg_head = struct.Struct("<HIQQ")
+    pos = 0
+    while pos < end:
+        if pos + 9 > end:
+            raise ValueError("record header runs past the chunk's end")
+        opcode, length = head.unpack_from(view, pos)
+        body = pos + 9
+        if body + length > end:
             raise ValueError("record runs past the chunk's end")
         if opcode == Opcode.MESSAGE:
-            yield Message.read(stream, length)
-        elif opcode == Opcode.CHANNEL:
-            yield Channel.read(stream)
-        elif opcode == Opcode.SCHEMA:
-            yield Schema.read(stream)
-        else:
-            stream.read(length)
+            if length < 22:
+                raise ValueError("message record too short")
+            ch, _, t_log, _ = msg_head.unpack_from(view, body)
+            yield ch, t_log, view[body + 22 : body + length]
+        elif opcode in (Opcode.CHANNEL, Opcode.SCHEMA):
+            stream = ReadDataStream(io.BytesIO(bytes(view[body : body + length])))
+            yield Channel.read(stream) if opcode == Opcode.CHANNEL else Schema.read(stream)
+        pos = body + length
 
 
 def _mcap_decoder(factory: Any, file: Path, ch: Any, schema: Any) -> Any:
@@ -290,7 +397,9 @@ def _mcap_decoder(factory: Any, file: Path, ch: Any, schema: Any) -> Any:
         ) from None
     if dec is None:
         raise LogError(f"{file}: topic {ch.topic}: no decoder for {schema.name!r}")
-    return dec
+    from vinet_lightning.data.fastcdr import fast_decoder
+
+    return fast_decoder(schema.name, dec)
 
 
 def _typestore() -> Any:
@@ -309,9 +418,7 @@ def _typestore() -> Any:
     return store
 
 
-def _read_rosbags(
-    path: Path, kind: str, topics: Collection[str] | None, decode: bool
-) -> LogData:
+def _read_rosbags(path: Path, kind: str, topics: Collection[str] | None, decode: bool) -> LogData:
     """Read a sqlite3 rosbag2 directory or a ROS 1 bag through ``rosbags``."""
     from rosbags.highlevel import AnyReader
 

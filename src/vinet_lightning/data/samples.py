@@ -9,6 +9,7 @@ dropped under a named reason and counted; nothing is padded or guessed.
 from __future__ import annotations
 
 import math
+import struct
 from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -19,8 +20,9 @@ import numpy as np
 from vinet_lightning.data.geometry import (
     Camera,
     StaticTf,
-    lookahead_point,
-    patch_homography,
+    arc_point,
+    patches_in_view,
+    plane_homography,
     quat_to_matrix,
     warp_patch,
 )
@@ -33,7 +35,15 @@ from vinet_lightning.data.streams import extract_streams, msg_time_ns
 from vinet_lightning.data.topics import TopicMap, load_topic_map
 from vinet_lightning.errors import LogError
 
-__all__ = ["INDEX_DTYPE", "LogSamples", "process_log"]
+__all__ = [
+    "INDEX_DTYPE",
+    "LogSamples",
+    "RunTimeSample",
+    "imu_pwm_windows",
+    "imu_resampler",
+    "process_log",
+    "run_time_sample",
+]
 
 INDEX_DTYPE = np.dtype(
     [("t", "f8"), ("t_pair", "f8"), ("terrain", "U32"), ("img", "i8"), ("has_pwm", "?"),
@@ -75,14 +85,8 @@ def process_log(path: str | Path, cfg: PrepConfig, tmap: TopicMap | None = None)
     tf = StaticTf()
     if tmap.tf_static:
         tf.add_messages(log.messages.get(tmap.tf_static, []))
-    imu_vals = st.imu[:, 1:].copy()
-    if cfg.rotate_imu_to_base:
-        r_bi = _imu_rotation(log, tmap, tf)
-        imu_vals[:, :3] = imu_vals[:, :3] @ r_bi.T
-        imu_vals[:, 3:] = imu_vals[:, 3:] @ r_bi.T
-    imu = ImuResampler(
-        st.imu[:, 0], imu_vals, cfg.imu_rate_hz, cfg.max_imu_gap_s, cfg.filter_order, cfg.cutoff_ratio
-    )
+    imu = imu_resampler(st.imu, _imu_rotation(log, tmap, tf) if cfg.rotate_imu_to_base else None,
+                        cfg)  # fmt: skip
     t0 = min(float(v[0]) for v in (st.odom[:, 0], st.imu[:, 0]) if len(v))
     sidecar = load_sidecar(cfg.labels.sidecar) if cfg.labels.sidecar else None
     sem = semantic_labels(path, t0, st.terrain, st.metadata, sidecar)
@@ -98,9 +102,11 @@ def process_log(path: str | Path, cfg: PrepConfig, tmap: TopicMap | None = None)
     if frames:
         cams = _cameras(log, tmap, tf, frames)
         header = tmap.time_base == "header"
-        t_f = np.array([msg_time_ns(m, t, header) * 1e-9 for t, m in frames])
+        t_f = _frame_times(frames, header)
         order = np.argsort(t_f, kind="stable")
-        anchors, keep_rows, extra = _frame_anchors(t_f, order, st.odom, cams, cfg, drops, tmap.image)
+        anchors, keep_rows, extra = _frame_anchors(
+            t_f, order, st.odom, cams, cfg, drops, tmap.image
+        )
         img_type = log.types[tmap.image]
     else:
         anchors, keep_rows, extra = _imu_only_anchors(st.odom, cfg, drops, tmap.imu)
@@ -108,16 +114,15 @@ def process_log(path: str | Path, cfg: PrepConfig, tmap: TopicMap | None = None)
     # IMU (+PWM) windows
     centred = cfg.pairing.mode == "nearest" and bool(frames)
     t_pair = anchors
-    times = window_times(t_pair, cfg.window, cfg.imu_rate_hz, centred)
-    win, ok = imu.sample(times)
-    pwm, pwm_ok = hold(st.pwm[:, 0], st.pwm[:, 1:], times)
+    times, win, ok, pwm, pwm_ok = imu_pwm_windows(imu, st.pwm, t_pair, cfg, centred)
     names = sem.at(t_pair)
     win_names = sem.at(times)
     good = np.ones(len(anchors), dtype=bool)
     topic_ref = tmap.image if frames else tmap.imu
     for i in range(len(anchors)):
         if not ok[i]:
-            drops.add("imu_gap_or_edge", tmap.imu, t_pair[i])
+            edge = len(st.imu) == 0 or times[i, 0] < st.imu[0, 0] or times[i, -1] > st.imu[-1, 0]
+            drops.add("imu_window_past_log_edge" if edge else "imu_gap", tmap.imu, t_pair[i])
             good[i] = False
         elif names[i] == "":
             drops.add("no_terrain_label", tmap.terrain or "(labels)", t_pair[i])
@@ -133,7 +138,7 @@ def process_log(path: str | Path, cfg: PrepConfig, tmap: TopicMap | None = None)
     if frames:
         ok_img = np.ones(len(sel), dtype=bool)
         for j, i in enumerate(sel):
-            t_msg, msg = frames[keep_rows[i]]
+            _, msg = frames[keep_rows[i]]
             cam, (cx, cy, psi), h = extra[i][:3]
             try:
                 images[j] = _patch(msg, img_type, cam, h, cx, cy, psi, p)
@@ -158,6 +163,79 @@ def process_log(path: str | Path, cfg: PrepConfig, tmap: TopicMap | None = None)
         images=images, imu=imu_out, index=index, frames=len(frames) or len(anchors),
         dropped=dict(drops.counts), examples=drops.examples, info=info, warnings=list(log.warnings),
     )  # fmt: skip
+
+
+def imu_resampler(imu: np.ndarray, r_bi: np.ndarray | None, cfg: PrepConfig) -> ImuResampler:
+    """IMU rows (N, 7) t, ax, ay, az, wx, wy, wz in the sensor frame → base_link (rotation
+    ``r_bi`` base <- imu; None keeps the sensor axes) → filtered, resampled per ``cfg``."""
+    vals = imu[:, 1:].copy()
+    if r_bi is not None:
+        vals[:, :3] = vals[:, :3] @ r_bi.T
+        vals[:, 3:] = vals[:, 3:] @ r_bi.T
+    return ImuResampler(imu[:, 0], vals, cfg.imu_rate_hz, cfg.max_imu_gap_s, cfg.filter_order,
+                        cfg.cutoff_ratio)  # fmt: skip
+
+
+def imu_pwm_windows(
+    imu: ImuResampler, pwm: np.ndarray, anchors: np.ndarray, cfg: PrepConfig, centred: bool
+) -> tuple[np.ndarray, ...]:
+    """Window times (M, D), IMU windows (M, D, 6) and their validity, PWM (rows t, left, right)
+    held at the same times (M, D, 2) and its validity, for pairing times ``anchors``."""
+    times = window_times(np.asarray(anchors, dtype=np.float64), cfg.window, cfg.imu_rate_hz,
+                         centred)  # fmt: skip
+    win, ok = imu.sample(times)
+    pw, pw_ok = hold(pwm[:, 0], pwm[:, 1:], times)
+    return times, win, ok, pw, pw_ok
+
+
+@dataclass
+class RunTimeSample:
+    """What the robot has at run time for one frame (``same_time`` pairing): the network's
+    inputs as the cache stores them, or the reason there is no sample."""
+
+    t: float  # frame time (s)
+    patch: np.ndarray | None = None  # (3, P, P) uint8 RGB
+    imu: np.ndarray | None = None  # (D, 8) float32: IMU in base_link + PWM, not normalised
+    reason: str | None = None  # why not (process_log's drop reasons)
+    patch_pose: tuple[float, float, float] | None = None  # patch centre x, y, heading in base_link
+
+
+def run_time_sample(
+    t_frame: float, frame_msg: Any, img_type: str, cam: Camera, odom: np.ndarray,
+    imu: np.ndarray, pwm: np.ndarray, cfg: PrepConfig, r_bi: np.ndarray | None = None,
+) -> RunTimeSample:  # fmt: skip
+    """One frame's sample from the streams received so far, exactly as :func:`process_log`
+    builds it with ``pairing.mode: same_time`` (patch from odometry v, ω and heading at the
+    frame's time; IMU window ending at it, PWM held). Streams are :class:`Streams` arrays
+    (``odom`` (N, 6), ``imu`` (N, 7) in the sensor frame, ``pwm`` (N, 3)); ``r_bi`` rotates the
+    IMU to base_link when ``cfg.rotate_imu_to_base``. Terrain labels are not needed."""
+    import dataclasses
+
+    if cfg.pairing.mode != "same_time":
+        cfg = dataclasses.replace(cfg, pairing=dataclasses.replace(cfg.pairing, mode="same_time"))
+    drops = _Drops(Path("(run time)"))
+    t_f = np.array([float(t_frame)])
+    if len(odom) < 2:
+        return RunTimeSample(float(t_frame), reason="no_odometry")
+    anchors, _, extra = _frame_anchors(t_f, np.array([0]), odom, [cam], cfg, drops, "image")
+    if not len(anchors):
+        return RunTimeSample(float(t_frame), reason=next(iter(drops.counts)))
+    res = imu_resampler(imu, r_bi if cfg.rotate_imu_to_base else None, cfg)
+    times, win, ok, pw, pw_ok = imu_pwm_windows(res, pwm, anchors, cfg, centred=False)
+    if not ok[0]:
+        edge = len(imu) == 0 or times[0, 0] < imu[0, 0] or times[0, -1] > imu[-1, 0]
+        return RunTimeSample(
+            float(t_frame), reason="imu_window_past_log_edge" if edge else "imu_gap"
+        )
+    if not pw_ok[0]:
+        return RunTimeSample(float(t_frame), reason="no_pwm")
+    c, (cx, cy, psi), h = extra[0][:3]
+    try:
+        patch = _patch(frame_msg, img_type, c, h, cx, cy, psi, cfg.patch)
+    except ValueError:
+        return RunTimeSample(float(t_frame), reason="image_decode_error")
+    window = np.concatenate([win[0], pw[0]], axis=1).astype(np.float32)
+    return RunTimeSample(float(t_frame), patch=patch, imu=window, patch_pose=(cx, cy, psi))
 
 
 def _imu_rotation(log: LogData, tmap: TopicMap, tf: StaticTf) -> np.ndarray:
@@ -197,13 +275,20 @@ def _cameras(log: LogData, tmap: TopicMap, tf: StaticTf, frames: list) -> list[C
         m = np.linalg.inv(mb)
     r_cb, t_cb = m[:3, :3], m[:3, 3]
     if infos:
-        t_i = np.array([t for t, _ in infos], dtype=np.int64)
-        models: dict[tuple, Camera] = {}
+        raw = log.raw.get(tmap.camera_info)
+        t_i = np.array([t for t, _ in raw] if raw else [t for t, _ in infos], dtype=np.int64)
+        models: dict[Any, Camera] = {}
+        by_payload: dict[bytes, Camera] = {}
         out = []
-        for t, _ in frames:
+        for t, _ in frames.raw if hasattr(frames, "raw") else frames:
             j = int(np.clip(np.searchsorted(t_i, t), 0, len(infos) - 1))
             if j > 0 and abs(t_i[j - 1] - t) < abs(t_i[j] - t):
                 j -= 1
+            # CameraInfo repeats with new stamps: decode only payloads not seen before
+            body = _after_header(raw[j][1]) if raw else None
+            if body is not None and body in by_payload:
+                out.append(by_payload[body])
+                continue
             ci = infos[j][1]
             key = (int(ci.width), int(ci.height), tuple(ci.k), tuple(ci.d))
             if key not in models:
@@ -211,6 +296,8 @@ def _cameras(log: LogData, tmap: TopicMap, tf: StaticTf, frames: list) -> list[C
                     raise LogError(f"{log.path}: topic {tmap.camera_info}: all-zero K matrix")
                 models[key] = Camera(key[0], key[1], np.array(key[2], float).reshape(3, 3),
                                      np.array(key[3], float), r_cb, t_cb)  # fmt: skip
+            if body is not None:
+                by_payload[body] = models[key]
             out.append(models[key])
         return out
     if tmap.camera_intrinsics is None:
@@ -223,6 +310,29 @@ def _cameras(log: LogData, tmap: TopicMap, tf: StaticTf, frames: list) -> list[C
     cam = Camera(ci.width, ci.height, np.array(ci.k, float).reshape(3, 3), np.array(ci.d, float),
                  r_cb, t_cb)  # fmt: skip
     return [cam] * len(frames)
+
+
+def _frame_times(frames: Any, header: bool) -> np.ndarray:
+    """Frame times (s) without decoding the images when the payloads are at hand."""
+    raw = getattr(frames, "raw", None)
+    if raw is None or (header and any(len(d) < 12 or d[1] != 1 for _, d in raw)):
+        return np.array([msg_time_ns(m, t, header) * 1e-9 for t, m in frames])
+    if not header:
+        return np.array([t for t, _ in raw], dtype=np.int64) * 1e-9
+    out = []
+    for t, d in raw:
+        sec, nsec = struct.unpack_from("<iI", d, 4)
+        ns = sec * 1_000_000_000 + nsec
+        out.append(ns if ns > 0 else t)
+    return np.array(out, dtype=np.int64) * 1e-9
+
+
+def _after_header(payload: bytes) -> bytes | None:
+    """A little-endian CDR message's bytes after its std_msgs/Header (None if not parseable)."""
+    if len(payload) < 16 or payload[1] != 1:
+        return None
+    (n,) = struct.unpack_from("<I", payload, 12)
+    return payload[16 + n :] if 16 + n <= len(payload) else None
 
 
 def _odom_at(odom: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -243,7 +353,31 @@ def _frame_anchors(
     """Per usable frame: the pairing time, the frame's row, and (camera, patch pose, H, dist, t)."""
     p, pr = cfg.patch, cfg.pairing
     x, y, yaw, v, w, inside = _odom_at(odom, t_f)
-    px, py, ppsi = lookahead_point(x, y, yaw, v, w, p.lookahead_s, p.min_lookahead_m, p.max_lookahead_m)
+    s_nom = np.clip(np.abs(v) * p.lookahead_s, p.min_lookahead_m, p.max_lookahead_m)
+    # with fit_in_view, other arc lengths in [min, max] (nearest to the nominal first) are tried
+    # when the nominal patch leaves the image: a slow robot's patch moves out from under the
+    # camera's lower edge, a turning robot's patch back towards the image centre
+    grid = np.linspace(
+        p.min_lookahead_m,
+        p.max_lookahead_m,
+        max(2, round((p.max_lookahead_m - p.min_lookahead_m) / 0.05) + 1),
+    )
+    # candidate arc lengths per frame (nominal first, then the others nearest first) and their
+    # patch poses in base_link at the frame's time, tested for view all at once
+    if p.fit_in_view:
+        rank = np.argsort(np.abs(grid[None, :] - s_nom[:, None]), axis=1, kind="stable")
+        cands = np.concatenate([s_nom[:, None], grid[rank]], axis=1)
+    else:
+        cands = s_nom[:, None]
+    m, kc = cands.shape
+    zero = np.zeros((m, kc))
+    qx, qy, qpsi = arc_point(zero, zero, zero, np.repeat(v[:, None], kc, 1),
+                             np.repeat(w[:, None], kc, 1), cands)  # fmt: skip
+    fit = np.zeros((m, kc), dtype=bool)
+    for cam in {id(c): c for c in cams}.values():
+        rows_c = np.flatnonzero([c is cam for c in cams])
+        fit[rows_c] = patches_in_view(cam, qx[rows_c].ravel(), qy[rows_c].ravel(),
+                                      qpsi[rows_c].ravel(), p.side_m, p.ground_z).reshape(-1, kc)  # fmt: skip
     ot, ox, oy = odom[:, 0], odom[:, 1], odom[:, 2]
     anchors, rows, extra = [], [], []
     for i in order:
@@ -253,20 +387,26 @@ def _frame_anchors(
         if abs(v[i]) < p.min_speed:
             drops.add("standing_still", topic, t_f[i])
             continue
-        c, s = math.cos(yaw[i]), math.sin(yaw[i])
-        dx, dy = px[i] - x[i], py[i] - y[i]
-        rel = (c * dx + s * dy, -s * dx + c * dy, ppsi[i] - yaw[i])  # patch pose in base_link
-        h, in_view = patch_homography(cams[i], *rel, p.side_m, p.size_px, p.ground_z)
+        fits = fit[i]
+        in_view = bool(fits.any())
+        if in_view:
+            k = int(np.argmax(fits))  # the first candidate that fits: nominal, then nearest
+            rel = (float(qx[i, k]), float(qy[i, k]), float(qpsi[i, k]))
+            h = plane_homography(cams[i], *rel, p.side_m, p.size_px, p.ground_z)
+            c, sn = math.cos(yaw[i]), math.sin(yaw[i])
+            px, py = x[i] + c * rel[0] - sn * rel[1], y[i] + sn * rel[0] + c * rel[1]
         if not in_view:
             drops.add("patch_outside_image", topic, t_f[i])
             continue
         dist = 0.0
         t_pair = t_f[i]
         if pr.mode == "nearest":
-            t_pair, dist = _closest_pass(ot, ox, oy, t_f[i], px[i], py[i], pr.max_distance_m,
+            t_pair, dist = _closest_pass(ot, ox, oy, t_f[i], float(px), float(py), pr.max_distance_m,
                                          pr.max_search_s)  # fmt: skip
             if t_pair is None:
-                drops.add("patch_not_reached", topic, t_f[i])
+                # still closing in when odometry ends: the log is too short, not a miss
+                reason = "log_ends_before_patch" if dist < 0 else "patch_not_reached"
+                drops.add(reason, topic, t_f[i])
                 continue
         anchors.append(t_pair)
         rows.append(int(i))
@@ -278,13 +418,19 @@ def _closest_pass(
     ot: np.ndarray, ox: np.ndarray, oy: np.ndarray, t: float, cx: float, cy: float,
     bound: float, horizon: float,
 ) -> tuple[float | None, float]:  # fmt: skip
-    """Time the odometry first passes closest to (cx, cy) after t (within ``bound`` m)."""
+    """Time the odometry first passes closest to (cx, cy) after t (within ``bound`` m).
+
+    Not reached: (None, min distance), or (None, -1.0) when the robot was still approaching
+    the centre when odometry ended (a log too short for this frame).
+    """
     a, b = np.searchsorted(ot, [t, t + horizon])
     if b - a < 2:
-        return None, math.inf
+        return None, -1.0 if b >= len(ot) else math.inf
     d = np.hypot(ox[a:b] - cx, oy[a:b] - cy)
     near = np.flatnonzero(d <= bound)
     if len(near) == 0:
+        if b >= len(ot) and d[-1] <= d.min() + 1e-9:
+            return None, -1.0
         return None, float(d.min())
     k = int(near[0])
     while k + 1 < len(d) and d[k + 1] <= d[k]:
@@ -325,7 +471,9 @@ def _patch(msg: Any, msgtype: str, cam: Camera, h: np.ndarray, cx: float, cy: fl
     img = decode_image(msg, msgtype, r)
     hh, ww = img.shape[:2]
     if r > 1 and (abs(ww * r - cam.width) > r or abs(hh * r - cam.height) > r):
-        raise ValueError(f"reduced image {ww}x{hh} does not match CameraInfo {cam.width}x{cam.height}")
+        raise ValueError(
+            f"reduced image {ww}x{hh} does not match CameraInfo {cam.width}x{cam.height}"
+        )
     if r == 1 and (ww != cam.width or hh != cam.height):
         raise ValueError(f"image {ww}x{hh} differs from CameraInfo {cam.width}x{cam.height}")
     if r > 1:

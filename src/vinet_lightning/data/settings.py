@@ -17,7 +17,7 @@ __all__ = ["PREP_VERSION", "LabelSettings", "PairingSettings", "PatchSettings", 
            "load_prep_config"]  # fmt: skip
 
 # Bump when preprocessing code changes what it writes: every cache entry then rebuilds.
-PREP_VERSION = 1
+PREP_VERSION = 2
 
 
 @dataclass(frozen=True)
@@ -25,12 +25,13 @@ class PatchSettings:
     """Ground patch geometry (see conf/data/default.yaml for each field)."""
 
     size_px: int = 128
-    side_m: float = 0.6
+    side_m: float = 0.5
     lookahead_s: float = 2.0
     min_lookahead_m: float = 0.6
     max_lookahead_m: float = 1.0
     ground_z: float = 0.0
     min_speed: float = 0.05
+    fit_in_view: bool = True
     jpeg_reduce: bool = True
 
     def __post_init__(self) -> None:

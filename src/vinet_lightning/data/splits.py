@@ -47,7 +47,9 @@ class SplitSpec:
             raise ConfigError("need 0 <= val_fraction < 1 and 0 < test_fraction < 1")
 
 
-def time_blocks(log_id: np.ndarray, t: np.ndarray, terrain: np.ndarray, block_s: float) -> np.ndarray:
+def time_blocks(
+    log_id: np.ndarray, t: np.ndarray, terrain: np.ndarray, block_s: float
+) -> np.ndarray:
     """Block id per sample: contiguous in time within a log, one terrain, at most ``block_s``."""
     order = np.lexsort((t, log_id))
     block = np.empty(len(t), dtype=np.int64)
@@ -68,18 +70,25 @@ def _rng(seed: int, terrain: str) -> np.random.Generator:
 
 
 def _take(blocks: np.ndarray, sizes: np.ndarray, frac: float, rng: np.random.Generator) -> set:
-    """A shuffled set of blocks holding about ``frac`` of the samples (>= 1 block if 2+ exist)."""
+    """A shuffled set of blocks holding about ``frac`` of the samples (>= 1 block if 2+ exist).
+
+    Blocks that would overshoot the target by more than half their size are passed over for
+    later (smaller) ones; when every block is that large, the smallest is taken, so few-block
+    terrains do not lose most of their samples to a held-out split.
+    """
     if frac <= 0 or len(blocks) < 2:
         return set()
     perm = rng.permutation(len(blocks))
     target, acc, out = frac * sizes.sum(), 0, set()
     for k in perm:
-        if acc + sizes[k] / 2 > target and out:
-            break
+        if acc + sizes[k] / 2 > target:
+            continue
         out.add(int(blocks[k]))
         acc += sizes[k]
         if len(out) == len(blocks) - 1:
             break
+    if not out:
+        out.add(int(blocks[int(np.argmin(sizes))]))
     return out
 
 
@@ -96,7 +105,9 @@ def _folds(blocks: np.ndarray, sizes: np.ndarray, k: int, rng: np.random.Generat
     return out
 
 
-def assign_splits(log_id: np.ndarray, t: np.ndarray, terrain: np.ndarray, spec: SplitSpec) -> np.ndarray:
+def assign_splits(
+    log_id: np.ndarray, t: np.ndarray, terrain: np.ndarray, spec: SplitSpec
+) -> np.ndarray:
     """Split code per sample: TRAIN, VAL, TEST, or -1 (not used: other terrain, or guard)."""
     terrain = np.asarray(terrain).astype(str)
     split = np.full(len(t), NONE, dtype=np.int8)
@@ -115,7 +126,9 @@ def assign_splits(log_id: np.ndarray, t: np.ndarray, terrain: np.ndarray, spec: 
             fold_of = _folds(blocks, sizes, spec.folds, rng)
             out = {b for b, f in fold_of.items() if f == spec.fold}
         else:
-            out = _take(blocks, sizes, spec.val_fraction if held == VAL else spec.test_fraction, rng)
+            out = _take(
+                blocks, sizes, spec.val_fraction if held == VAL else spec.test_fraction, rng
+            )
         rest = np.array([b for b in blocks if b not in out])
         val = set()
         if held == TEST and len(rest):

@@ -25,6 +25,7 @@ __all__ = [
     "extract_streams",
     "load_streams",
     "msg_time_ns",
+    "yaw_from_quaternions",
     "yaw_of",
 ]
 
@@ -108,6 +109,9 @@ def extract_streams(log: LogData, tmap: TopicMap, *, require: Sequence[str] = ()
 
     def rows(stream: str, fn: Any, width: int) -> np.ndarray:
         topic = getattr(tmap, stream)
+        fast = _bulk(log, topic, stream, tmap, header) if topic else None
+        if fast is not None:
+            return clean_series(fast, log, topic)
         msgs = log.messages.get(topic, []) if topic else []
         out = np.empty((len(msgs), width), dtype=np.float64)
         for i, (t_log, msg) in enumerate(msgs):
@@ -133,6 +137,37 @@ def extract_streams(log: LogData, tmap: TopicMap, *, require: Sequence[str] = ()
         streams.terrain = ter[keep]
     streams.warnings = list(log.warnings)
     return streams
+
+
+def _bulk(log: LogData, topic: str, stream: str, tmap: TopicMap, header: bool) -> np.ndarray | None:
+    """The rows of a stream decoded in one numpy pass (fixed-layout types), else None."""
+    from vinet_lightning.data.fastcdr import table
+
+    raw = log.raw.get(topic)
+    if not raw or stream not in ("odom", "imu", "pwm", "cmd_vel"):
+        return None
+    typ = log.types.get(topic, "")
+    if stream == "pwm" and (
+        typ != "vinet_msgs/msg/TrackPwm" or tuple(tmap.pwm_fields) != ("left", "right")
+    ):
+        return None
+    tab = table(typ, [d for _, d in raw])
+    if tab is None:
+        return None
+    stamps, d = tab
+    t_log = np.fromiter((t for t, _ in raw), dtype=np.int64, count=len(raw))
+    t = np.where(stamps > 0, stamps, t_log) if header else t_log
+    if stream == "imu":  # linear_acceleration at 25, angular_velocity at 13
+        cols = [d[:, 25], d[:, 26], d[:, 27], d[:, 13], d[:, 14], d[:, 15]]
+    elif stream == "odom":  # position 0..2, orientation 3..6, twist linear 43.., angular 46..
+        qx, qy, qz, qw = d[:, 3], d[:, 4], d[:, 5], d[:, 6]
+        yaw = yaw_from_quaternions(qx, qy, qz, qw)
+        cols = [d[:, 0], d[:, 1], yaw, d[:, 43], d[:, 48]]
+    elif stream == "pwm":
+        cols = [d[:, 0], d[:, 1]]
+    else:  # Twist: linear.x, angular.z
+        cols = [d[:, 0], d[:, 5]]
+    return np.column_stack([t * 1e-9, *cols])
 
 
 def check_types(log: LogData, tmap: TopicMap) -> None:
@@ -188,6 +223,11 @@ def _increasing(t: np.ndarray, log: LogData, topic: str) -> np.ndarray:
     return keep
 
 
+def yaw_from_quaternions(qx: Any, qy: Any, qz: Any, qw: Any) -> np.ndarray:
+    """Headings (rad) of arrays of quaternion components (how /odom rows get their yaw)."""
+    return np.arctan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+
+
 def yaw_of(q: Any) -> float:
     """Heading (rad) of a quaternion message (x, y, z, w)."""
     return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
@@ -231,7 +271,9 @@ def _getter(spec: str) -> Any:
     for part in spec.split("."):
         m = _PART.match(part)
         if not m:
-            raise LogError(f"pwm_fields: {spec!r} is not an attribute path like 'left' or 'data[0]'")
+            raise LogError(
+                f"pwm_fields: {spec!r} is not an attribute path like 'left' or 'data[0]'"
+            )
         parts.append((m.group(1), None if m.group(2) is None else int(m.group(2))))
 
     def get(msg: Any) -> Any:

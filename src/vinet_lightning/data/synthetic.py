@@ -62,7 +62,8 @@ class SynthLog:
     tf_static: bool = True
     raw_image: str | None = None  # None: CompressedImage jpeg; "rgb8"/"bgr8"/"mono8": Image
     topics: dict[str, str] = field(default_factory=dict)  # stream -> topic overrides
-    imu_nan_at_s: float | None = None
+    imu_nan_at_s: float | None = None  # one IMU message there gets imu_bad_value
+    imu_bad_value: float = float("nan")
     imu_gap_s: tuple[float, float] | None = None
     imu_backwards_at_s: float | None = None
     seed: int = 0
@@ -106,7 +107,9 @@ def camera_pose(cfg: SynthLog) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _k(cfg: SynthLog) -> np.ndarray:
-    return np.array([[cfg.fx, 0, (cfg.width - 1) / 2], [0, cfg.fx, (cfg.height - 1) / 2], [0, 0, 1.0]])
+    return np.array(
+        [[cfg.fx, 0, (cfg.width - 1) / 2], [0, cfg.fx, (cfg.height - 1) / 2], [0, 0, 1.0]]
+    )
 
 
 def render(cfg: SynthLog, x: float, y: float, yaw: float, rng: np.random.Generator) -> np.ndarray:
@@ -149,6 +152,7 @@ def _messages(cfg: SynthLog) -> list[tuple[int, str, str, dict]]:
     """All messages as (log_time_ns, stream, type, dict), time-sorted."""
     rng = np.random.default_rng(cfg.seed)
     out: list[tuple[int, str, str, dict]] = []
+    order_key: dict[int, int] = {}  # message position -> the time it is written at
     ns = lambda t: cfg.start_ns + round(t * 1e9)  # noqa: E731
     hdr = lambda t, frame: {"stamp": _stamp(ns(t)), "frame_id": frame}  # noqa: E731
     r_bc, t_bc = camera_pose(cfg)
@@ -196,10 +200,14 @@ def _messages(cfg: SynthLog) -> list[tuple[int, str, str, dict]]:
         vals = [rng.normal(0, 0.05), vi[i] * cfg.w + rng.normal(0, 0.05), az]
         gyro = [rng.normal(0, 0.01), rng.normal(0, 0.01), (cfg.w if vi[i] > 0 else 0.0)]
         if cfg.imu_nan_at_s is not None and abs(t - cfg.imu_nan_at_s) < 0.5 / cfg.imu_hz:
-            vals[0] = float("nan")
+            vals[0] = cfg.imu_bad_value
         t_stamp = t
-        if cfg.imu_backwards_at_s is not None and abs(t - cfg.imu_backwards_at_s) < 0.5 / cfg.imu_hz:
+        if (
+            cfg.imu_backwards_at_s is not None
+            and abs(t - cfg.imu_backwards_at_s) < 0.5 / cfg.imu_hz
+        ):
             t_stamp = t - 0.5
+        order_key[len(out)] = ns(t)  # written when recorded, stamped earlier: time goes backwards
         out.append((ns(t_stamp), "imu", "sensor_msgs/msg/Imu", {
             "header": hdr(t_stamp, "imu_link"), "orientation": {"w": 1.0},
             "angular_velocity": dict(zip("xyz", map(float, gyro))),
@@ -221,12 +229,15 @@ def _messages(cfg: SynthLog) -> list[tuple[int, str, str, dict]]:
             img = render(cfg, xc[i], yc[i], yawc[i], rng)
             h = hdr(t, "camera_optical_frame")
             if cfg.raw_image is None:
-                ok, buf = cv2.imencode(".jpg", img[:, :, ::-1], [cv2.IMWRITE_JPEG_QUALITY, 90])
+                _, buf = cv2.imencode(".jpg", img[:, :, ::-1], [cv2.IMWRITE_JPEG_QUALITY, 90])
                 msg = {"header": h, "format": "jpeg", "data": buf.tobytes()}
                 out.append((ns(t), "image", "sensor_msgs/msg/CompressedImage", msg))
             else:
-                arr = {"rgb8": img, "bgr8": img[:, :, ::-1],
-                       "mono8": cv2.cvtColor(img, cv2.COLOR_RGB2GRAY)}[cfg.raw_image]
+                arr = {
+                    "rgb8": img,
+                    "bgr8": img[:, :, ::-1],
+                    "mono8": cv2.cvtColor(img, cv2.COLOR_RGB2GRAY),
+                }[cfg.raw_image]
                 ch = 1 if arr.ndim == 2 else 3
                 out.append((ns(t), "image", "sensor_msgs/msg/Image", {
                     "header": h, "height": cfg.height, "width": cfg.width,
@@ -240,8 +251,8 @@ def _messages(cfg: SynthLog) -> list[tuple[int, str, str, dict]]:
                     "p": np.hstack([k, np.zeros((3, 1))]).ravel().tolist()}))  # fmt: skip
             name = cfg.stripes[terc[i]][1]
             out.append((ns(t), "terrain", "std_msgs/msg/String", {"data": name}))
-    out.sort(key=lambda m: m[0])
-    return out
+    keys = [order_key.get(i, m[0]) for i, m in enumerate(out)]
+    return [out[i] for i in sorted(range(len(out)), key=lambda i: keys[i])]
 
 
 def write_synthetic_log(

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -95,4 +96,13 @@ def load_topic_map(name_or_path: str | Path | TopicMap | None = None) -> TopicMa
             raise ConfigError(
                 f"topic map {name_or_path!r}: no {path}; available: {', '.join(have) or 'none'}"
             )
-    return from_dict(TopicMap, load_yaml(path) or {}, str(path))
+    if not path.is_file():
+        raise ConfigError(f"topic map {path}: no such file")
+    st = path.stat()
+    return _load_cached(str(path), st.st_mtime_ns, st.st_size)
+
+
+@functools.lru_cache(maxsize=32)
+def _load_cached(path: str, mtime_ns: int, size: int) -> TopicMap:
+    # keyed by mtime and size, so an edited topic map is read again
+    return from_dict(TopicMap, load_yaml(path) or {}, path)

@@ -1,0 +1,127 @@
+"""Preprocessing speed: camera frames per second through `prepare` vs the JPEG-decode floor.
+
+The floor is the rate at which the same cores fully decode the same JPEG frames (cv2.imdecode,
+one thread per process, ``--workers`` processes), the least any preprocessing must spend per
+frame. The ratio prepare / decode is the figure of merit (issue 3 aims at >= 0.7).
+
+    python bench/bench_data_prepare.py out/sim_default --workers 2
+
+Prints the figures and writes bench/results/data_prepare.json.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import sys
+import tempfile
+import time
+import warnings
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+
+def _jpegs(log: str) -> list[bytes]:
+    from vinet_lightning.data.reader import read_log
+    from vinet_lightning.data.topics import load_topic_map
+
+    topic = load_topic_map("default").image
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        data = read_log(log, {topic})
+    return [bytes(m.data) for _, m in data.messages.get(topic, [])]
+
+
+def _decode_all(blobs: list[bytes]) -> int:
+    import cv2
+    import numpy as np
+
+    cv2.setNumThreads(1)
+    for b in blobs:
+        img = cv2.imdecode(np.frombuffer(b, np.uint8), cv2.IMREAD_COLOR)
+        assert img is not None
+    return len(blobs)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    ap.add_argument("dataset", nargs="?", default="out/sim_default")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--logs", type=int, default=0, help="use only the first N camera logs (0: all)")
+    ap.add_argument("--rounds", type=int, default=2, help="alternating rounds; best of each kept")
+    ap.add_argument("--out", default="bench/results/data_prepare.json")
+    args = ap.parse_args()
+
+    import multiprocessing as mp
+
+    from vinet_lightning.data.cache import build_cache
+    from vinet_lightning.data.reader import find_logs
+    from vinet_lightning.data.settings import load_prep_config
+
+    logs = [str(p) for p in find_logs(args.dataset)]
+    per_log = {lg: _jpegs(lg) for lg in logs}
+    cam_logs = [lg for lg in logs if per_log[lg]]
+    if args.logs:
+        cam_logs = cam_logs[: args.logs]
+    frames = sum(len(per_log[lg]) for lg in cam_logs)
+    if not frames:
+        print(f"error: no camera frames in {args.dataset}", file=sys.stderr)
+        return 2
+    ctx = mp.get_context("fork")
+    # the machine may be shared: alternate the two measurements and keep the best of each
+    t_dec, t_prep, t_rerun = [], [], []
+    with ProcessPoolExecutor(args.workers, mp_context=ctx) as ex:
+        list(ex.map(_decode_all, [per_log[cam_logs[0]][:5]] * args.workers))  # warm up
+        for _ in range(args.rounds):
+            t = time.perf_counter()
+            n = sum(ex.map(_decode_all, [per_log[lg] for lg in cam_logs]))
+            t_dec.append(time.perf_counter() - t)
+            assert n == frames
+            with tempfile.TemporaryDirectory() as tmp:
+                cfg = load_prep_config(cache_dir=tmp, workers=args.workers)
+                t = time.perf_counter()
+                cs = build_cache(cam_logs, cfg, progress=False)
+                t_prep.append(time.perf_counter() - t)
+                t = time.perf_counter()
+                again = build_cache(cam_logs, cfg, progress=False)
+                t_rerun.append(time.perf_counter() - t)
+            assert again.built == 0
+    t_dec, t_prep, t_rerun = min(t_dec), min(t_prep), min(t_rerun)
+    samples = sum(int(e.meta["samples"]) for e in cs.entries)
+    res = {
+        "dataset": args.dataset,
+        "logs": len(cam_logs),
+        "frames": frames,
+        "samples": samples,
+        "workers": args.workers,
+        "rounds_best_of": args.rounds,
+        "cpu_count": os.cpu_count(),
+        "load_avg_1min": os.getloadavg()[0],
+        "decode_s": round(t_dec, 3),
+        "decode_frames_per_s": round(frames / t_dec, 1),
+        "prepare_s": round(t_prep, 3),
+        "prepare_frames_per_s": round(frames / t_prep, 1),
+        "ratio_prepare_to_decode": round(t_dec / t_prep, 3),
+        "unchanged_rerun_s": round(t_rerun, 3),
+        "python": platform.python_version(),
+        "command": " ".join([Path(sys.argv[0]).as_posix(), *sys.argv[1:]]),
+    }
+    print(f"{frames} frames from {len(cam_logs)} logs, {args.workers} workers "
+          f"(load avg {res['load_avg_1min']:.1f} on {res['cpu_count']} cores)")  # fmt: skip
+    print(f"JPEG decode floor : {res['decode_frames_per_s']:8.1f} frames/s ({t_dec:.2f} s)")
+    print(f"prepare           : {res['prepare_frames_per_s']:8.1f} frames/s ({t_prep:.2f} s, "
+          f"{samples} samples)")  # fmt: skip
+    print(f"ratio             : {res['ratio_prepare_to_decode']:.2f}  (aim >= 0.7)")
+    print(f"unchanged rerun   : {t_rerun:.2f} s")
+    from vinet_lightning.atomic import atomic_write_json
+
+    atomic_write_json(args.out, res)
+    print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,125 @@
+"""The sample cache: fast reruns, rebuilding only what changed, and crash safety."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from vinet_lightning.data.cache import build_cache
+from vinet_lightning.data.synthetic import SynthLog, write_synthetic_log
+
+
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory):
+    d = tmp_path_factory.mktemp("tiny")
+    for k, name in enumerate(("concrete", "grass", "mulch")):
+        write_synthetic_log(d / f"{name}.mcap", SynthLog(duration_s=5.0, stripes=[(-1e9, name)],
+                            camera_hz=5.0, width=96, height=72, fx=66.0, seed=k))  # fmt: skip
+    return d
+
+
+@pytest.fixture()
+def logs(tmp_path, tiny):
+    d = tmp_path / "logs"
+    shutil.copytree(tiny, d)
+    return d
+
+
+def _arrays(cs):
+    return {e.log.name: [np.asarray(a) for a in e.arrays()] for e in cs.entries}
+
+
+def test_rerun_with_nothing_changed_is_fast_and_builds_nothing(logs, prep):
+    first = build_cache(logs, prep, progress=False)
+    assert first.built == 3 and len(first.entries) == 3
+    t = time.perf_counter()
+    again = build_cache(logs, prep, progress=False)
+    dt = time.perf_counter() - t
+    assert again.built == 0 and again.fingerprint == first.fingerprint
+    assert dt < 1.0, f"unchanged rerun took {dt:.2f} s"
+    # a touched but unchanged file is re-hashed, not rebuilt
+    os.utime(logs / "grass.mcap", None)
+    assert build_cache(logs, prep, progress=False).built == 0
+
+
+def test_changed_log_rebuilds_only_that_log(logs, prep):
+    first = build_cache(logs, prep, progress=False)
+    before = {e.log.name: e.dir for e in first.entries}
+    write_synthetic_log(
+        logs / "grass.mcap",
+        SynthLog(duration_s=5.0, stripes=[(-1e9, "grass")], seed=9, width=96, height=72, fx=66.0),
+    )
+    second = build_cache(logs, prep, progress=False)
+    after = {e.log.name: e.dir for e in second.entries}
+    assert second.built == 1
+    assert after["grass.mcap"] != before["grass.mcap"]
+    assert all(after[k] == before[k] for k in ("concrete.mcap", "mulch.mcap"))
+    assert second.fingerprint != first.fingerprint
+
+
+def test_changed_config_builds_its_own_entries_and_keeps_the_old(logs, prep):
+    a = build_cache(logs, prep, progress=False)
+    other = prep.replace(patch={"side_m": 0.4})
+    b = build_cache(logs, other, progress=False)
+    assert b.built == 3 and b.root != a.root
+    assert build_cache(logs, prep, progress=False).built == 0  # switching back costs nothing
+    # options that do not change samples do not change the fingerprint
+    assert prep.replace(workers=4, cache_dir="/elsewhere").fingerprint() == prep.fingerprint()
+
+
+def test_parallel_workers_give_the_same_samples(logs, prep):
+    seq = _arrays(build_cache(logs, prep, progress=False))
+    par = _arrays(build_cache(logs, prep.replace(cache_dir=prep.cache_dir + "_par"), workers=2,
+                              progress=False))  # fmt: skip
+    assert seq.keys() == par.keys()
+    for k in seq:
+        for x, y in zip(seq[k], par[k]):
+            assert np.array_equal(x, y)
+
+
+CRASH = """
+import os, signal, sys
+import numpy as np
+from vinet_lightning.data.cache import build_cache
+from vinet_lightning.data.settings import load_prep_config
+real, n = np.save, [0]
+def save(path, arr, *a, **k):
+    real(path, arr, *a, **k)
+    n[0] += 1
+    if n[0] == 2:  # images.npy and imu.npy written, index and meta not yet: power cut
+        os.kill(os.getpid(), signal.SIGKILL)
+np.save = save
+build_cache(sys.argv[1], load_prep_config(cache_dir=sys.argv[2], workers=1), progress=False)
+"""
+
+
+def test_crash_mid_prepare_leaves_nothing_a_rerun_trusts(logs, prep, tmp_path):
+    one = tmp_path / "one"
+    one.mkdir()
+    shutil.copy2(logs / "mulch.mcap", one / "mulch.mcap")
+    r = subprocess.run([sys.executable, "-c", CRASH, str(one), prep.cache_dir], capture_output=True)
+    assert r.returncode == -9, r.stderr.decode()[-2000:]
+    root = next(p for p in (tmp_path / "cache").iterdir() if p.is_dir())
+    leftovers = [p.name for p in root.iterdir() if p.name.startswith(".")]
+    assert leftovers and not any((p / "meta.json").exists() for p in root.iterdir() if p.is_dir())
+    cs = build_cache(one, prep, progress=False)
+    assert cs.built == 1 and len(cs.entries) == 1
+    assert not [p for p in root.iterdir() if p.name.startswith(".")]  # stale temp removed
+    images, imu, index = cs.entries[0].arrays()
+    meta = json.loads((cs.entries[0].dir / "meta.json").read_text())
+    assert len(index) == len(imu) == meta["samples"] > 0 and len(images) == len(index)
+
+
+def test_bad_log_is_named_and_others_are_kept(logs, prep, tmp_path):
+    (logs / "broken.mcap").write_bytes(b"\x89MCAP0\r\n" + b"\x00" * 50)
+    with pytest.raises(Exception, match=r"broken\.mcap.*--skip-bad"):
+        build_cache(logs, prep, progress=False)
+    cs = build_cache(logs, prep, progress=False, skip_bad=True)
+    assert sorted(e.log.name for e in cs.entries) == ["concrete.mcap", "grass.mcap", "mulch.mcap"]
