@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -33,9 +35,9 @@ def _drive(mpc: NMPC, ref, steps: int, start: int = 0) -> list:
 
 
 def test_over_budget_shifts_then_stops_safely(ref):
-    s = NMPCSettings(horizon=N, max_shift_steps=3)
+    s = NMPCSettings(horizon=N, max_shift_steps=3, time_budget_s=1.0)
     mpc = NMPC(s).setup()
-    good = _drive(mpc, ref, 60)  # up to speed
+    good = _drive(mpc, ref, 60)  # up to speed (generous budget: no fault from a loaded machine)
     assert all(r.status == "ok" for r in good)
     plan = good[-1].plan
     mpc.settings = NMPCSettings(horizon=N, max_shift_steps=3, time_budget_s=0.0)  # every solve late
@@ -44,7 +46,7 @@ def test_over_budget_shifts_then_stops_safely(ref):
     np.testing.assert_allclose([r.u for r in late[:3]], plan[1:4])  # the shifted previous plan
     assert all(r.status == "safe_stop" for r in late[3:])
     speeds = [r.u[0] for r in late[3:]]
-    assert all(a >= b for a, b in zip(speeds, speeds[1:])) and speeds[-1] == 0.0
+    assert all(a >= b for a, b in itertools.pairwise(speeds)) and speeds[-1] == 0.0
     assert abs(speeds[0] - plan[3][0]) <= s.du_max[0] * s.ts + 1e-9  # braking within Δu bounds
     assert mpc.faults.over_budget == 12 and mpc.faults.shifted == 3 and mpc.faults.safe_stop == 9
 
@@ -75,7 +77,9 @@ def test_nan_inputs_never_reach_the_solver(ref):
 def test_infeasible_reference_is_rejected_with_the_time():
     s = NMPCSettings()
     fast = make_reference(ReferenceSpec("circle", speed=0.7, radius=1.0))
-    with pytest.raises(UserError, match=r"needs v = 0\.700 at t = .* outside .*\[-0\.500, 0\.500\]"):
+    with pytest.raises(
+        UserError, match=r"needs v = 0\.700 at t = .* outside .*\[-0\.500, 0\.500\]"
+    ):
         fast.check_feasible(np.array(s.u_min), np.array(s.u_max), np.array(s.du_max))
     tight = make_reference(ReferenceSpec("circle", speed=0.4, radius=0.2))
     with pytest.raises(UserError, match="needs ω"):

@@ -34,7 +34,7 @@ def test_torchscript_matches_numpy(tgp, tmp_path):
     np.testing.assert_allclose(tv.numpy(), var, atol=1e-10)
     path = export_torchscript(tgp, tmp_path / "gp.pt")
     loaded = torch.jit.load(str(path))
-    lm, lv = loaded(torch.as_tensor(uq, dtype=torch.float32))  # float32 input is promoted
+    lm, _lv = loaded(torch.as_tensor(uq, dtype=torch.float32))  # float32 input is promoted
     np.testing.assert_allclose(lm.numpy(), mean, atol=1e-6)
     mean_only = torch_gp_module(tgp, with_variance=False)
     mm, mv = mean_only(torch.as_tensor(uq))

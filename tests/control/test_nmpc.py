@@ -28,7 +28,7 @@ def closed_loop(spec: ReferenceSpec, settings: NMPCSettings) -> dict:
     mpc = NMPC(settings).setup()
     ts, n = settings.ts, settings.horizon
     x, xs, us = START.copy(), [START.copy()], []
-    for k in range(int(round(ref.duration / ts)) + 10):
+    for k in range(round(ref.duration / ts) + 10):
         tt = (k + 1 + np.arange(n)) * ts
         res = mpc.step(x, ref.states(tt), ref.inputs(tt))
         x = euler_step(x, res.u, ts)
@@ -40,7 +40,8 @@ def closed_loop(spec: ReferenceSpec, settings: NMPCSettings) -> dict:
 
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_converges_and_matches_saved_reference(case):
-    run = closed_loop(CASES[case], NMPCSettings())
+    # budget far above any solve: a loaded CI machine must not turn a late solve into a fault
+    run = closed_loop(CASES[case], NMPCSettings(time_budget_s=1.0))
     ref = run["ref"]
     # converged: the second half is tracked to millimetres and the robot ends at the goal
     half = len(run["t"]) // 2
@@ -64,7 +65,9 @@ def test_respects_input_and_rate_bounds():
     far = np.tile([3.0, 2.0, 0.5], (s.horizon, 1))  # a target far away: bounds must bind
     for _ in range(30):
         res = mpc.step(x, far)
-        assert np.all(res.u <= np.array(s.u_max) + 1e-6) and np.all(res.u >= np.array(s.u_min) - 1e-6)
+        assert np.all(res.u <= np.array(s.u_max) + 1e-6) and np.all(
+            res.u >= np.array(s.u_min) - 1e-6
+        )
         assert np.all(np.abs(res.u - u_last) <= np.array(s.du_max) * s.ts + 1e-6)
         u_last = res.u
         x = euler_step(x, res.u, s.ts)
@@ -76,8 +79,9 @@ def test_ipopt_and_sqpmethod_agree():
     n = 20
     tt = (1 + np.arange(n)) * 0.05
     args = (START, ref.states(tt), ref.inputs(tt))
-    a = NMPC(NMPCSettings()).setup().step(*args)
-    b = NMPC(NMPCSettings(solver="ipopt", max_iter=100)).setup().step(*args)
+    # a generous time budget: this compares solutions, and a loaded machine must not fail it
+    a = NMPC(NMPCSettings(time_budget_s=5.0)).setup().step(*args)
+    b = NMPC(NMPCSettings(solver="ipopt", max_iter=100, time_budget_s=5.0)).setup().step(*args)
     assert a.status == b.status == "ok"
     np.testing.assert_allclose(a.plan, b.plan, atol=1e-4)
 

@@ -55,8 +55,9 @@ def test_min_dwell_limits_the_switch_rate():
 
 
 def test_unknown_classes_and_silence_fall_back():
-    sch = Scheduler(CLASSES, SchedulerSettings(window=3, min_votes=2, timeout_s=1.0,
-                                              fallback="black_carpet"))
+    sch = Scheduler(
+        CLASSES, SchedulerSettings(window=3, min_votes=2, timeout_s=1.0, fallback="black_carpet")
+    )
     assert sch.active == "black_carpet"  # before any decision
     for k in range(5):
         sch.update(0.1 * k, "mulch")

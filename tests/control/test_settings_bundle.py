@@ -43,8 +43,15 @@ def test_controller_bundle_round_trip(tmp_path):
     ctl = TerrainController.build("grass", gp, load_nmpc_settings("grass"))
     ctl.save(tmp_path / "grass")
     files = sorted(p.name for p in (tmp_path / "grass").iterdir())
-    assert files == ["gp.json", "gp.npz", "gp.pt", "gp_casadi.casadi", "manifest.json",
-                     "nmpc.casadi", "nmpc.json"]
+    assert files == [
+        "gp.json",
+        "gp.npz",
+        "gp.pt",
+        "gp_casadi.casadi",
+        "manifest.json",
+        "nmpc.casadi",
+        "nmpc.json",
+    ]
     assert json.loads((tmp_path / "grass" / "nmpc.json").read_text())["rd"] == [3.0, 1.0]
     back = TerrainController.load(tmp_path / "grass")
     n = ctl.nmpc.settings.horizon

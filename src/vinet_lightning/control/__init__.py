@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 __all__ = [
-    "GaussianProcess",
     "NMPC",
+    "GaussianProcess",
     "NMPCSettings",
     "Reference",
     "Scheduler",

@@ -75,7 +75,8 @@ class TerrainController:
         if meta.get("format") != _FORMAT:
             raise UserError(f"{man}: format {meta.get('format')!r}, expected {_FORMAT!r}")
         settings = from_dict(
-            NMPCSettings, json.loads((directory / "nmpc.json").read_text("utf-8")),
+            NMPCSettings,
+            json.loads((directory / "nmpc.json").read_text("utf-8")),
             str(directory / "nmpc.json"),
         )
         nmpc = NMPC.load(directory / "nmpc.casadi", settings, name=meta["terrain"])

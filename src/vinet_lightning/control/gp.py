@@ -102,6 +102,10 @@ class GaussianProcess:
         k[np.diag_indices_from(k)] += self.noise_var
         self.chol = np.linalg.cholesky(k)  # lower L, K = L Lᵀ
         self.alpha = cho_solve((self.chol, True), self.y - self.mean)
+        # the training inputs pre-scaled by the length scales, and their squared norms: every
+        # prediction needs them, and recomputing them dominated the cost of one query
+        self._xs = self.x / self.length_scales
+        self._xs2 = (self._xs * self._xs).sum(1)
 
     @property
     def hyperparameters(self) -> dict[str, object]:
@@ -164,7 +168,9 @@ class GaussianProcess:
     ) -> tuple[np.ndarray, np.ndarray | None]:
         """Posterior mean (m,) and variance (m,) of the latent function (plus σ_n² if asked)."""
         xq = np.atleast_2d(np.asarray(xq, dtype=float))
-        ks = rbf(xq, self.x, self.length_scales, self.signal_var)  # (m, n)
+        sq = xq / self.length_scales
+        d2 = (sq * sq).sum(1)[:, None] + self._xs2[None, :] - 2.0 * (sq @ self._xs.T)
+        ks = self.signal_var * np.exp(-0.5 * np.maximum(d2, 0.0))  # (m, n), = rbf(xq, x)
         mean = self.mean + ks @ self.alpha
         if not return_var:
             return mean, None

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -61,7 +62,9 @@ def torch_gp_module(gp: TerrainGP, with_variance: bool = True):
 
     if not np.array_equal(gp.left.x, gp.right.x):
         raise ValueError("left and right GPs must share their training inputs")
-    return torch.jit.script(TerrainGPModule())
+    with warnings.catch_warnings():  # torch 2.x: "jit.script is deprecated"; it is our format
+        warnings.simplefilter("ignore", FutureWarning)
+        return torch.jit.script(TerrainGPModule())
 
 
 def export_torchscript(
@@ -71,7 +74,8 @@ def export_torchscript(
     import torch
 
     module = torch_gp_module(gp, with_variance)
-    with atomic_path(path) as tmp:
+    with atomic_path(path) as tmp, warnings.catch_warnings():
+        warnings.simplefilter("ignore", FutureWarning)
         torch.jit.save(module, str(tmp))
     return Path(path)
 

@@ -153,8 +153,12 @@ def make_solver(nlp, s: NMPCSettings):
     else:
         opts = {
             **quiet,
-            "ipopt": {"print_level": 0, "sb": "yes", "max_iter": s.max_iter,
-                      "warm_start_init_point": "yes"},
+            "ipopt": {
+                "print_level": 0,
+                "sb": "yes",
+                "max_iter": s.max_iter,
+                "warm_start_init_point": "yes",
+            },
         }
     with quiet_stdout():  # qpOASES prints its licence banner on construction
         return ca.nlpsol("nmpc", s.solver, nlp, opts)
@@ -223,8 +227,14 @@ class NMPC:
         # one throw-away solve: casadi allocates its work memory on the first call, which would
         # otherwise make the first real step look like a time-budget fault
         zeros = np.zeros(5 + 5 * n)
-        solver(x0=np.zeros(2 * n), p=np.concatenate([zeros, self._weights]), lbx=self._lbx,
-               ubx=self._ubx, lbg=-self._dub, ubg=self._dub)
+        solver(
+            x0=np.zeros(2 * n),
+            p=np.concatenate([zeros, self._weights]),
+            lbx=self._lbx,
+            ubx=self._ubx,
+            lbg=-self._dub,
+            ubg=self._dub,
+        )
         return self
 
     def reset(self, u_prev: np.ndarray | None = None) -> None:
@@ -261,7 +271,9 @@ class NMPC:
         return cls(settings, name).setup(ca.Function.load(str(path)))
 
     # -- control -----------------------------------------------------------------------------
-    def step(self, x0: np.ndarray, x_ref: np.ndarray, u_ref: np.ndarray | None = None) -> StepResult:
+    def step(
+        self, x0: np.ndarray, x_ref: np.ndarray, u_ref: np.ndarray | None = None
+    ) -> StepResult:
         """Solve eq. (4) for the current state x0 = [x, y, θ] and references (N, 3) / (N, 2).
 
         x_ref[i] is the reference at t_k + (i+1)·T_s. Never raises on a fault: a failed, late or
@@ -275,8 +287,9 @@ class NMPC:
         x_ref = np.asarray(x_ref, dtype=float)
         u_ref = np.zeros((n, 2)) if u_ref is None else np.asarray(u_ref, dtype=float)
         if x_ref.shape != (n, 3) or u_ref.shape != (n, 2):
-            raise ValueError(f"x_ref must be ({n}, 3) and u_ref ({n}, 2), got {x_ref.shape}, "
-                             f"{u_ref.shape}")
+            raise ValueError(
+                f"x_ref must be ({n}, 3) and u_ref ({n}, 2), got {x_ref.shape}, {u_ref.shape}"
+            )
         if not (np.isfinite(x0).all() and np.isfinite(x_ref).all() and np.isfinite(u_ref).all()):
             self.faults.nan_input += 1
             return self._fallback("nan_input", 0.0)

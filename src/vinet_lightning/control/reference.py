@@ -30,7 +30,7 @@ class ReferenceSpec:
     offset: float = 0.5
     """Lane change: lateral offset; S-curve: amplitude (m)."""
     loops: float = 1.0
-    """Circle and figure eight: number of loops."""
+    """Circle and figure eight: number of loops; S-curve: number of sine periods."""
 
     def __post_init__(self) -> None:
         if self.shape not in SHAPES:
@@ -58,9 +58,12 @@ def _path(spec: ReferenceSpec, n: int = 4001) -> np.ndarray:
         # straight, a smooth (quintic) change over the middle third, straight again
         z = np.clip((x - spec.length / 3.0) / (spec.length / 3.0), 0.0, 1.0)
         return np.stack([x, spec.offset * (10 * z**3 - 15 * z**4 + 6 * z**5)], 1)
-    # s_curve: one full sine period, starting tangent to +x after a ramp-in of the amplitude
+    # s_curve: `loops` sine periods (one by default), starting tangent to +x after a ramp-in of
+    # the amplitude
     z = x / spec.length
-    return np.stack([x, spec.offset * np.sin(2.0 * np.pi * z) * np.sin(np.pi * z) ** 2], 1)
+    return np.stack(
+        [x, spec.offset * np.sin(2.0 * np.pi * spec.loops * z) * np.sin(np.pi * z) ** 2], 1
+    )
 
 
 @dataclasses.dataclass
@@ -83,9 +86,7 @@ class Reference:
     def states(self, times: np.ndarray) -> np.ndarray:
         """Reference states (m, 3) at ``times``; after the end it holds the final pose."""
         tt = np.clip(np.asarray(times, dtype=float), self.t[0], self.t[-1])
-        return np.stack(
-            [np.interp(tt, self.t, a) for a in (self.x, self.y, self.theta)], axis=-1
-        )
+        return np.stack([np.interp(tt, self.t, a) for a in (self.x, self.y, self.theta)], axis=-1)
 
     def inputs(self, times: np.ndarray) -> np.ndarray:
         """Feed-forward inputs (m, 2) at ``times`` (zero after the end)."""

@@ -34,7 +34,9 @@ class SchedulerSettings:
             raise ConfigError("min_dwell_s must be ≥ 0 and timeout_s > 0")
 
     @classmethod
-    def no_debounce(cls, fallback: str = "black_carpet", timeout_s: float = 1.0) -> SchedulerSettings:
+    def no_debounce(
+        cls, fallback: str = "black_carpet", timeout_s: float = 1.0
+    ) -> SchedulerSettings:
         """Switch on every prediction (the paper's behaviour, which chatters at transitions)."""
         return cls(window=1, min_votes=1, min_dwell_s=0.0, timeout_s=timeout_s, fallback=fallback)
 

@@ -34,7 +34,9 @@ def load_nmpc_settings(terrain: str, path: PathLike | None = None) -> NMPCSettin
     per = (data.get("terrains") or {}).get(terrain) or {}
     unknown = sorted(set(data) - {"default", "terrains"})
     if unknown:
-        raise ConfigError(f"{f}: unknown top-level key(s) {', '.join(unknown)}; use default, terrains")
+        raise ConfigError(
+            f"{f}: unknown top-level key(s) {', '.join(unknown)}; use default, terrains"
+        )
     base.update(per)
     return from_dict(NMPCSettings, base, f"{f}:terrains.{terrain}" if per else f"{f}:default")
 
@@ -60,4 +62,7 @@ def load_reference_specs(path: PathLike | None = None) -> dict[str, ReferenceSpe
     refs = data.get("references")
     if not isinstance(refs, dict) or not refs:
         raise ConfigError(f"{f}: needs a non-empty mapping `references: {{name: {{shape: …}}}}`")
-    return {name: from_dict(ReferenceSpec, spec, f"{f}:references.{name}") for name, spec in refs.items()}
+    return {
+        name: from_dict(ReferenceSpec, spec, f"{f}:references.{name}")
+        for name, spec in refs.items()
+    }

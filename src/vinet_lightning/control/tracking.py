@@ -62,5 +62,6 @@ def pool(errors: Sequence[TrackingError]) -> TrackingError:
         return TrackingError(float("nan"), float("nan"), float("nan"), 0, len(errors))
     lon2 = sum(e.longitudinal**2 * e.samples for e in errs) / n
     lat2 = sum(e.lateral**2 * e.samples for e in errs) / n
-    return TrackingError(float(np.sqrt(lon2 + lat2)), float(np.sqrt(lon2)), float(np.sqrt(lat2)),
-                         n, len(errors))
+    return TrackingError(
+        float(np.sqrt(lon2 + lat2)), float(np.sqrt(lon2)), float(np.sqrt(lat2)), n, len(errors)
+    )

@@ -1,0 +1,179 @@
+"""GP speed: fit time and per-query prediction (numpy, TorchScript) against scikit-learn's
+GaussianProcessRegressor with the same kernel (ARD RBF · constant + white noise) on the same data.
+
+    python bench/bench_control_gp.py                  # pairs from a simulated mulch excitation run
+    python bench/bench_control_gp.py --n 600 --duration 80
+
+Per query = one u = [v, ω] as the controller asks each step (batch 1), and a batch of 1,000
+(time per query). Prints the figures and ratios; writes bench/results/bench_control_gp.json.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+RESULTS = Path(__file__).resolve().parent / "results" / "bench_control_gp.json"
+
+
+def _best(fn, repeats: int, inner: int) -> float:
+    """Best-of-``repeats`` mean seconds per call over ``inner`` calls."""
+    best = float("inf")
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for _ in range(inner):
+            fn()
+        best = min(best, (time.perf_counter() - t0) / inner)
+    return best
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    ap.add_argument("--terrain", default="mulch")
+    ap.add_argument("--duration", type=float, default=80.0, help="excitation seconds (20 pairs/s)")
+    ap.add_argument(
+        "--n",
+        type=int,
+        default=600,
+        help="pairs both fits use (ours optimises the likelihood on all of them)",
+    )
+    ap.add_argument("--out", default=str(RESULTS))
+    args = ap.parse_args(argv)
+
+    import torch
+    from sklearn.gaussian_process import GaussianProcessRegressor
+    from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
+
+    from vinet_lightning.atomic import atomic_write_json
+    from vinet_lightning.control.gp import GaussianProcess
+    from vinet_lightning.control.gp_export import torch_gp_module
+    from vinet_lightning.control.settings import load_gp_settings
+    from vinet_lightning.control.terrain_gp import TerrainGP
+    from vinet_lightning.nav.fit import excitation_pairs
+
+    torch.set_num_threads(1)
+    load0 = [round(x, 2) for x in os.getloadavg()]
+    u, pwm = excitation_pairs(args.terrain, args.duration, seed=0)
+    rng = np.random.default_rng(0)
+    idx = rng.choice(len(u), min(args.n, len(u)), replace=False)
+    x, y = u[idx], pwm[idx, 0]
+    gs = load_gp_settings()
+    gs = type(gs)(**{**gs.__dict__, "hyperopt_points": len(x)})
+
+    t0 = time.perf_counter()
+    ours = GaussianProcess.fit(x, y, gs, what="bench")
+    fit_ours = time.perf_counter() - t0
+    kernel = ConstantKernel(1.0, (1e-4, 1e4)) * RBF([1.0, 1.0], (1e-3, 1e3)) + WhiteKernel(
+        1e-2, (1e-9, 1e1)
+    )
+    sk = GaussianProcessRegressor(
+        kernel, normalize_y=False, n_restarts_optimizer=gs.restarts, random_state=0
+    )
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        t0 = time.perf_counter()
+        sk.fit(x, y - y.mean())
+        fit_sk = time.perf_counter() - t0
+
+    # per query: the controller's use (mean, batch 1), and with the variance; then batch 1000
+    q1 = u[:1]
+    qb = u[rng.choice(len(u), 1000)]
+    tgp = TerrainGP(args.terrain, ours, ours)  # left twice: the module's cost per GP is the same
+    mod = torch_gp_module(tgp, with_variance=True)
+    mod_mean = torch_gp_module(tgp, with_variance=False)
+    t1, tb = torch.as_tensor(q1), torch.as_tensor(qb)
+    with torch.inference_mode():
+        mt = mod(tb)[0][:, 0].numpy()
+    mn = ours.predict(qb, return_var=False)[0]
+    ms = sk.predict(qb) + y.mean()
+    r, i = 5, 200
+    with torch.inference_mode():
+        figs = {
+            "numpy_mean_1": _best(lambda: ours.predict(q1, return_var=False), r, i),
+            "numpy_mean_var_1": _best(lambda: ours.predict(q1), r, i),
+            "torchscript_mean_1": _best(lambda: mod_mean(t1), r, i) / 2,  # two GPs per call
+            "torchscript_mean_var_1": _best(lambda: mod(t1), r, i) / 2,
+            "sklearn_mean_1": _best(lambda: sk.predict(q1), r, i),
+            "sklearn_mean_std_1": _best(lambda: sk.predict(q1, return_std=True), r, i),
+            "numpy_mean_1000": _best(lambda: ours.predict(qb, return_var=False), r, 5) / 1000,
+            "torchscript_mean_1000": _best(lambda: mod_mean(tb), r, 5) / 2000,
+            "sklearn_mean_1000": _best(lambda: sk.predict(qb), r, 5) / 1000,
+            "numpy_mean_var_1000": _best(lambda: ours.predict(qb), r, 3) / 1000,
+            "torchscript_mean_var_1000": _best(lambda: mod(tb), r, 3) / 2000,
+            "sklearn_mean_std_1000": _best(lambda: sk.predict(qb, return_std=True), r, 3) / 1000,
+        }
+    us = {k: round(v * 1e6, 3) for k, v in figs.items()}
+    ratios = {
+        f"sklearn/{impl}_{what}": round(figs[f"sklearn_{sk_what}"] / figs[f"{impl}_{what}"], 2)
+        for impl in ("numpy", "torchscript")
+        for what, sk_what in (
+            ("mean_1", "mean_1"),
+            ("mean_var_1", "mean_std_1"),
+            ("mean_1000", "mean_1000"),
+            ("mean_var_1000", "mean_std_1000"),
+        )
+    }
+    out = {
+        "terrain": args.terrain,
+        "pairs": len(x),
+        "restarts": gs.restarts,
+        "fit_s": {
+            "ours": round(fit_ours, 3),
+            "sklearn": round(fit_sk, 3),
+            "ratio_sklearn_over_ours": round(fit_sk / fit_ours, 2),
+        },
+        "log_marginal_likelihood": {
+            "ours": round(ours.log_marginal_likelihood(), 3),
+            "sklearn": round(float(sk.log_marginal_likelihood_value_), 3),
+        },
+        "max_abs_mean_diff": {
+            "torchscript_vs_numpy": float(np.abs(mt - mn).max()),
+            "sklearn_vs_numpy": float(np.abs(ms - mn).max()),
+        },
+        "per_query_us": us,
+        "ratios": ratios,
+        "loadavg_before": load0,
+        "loadavg_after": [round(x, 2) for x in os.getloadavg()],
+    }
+    print(
+        f"GP ({args.terrain}, left PWM), {len(x)} pairs, {gs.restarts} restarts: fit ours "
+        f"{fit_ours:.2f} s, sklearn {fit_sk:.2f} s (x{fit_sk / fit_ours:.1f}); log ML ours "
+        f"{out['log_marginal_likelihood']['ours']}, sklearn "
+        f"{out['log_marginal_likelihood']['sklearn']}"
+    )
+    print(
+        f"{'per query (µs)':<22}{'numpy':>10}{'torchscript':>13}{'sklearn':>10}"
+        f"{'skl/numpy':>11}{'skl/ts':>9}"
+    )
+    for what, skw in (
+        ("mean_1", "mean_1"),
+        ("mean_var_1", "mean_std_1"),
+        ("mean_1000", "mean_1000"),
+        ("mean_var_1000", "mean_std_1000"),
+    ):
+        print(
+            f"{what:<22}{us['numpy_' + what]:>10.2f}{us['torchscript_' + what]:>13.2f}"
+            f"{us['sklearn_' + skw]:>10.2f}{ratios['sklearn/numpy_' + what]:>11.2f}"
+            f"{ratios['sklearn/torchscript_' + what]:>9.2f}"
+        )
+    print(
+        f"max |mean| difference: torchscript vs numpy "
+        f"{out['max_abs_mean_diff']['torchscript_vs_numpy']:.2e}, sklearn vs numpy "
+        f"{out['max_abs_mean_diff']['sklearn_vs_numpy']:.2e}; load {load0} -> "
+        f"{out['loadavg_after']}"
+    )
+    atomic_write_json(args.out, out)
+    print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

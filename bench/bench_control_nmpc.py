@@ -1,0 +1,192 @@
+"""NMPC solve time per step over closed-loop runs: sqpmethod (qpOASES, the default) against
+sqpmethod+qrqp and ipopt on exactly the same problems (same x0, references, u_prev, warm start).
+
+    python bench/bench_control_nmpc.py                          # controllers from out/controllers
+    python bench/bench_control_nmpc.py --controllers out/demo/controllers --terrain mulch
+
+The closed loop is the simulator (field_<terrain>) with the terrain's GP; each step's problem is
+recorded and replayed through the other solvers. Prints median / p99 / max per step (ms) and the
+ratios, and writes bench/results/bench_control_nmpc.json. The machine's load average is recorded
+with the figures (other processes slow every solver down).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import os
+import platform
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+RESULTS = Path(__file__).resolve().parent / "results" / "bench_control_nmpc.json"
+
+
+def _stats(times_s: list[float]) -> dict:
+    a = 1e3 * np.asarray(times_s)
+    return {
+        "steps": len(a),
+        "median_ms": round(float(np.median(a)), 4),
+        "p99_ms": round(float(np.percentile(a, 99)), 4),
+        "max_ms": round(float(a.max()), 4),
+        "mean_ms": round(float(a.mean()), 4),
+    }
+
+
+class Recorder:
+    """Wraps NMPC.step to remember every problem (inputs and warm-start state) it was given."""
+
+    def __init__(self, nmpc) -> None:
+        self.nmpc, self.problems = nmpc, []
+        self._step = nmpc.step
+        nmpc.step = self
+
+    def __call__(self, x0, x_ref, u_ref=None):
+        n = self.nmpc
+        plan = None if n._plan is None else n._plan.copy()
+        self.problems.append(
+            (np.array(x0), np.array(x_ref), np.array(u_ref), plan, n._plan_age, n._u_prev.copy())
+        )
+        return self._step(x0, x_ref, u_ref)
+
+
+def replay(problems, settings, name: str) -> tuple[list[float], list[float], list, int]:
+    """Solve the recorded problems with another solver from the same warm start."""
+    from vinet_lightning.control.nmpc import NMPC
+
+    nmpc = NMPC(settings, name=name).setup()
+    times, cpu, firsts, fails = [], [], [], 0
+    for x0, x_ref, u_ref, plan, age, u_prev in problems:
+        nmpc._plan, nmpc._plan_age, nmpc._u_prev = plan, age, u_prev
+        c0 = time.thread_time()
+        res = nmpc.step(x0, x_ref, u_ref)
+        cpu.append(time.thread_time() - c0)  # CPU time: what other processes cannot inflate
+        times.append(nmpc.solve_times[-1])
+        firsts.append(res.u)
+        fails += res.status != "ok"
+    return times, cpu, firsts, fails
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    ap.add_argument("--controllers", default="out/controllers", help="bundles from `nav fit`")
+    ap.add_argument("--terrain", default="mulch", help="controller and field terrain")
+    ap.add_argument("--references", nargs="+", default=["circle", "figure_eight", "lane_change"])
+    ap.add_argument("--out", default=str(RESULTS))
+    args = ap.parse_args(argv)
+
+    from vinet_lightning.atomic import atomic_write_json
+    from vinet_lightning.control.reference import make_reference
+    from vinet_lightning.control.settings import load_reference_specs
+    from vinet_lightning.errors import UserError
+    from vinet_lightning.nav.driver import TrackingDriver
+    from vinet_lightning.nav.fit import load_controllers
+    from vinet_lightning.sim import rollout
+
+    load0 = list(os.getloadavg())
+    try:
+        ctls = load_controllers(args.controllers, [args.terrain])
+        source = args.controllers
+    except UserError:  # no `nav fit` output yet (e.g. `make bench` on a fresh checkout)
+        import tempfile
+
+        from vinet_lightning.control.gp import GPSettings
+        from vinet_lightning.nav.fit import fit_controllers
+
+        tmp = tempfile.mkdtemp(prefix="bench_nmpc_")
+        gs = GPSettings(restarts=0, hyperopt_points=300)
+        print(
+            f"no bundles in {args.controllers}: fitting {args.terrain} (40 s excitation) in {tmp}"
+        )
+        ctls = fit_controllers(
+            tmp, [args.terrain], duration_s=40.0, gp_settings=gs, torchscript=False
+        )
+        source = "fitted by the bench (40 s excitation)"
+    ctl = ctls[args.terrain]
+    specs = load_reference_specs()
+    rec = Recorder(ctl.nmpc)
+    sqp_times = []
+    for name in args.references:
+        ref = make_reference(specs[name], name)
+        drv = TrackingDriver(ctls, ref, fixed=args.terrain)
+        t0 = time.perf_counter()
+        rollout(
+            f"field_{args.terrain}", drv, ref.duration + 1.0, seed=0, start_pose=ref.start_pose()
+        )
+        wall = time.perf_counter() - t0
+        sqp_times += ctl.nmpc.solve_times  # reset() per run clears them
+        print(f"{name}: {len(ctl.nmpc.solve_times)} steps, run {wall:.2f} s wall")
+    base = ctl.nmpc.settings
+    out = {
+        "controllers": source,
+        "terrain": args.terrain,
+        "references": args.references,
+        "horizon": base.horizon,
+        "ts": base.ts,
+        "machine": platform.processor() or platform.machine(),
+        "cpus": os.cpu_count(),
+        "loadavg_before": [round(x, 2) for x in load0],
+    }
+    results = {"sqpmethod+qpoases (closed loop)": _stats(sqp_times)}
+    variants = {
+        "sqpmethod+qpoases (replay)": dataclasses.replace(base, time_budget_s=10.0),
+        "sqpmethod+qrqp (replay)": dataclasses.replace(base, qpsol="qrqp", time_budget_s=10.0),
+        "ipopt (replay)": dataclasses.replace(
+            base, solver="ipopt", max_iter=100, time_budget_s=10.0
+        ),
+    }
+    firsts = {}
+    for label, s in variants.items():
+        times, cpu, us, fails = replay(rec.problems, s, label)
+        c = _stats(cpu)
+        results[label] = {
+            **_stats(times),
+            "not_ok": fails,
+            "cpu_median_ms": c["median_ms"],
+            "cpu_p99_ms": c["p99_ms"],
+        }
+        firsts[label] = np.asarray(us)
+    ref_u = firsts["sqpmethod+qpoases (replay)"]
+    for label, us in firsts.items():
+        results[label]["max_du_vs_qpoases"] = round(float(np.abs(us - ref_u).max()), 6)
+    q = results["sqpmethod+qpoases (replay)"]
+    for label in ("sqpmethod+qrqp (replay)", "ipopt (replay)"):
+        r = results[label]
+        r["ratio_median_vs_qpoases"] = round(r["median_ms"] / q["median_ms"], 2)
+        r["ratio_p99_vs_qpoases"] = round(r["p99_ms"] / q["p99_ms"], 2)
+    out["results"] = results
+    out["loadavg_after"] = [round(x, 2) for x in os.getloadavg()]
+    out["aim"] = {"median_ms": 1.0, "p99_ms": 5.0}
+    print(
+        f"NMPC per-step solve time, N={base.horizon}, T_s={base.ts} s, {args.terrain}, "
+        f"{len(rec.problems)} steps (load {out['loadavg_before']} -> {out['loadavg_after']})"
+    )
+    print(
+        f"{'solver':<34}{'median ms':>10}{'p99 ms':>9}{'max ms':>9}{'ratio med':>11}"
+        f"{'ratio p99':>11}{'max|Δu|':>10}{'cpu med':>9}{'cpu p99':>9}"
+    )
+    for label, r in results.items():
+        print(
+            f"{label:<34}{r['median_ms']:>10.3f}{r['p99_ms']:>9.3f}{r['max_ms']:>9.2f}"
+            f"{r.get('ratio_median_vs_qpoases', 1.0):>11.2f}"
+            f"{r.get('ratio_p99_vs_qpoases', 1.0):>11.2f}"
+            f"{r.get('max_du_vs_qpoases', 0.0):>10.4f}"
+            f"{r.get('cpu_median_ms', float('nan')):>9.3f}"
+            f"{r.get('cpu_p99_ms', float('nan')):>9.3f}"
+        )
+    print(
+        "wall = perf_counter around the solver call (what the loop sees; inflated by other "
+        "processes on a shared CPU); cpu = thread CPU time of the whole step() call"
+    )
+    atomic_write_json(args.out, out)
+    print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
