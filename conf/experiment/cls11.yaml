@@ -13,7 +13,7 @@ model:
 data:
   class_path: vinet_lightning.data.VINetDataModule
   init_args:
-    sources: out/train/logs
+    sources: out/sim_default
     split: cls11
     label_table: paper
     modality: both

@@ -19,7 +19,7 @@ model:
 data:
   class_path: vinet_lightning.data.VINetDataModule
   init_args:
-    sources: out/train/logs     # folder of MCAP logs (make train writes the simulated dataset here)
+    sources: out/sim_default    # folder of MCAP logs: the simulated paper-sized dataset (sim --profile default)
     split: cls5
     label_table: paper          # conf/labels/paper.yaml (or an eq. (1) table such as sim_eq1)
     modality: both              # same samples for VINet and both branch baselines

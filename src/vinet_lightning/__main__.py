@@ -14,9 +14,11 @@ from lightning.pytorch import LightningDataModule
 from lightning.pytorch.cli import LightningCLI
 
 from vinet_lightning.cli import user_errors_exit
-from vinet_lightning.config import conf_path
+from vinet_lightning.config import conf_path, from_dict
+from vinet_lightning.errors import UserError
 from vinet_lightning.lit.mlflow_logging import LogConfigToMLflow
 from vinet_lightning.lit.module import VINetModule
+from vinet_lightning.models.config import VINetConfig
 
 __all__ = ["VINetCLI", "main"]
 
@@ -63,6 +65,51 @@ class VINetCLI(LightningCLI):
 
     #: replaces modality/backbone in run names (e.g. ``svm_pca`` for the SVM baseline)
     model_label: str | None = None
+
+    def _parse_ckpt_path(self) -> None:
+        """Check ``--ckpt_path`` against the configuration instead of overriding it.
+
+        Lightning's CLI replaces the model's settings with the checkpoint's hyper-parameters, so
+        ``--model.net.shared_dim 64`` with a d = 32 checkpoint would silently run d = 32. Here the
+        configuration stays what the user wrote, and a checkpoint that is not a VINet checkpoint,
+        or whose network differs from it, is one UserError before anything is built. The
+        pretrained weights are not read again (see ``instantiate_classes``): the checkpoint holds
+        the trained ones.
+        """
+        import torch
+
+        from vinet_lightning.lit.checks import check_checkpoint
+
+        sub = self.config.get("subcommand")
+        if not sub:
+            return
+        ckpt_path = self.config[sub].get("ckpt_path")
+        if not ckpt_path or ckpt_path in ("last", "best", "hpc", "registry"):
+            return
+        if not Path(ckpt_path).is_file():
+            raise UserError(f"--ckpt_path {ckpt_path}: no such checkpoint file")
+        try:
+            ckpt = torch.load(ckpt_path, map_location="cpu", weights_only=True)
+        except Exception as exc:  # a file that is not a torch checkpoint is the user's to fix
+            raise UserError(
+                f"--ckpt_path {ckpt_path}: cannot read it as a checkpoint ({exc})"
+            ) from None
+        if not isinstance(ckpt, dict):
+            raise UserError(f"--ckpt_path {ckpt_path}: not a Lightning checkpoint")
+        net_ns = self.config[sub]["model"]["net"]
+        net = net_ns.as_dict() if hasattr(net_ns, "as_dict") else dict(net_ns)
+        check_checkpoint(ckpt, from_dict(VINetConfig, net, "model.net"), str(ckpt_path))
+        self._weights_in_checkpoint = True
+
+    def instantiate_classes(self) -> None:
+        """Instantiate; with a VINet ``--ckpt_path``, without reading pretrained weights."""
+        if getattr(self, "_weights_in_checkpoint", False):
+            from vinet_lightning.models.backbone import weights_from_checkpoint
+
+            with weights_from_checkpoint():
+                super().instantiate_classes()
+        else:
+            super().instantiate_classes()
 
     def before_instantiate_classes(self) -> None:
         """Fill the logger's run name / run id from the configuration and checkpoint."""

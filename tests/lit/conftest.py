@@ -37,4 +37,4 @@ def mlflow_client(workdir):
     """A client on the working directory's ``sqlite:///registry/mlflow.db``."""
     import mlflow
 
-    return mlflow.MlflowClient(tracking_uri="sqlite:///registry/mlflow.db")
+    return mlflow.MlflowClient(tracking_uri=f"sqlite:///{workdir / 'registry/mlflow.db'}")

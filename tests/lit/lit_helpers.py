@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
+
 import lightning.pytorch as pl
 
 
@@ -15,3 +18,16 @@ class KeyboardInterruptAt(pl.Callback):
         """Interrupt once the trainer reaches ``step``."""
         if trainer.global_step == self.step:
             raise KeyboardInterrupt
+
+
+class RecordTrainStart(pl.Callback):
+    """Write the global step and epoch at which training (re)starts to a JSON file."""
+
+    def __init__(self, path: str = "train_start.json") -> None:
+        self.path = Path(path)
+
+    def on_train_start(self, trainer, pl_module) -> None:
+        """Record where the loop starts (a resumed fit starts where the checkpoint stopped)."""
+        self.path.write_text(
+            json.dumps({"global_step": trainer.global_step, "epoch": trainer.current_epoch})
+        )

@@ -72,3 +72,16 @@ def test_lite0_pypi_weights_classify_a_photo():
     names = " ".join(ImageNetInfo().index_to_description(i) for i in top)
     # a photo of a Chinese temple: random weights would not name buildings
     assert any(w in names for w in ("church", "palace", "bell cote", "monastery", "temple")), names
+
+
+def test_weights_from_checkpoint_skips_reading_pretrained_weights(tmp_path):
+    from vinet_lightning.models.backbone import weights_from_checkpoint
+
+    missing = tmp_path / "gone.pth"
+    with pytest.raises(ConfigError, match="no such weights file"):
+        create_backbone("test_efficientnet", str(missing))
+    with weights_from_checkpoint():
+        model = create_backbone("test_efficientnet", str(missing))
+    assert model.conv_stem.weight.shape[0] > 0
+    with pytest.raises(ConfigError, match="no such weights file"):  # only inside the block
+        create_backbone("test_efficientnet", str(missing))

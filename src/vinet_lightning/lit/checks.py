@@ -77,7 +77,11 @@ def _class_counter(dm: Any) -> Any:
 def check_batch(batch: dict, cfg: VINetConfig) -> None:
     """Raise one ConfigError if a batch's shapes do not fit the network (checked once)."""
     image, imu = batch.get("image"), batch.get("imu")
-    if cfg.uses_image and image is not None and tuple(image.shape[1:]) != (3, cfg.patch_size, cfg.patch_size):
+    if (
+        cfg.uses_image
+        and image is not None
+        and tuple(image.shape[1:]) != (3, cfg.patch_size, cfg.patch_size)
+    ):
         raise ConfigError(
             f"model.net.patch_size is {cfg.patch_size}, but the data's image batches are "
             f"{tuple(image.shape)}; set --model.net.patch_size {image.shape[-1]}"

@@ -35,11 +35,16 @@ DEFAULT_ARTIFACTS = "registry/artifacts"
 def resolve_tracking_uri(uri: str | None = None) -> str:
     """``uri``, else ``$MLFLOW_TRACKING_URI``, else the local ``sqlite:///registry/mlflow.db``.
 
-    A relative sqlite path is taken from the current directory, whose ``registry/`` is created.
+    A relative sqlite path is taken from the current directory (made absolute), whose
+    ``registry/`` is created.
     """
     uri = uri or os.environ.get("MLFLOW_TRACKING_URI") or DEFAULT_TRACKING_URI
     if uri.startswith("sqlite:///") and not uri.startswith("sqlite:////"):
-        Path(uri[len("sqlite:///") :]).parent.mkdir(parents=True, exist_ok=True)
+        # absolute: MLflow caches one store per URI string in a process, so a relative URI would
+        # keep writing to the first directory's database after a chdir
+        path = Path(uri[len("sqlite:///") :]).resolve()
+        path.parent.mkdir(parents=True, exist_ok=True)
+        uri = f"sqlite:///{path}"
     return uri
 
 

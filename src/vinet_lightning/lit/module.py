@@ -111,8 +111,11 @@ class VINetModule(pl.LightningModule):
         return self.net(image, imu)
 
     # ---- steps ---------------------------------------------------------------------------
-    def training_step(self, batch: dict[str, torch.Tensor], batch_idx: int) -> torch.Tensor:
-        """Weighted CE + inter CE + eq. (6) MSE on one batch."""
+    def training_step(self, batch: dict[str, torch.Tensor], batch_idx: int) -> torch.Tensor | None:
+        """Weighted CE + inter CE + eq. (6) MSE on one batch (a 1-sample batch is skipped:
+        BatchNorm cannot train on it; it happens when the split size is 1 modulo the batch)."""
+        if batch["label"].shape[0] < 2:
+            return None
         out = self._forward_batch(batch)
         terms = vinet_loss(out, batch["label"], self.loss_config)
         n = batch["label"].shape[0]

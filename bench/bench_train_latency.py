@@ -1,0 +1,119 @@
+"""Inference latency, batch 1 (128 x 128 patch + 60 x 8 IMU window): eager against TorchScript,
+and the backbone's share of it, for the paper's VINet (EfficientNet-B0) and the cpu_smoke one.
+
+    python bench/bench_train_latency.py [--iters 60 --threads 1]
+
+Median and p90 over ``--iters`` calls after a warm-up, under ``torch.inference_mode``. The
+backbone share = median of ``backbone.forward_features`` alone / median of the whole eager model.
+Writes bench/results/train_latency.json. Other processes on the CPU inflate every figure; the
+load average is recorded.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import torch
+
+from vinet_lightning.atomic import atomic_write_json
+from vinet_lightning.models.config import VINetConfig
+from vinet_lightning.models.vinet import VINet
+
+RESULTS = Path(__file__).resolve().parent / "results" / "train_latency.json"
+
+
+def _time(fn, iters: int, warmup: int = 5) -> dict[str, float]:
+    with torch.inference_mode():
+        for _ in range(warmup):
+            fn()
+        ts = []
+        for _ in range(iters):
+            t0 = time.perf_counter()
+            fn()
+            ts.append((time.perf_counter() - t0) * 1e3)
+    ts.sort()
+    return {
+        "median_ms": round(statistics.median(ts), 3),
+        "p90_ms": round(ts[int(0.9 * (len(ts) - 1))], 3),
+    }
+
+
+def bench(backbone: str, iters: int) -> dict:
+    torch.manual_seed(0)
+    cfg = VINetConfig(backbone=backbone)
+    net = VINet(cfg).eval()
+    image = torch.rand(1, 3, cfg.patch_size, cfg.patch_size)
+    imu = torch.randn(1, cfg.window, cfg.imu_dims)
+    scripted = torch.jit.script(net)
+    with torch.inference_mode():
+        err = float((scripted(image, imu) - net(image, imu)).abs().max())
+    bb = net.image_branch.backbone
+    x = (image - net.image_branch.mean) / net.image_branch.std
+    eager = _time(lambda: net(image, imu), iters)
+    script = _time(lambda: scripted(image, imu), iters)
+    backbone_t = _time(lambda: bb.forward_features(x), iters)
+    imu_t = _time(lambda: net.imu_branch(imu), iters)
+    return {
+        "backbone": backbone,
+        "eager": eager,
+        "torchscript": script,
+        "speedup_torchscript": round(eager["median_ms"] / script["median_ms"], 3),
+        "backbone_forward_features": backbone_t,
+        "backbone_share_of_eager": round(backbone_t["median_ms"] / eager["median_ms"], 3),
+        "imu_branch": imu_t,
+        "max_abs_diff_script_vs_eager": err,
+        "parameters": sum(p.numel() for p in net.parameters()),
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--iters", type=int, default=50)
+    ap.add_argument(
+        "--threads",
+        type=int,
+        default=1,
+        help="torch intra-op threads (1: steadiest on a shared CPU)",
+    )
+    ap.add_argument("--backbones", default="efficientnet_b0,mobilenetv3_small_050")
+    ap.add_argument("--out", default=str(RESULTS))
+    a = ap.parse_args(argv)
+    import warnings
+
+    warnings.filterwarnings("ignore")
+    torch.set_num_threads(a.threads)
+    load0 = os.getloadavg()[0]
+    rows = []
+    for name in a.backbones.split(","):
+        r = bench(name, a.iters)
+        rows.append(r)
+        print(
+            f"{name:<24} eager {r['eager']['median_ms']:8.2f} ms  torchscript "
+            f"{r['torchscript']['median_ms']:8.2f} ms  (x{r['speedup_torchscript']:.2f})  "
+            f"backbone {r['backbone_forward_features']['median_ms']:8.2f} ms = "
+            f"{100 * r['backbone_share_of_eager']:.0f}% of eager; IMU branch "
+            f"{r['imu_branch']['median_ms']:.2f} ms"
+        )
+    atomic_write_json(
+        a.out,
+        {
+            "command": " ".join(["python", *sys.argv]),
+            "input": "batch 1: image 1x3x128x128, imu 1x60x8",
+            "torch_threads": a.threads,
+            "machine": f"{platform.machine()}, {os.cpu_count()} CPUs",
+            "loadavg_before_after": [round(load0, 2), round(os.getloadavg()[0], 2)],
+            "results": rows,
+        },
+    )
+    print(f"wrote {a.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
