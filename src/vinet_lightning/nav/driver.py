@@ -58,6 +58,15 @@ class TrackingDriver:
         self.ts, self.horizon = first.ts, first.horizon
         self.plan = np.stack([reference.t, reference.x, reference.y], 1)[::10]  # for /plan
 
+    @property
+    def wants_sensors(self) -> bool:
+        """Whether the predictor reads camera/IMU messages during the run (VINet in the loop)."""
+        return bool(getattr(self.predictor, "wants_sensors", False))
+
+    def attach_sensors(self, live) -> None:
+        """Hand the simulator's live sensors to the predictor (called before ``reset``)."""
+        self.predictor.attach_sensors(live)
+
     def reset(self, state) -> None:
         """Start of a run: fresh warm starts, scheduler and log."""
         for c in self.controllers.values():
@@ -82,7 +91,9 @@ class TrackingDriver:
         ctl = self.controllers[self.active]
         tt = t + self.ts * np.arange(1, self.horizon + 1)
         pwm, res = ctl.command(
-            np.array([odom.x, odom.y, odom.yaw]), self.reference.states(tt), self.reference.inputs(tt)
+            np.array([odom.x, odom.y, odom.yaw]),
+            self.reference.states(tt),
+            self.reference.inputs(tt),
         )
         lg = self.log
         lg.t.append(t)

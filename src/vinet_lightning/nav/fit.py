@@ -53,9 +53,25 @@ def excitation_pairs(
     return _pair(ro.t, ro.pwm, ro.t, twist, lag_s)
 
 
-def pairs_from_streams(streams, lag_s: float = 0.1, where: str = "log") -> tuple[np.ndarray, np.ndarray]:
-    """{u, S} pairs from a log's /cmd_pwm and /odom (``vinet_lightning.data.Streams``)."""
+def pairs_from_streams(
+    streams, lag_s: float = 0.1, where: str = "log", warnings: list[str] | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """{u, S} pairs from a log's /cmd_pwm and /odom (``vinet_lightning.data.Streams``).
+
+    Messages with NaN/inf are dropped (counted in ``warnings``): one bad message must not cost
+    the whole log; the GP's own checks then decide whether enough pairs are left.
+    """
     odom, pwm = streams.odom, streams.pwm
+    for name in ("odom", "pwm"):
+        arr = odom if name == "odom" else pwm
+        bad = ~np.isfinite(arr).all(1) if len(arr) else np.zeros(0, bool)
+        if bad.any():
+            if warnings is not None:
+                warnings.append(
+                    f"{where}: {int(bad.sum())} /{name} message(s) with NaN/inf dropped"
+                )
+            arr = arr[~bad]
+            odom, pwm = (arr, pwm) if name == "odom" else (odom, arr)
     if len(odom) < 2 or len(pwm) < 2:
         raise LogError(
             f"{where}: needs /odom and /cmd_pwm messages to fit a GP (found {len(odom)} odom, "
@@ -64,7 +80,9 @@ def pairs_from_streams(streams, lag_s: float = 0.1, where: str = "log") -> tuple
     return _pair(pwm[:, 0], pwm[:, 1:3], odom[:, 0], odom[:, 4:6], lag_s)
 
 
-def pairs_from_log(path: str | os.PathLike[str], lag_s: float = 0.1) -> tuple[str, np.ndarray, np.ndarray]:
+def pairs_from_log(
+    path: str | os.PathLike[str], lag_s: float = 0.1, warnings: list[str] | None = None
+) -> tuple[str, np.ndarray, np.ndarray]:
     """(terrain, u, S) from one excitation log; the terrain comes from its `vinet_sim` metadata
     (a single terrain) or else from the ground-truth topic (the majority)."""
     from vinet_lightning.data import load_streams
@@ -78,9 +96,13 @@ def pairs_from_log(path: str | os.PathLike[str], lag_s: float = 0.1) -> tuple[st
         vals, counts = np.unique(s.terrain["name"], return_counts=True)
         terrain = str(vals[np.argmax(counts)])
     else:
-        raise LogError(f"{path}: cannot tell the terrain (no vinet_sim.terrains metadata and no "
-                       "/terrain/ground_truth); record one terrain per excitation log")
-    u, pwm = pairs_from_streams(s, lag_s, str(path))
+        raise LogError(
+            f"{path}: cannot tell the terrain (no vinet_sim.terrains metadata and no "
+            "/terrain/ground_truth); record one terrain per excitation log"
+        )
+    u, pwm = pairs_from_streams(s, lag_s, str(path), warnings)
+    if warnings is not None:
+        warnings += [f"{path}: {w}" for w in s.warnings]
     return terrain, u, pwm
 
 
@@ -94,23 +116,27 @@ def fit_controllers(
     nmpc_conf: str | os.PathLike[str] | None = None,
     torchscript: bool = True,
     progress: Callable[[str], None] | None = None,
+    warnings: list[str] | None = None,
 ) -> dict[str, TerrainController]:
     """Fit a GP per terrain and write ``out/<terrain>/`` bundles (GP + NMPC settings + solver).
 
     With ``logs`` (excitation MCAP files or a dataset folder's excitation/*.mcap) the pairs come
-    from /cmd_pwm and /odom; without, from a simulated excitation run per terrain.
+    from /cmd_pwm and /odom; without, from a simulated excitation run per terrain. What was
+    dropped from the logs (NaN/inf, time going backwards) is appended to ``warnings``.
     """
     gs = gp_settings or load_gp_settings()
     pairs: dict[str, list[tuple[np.ndarray, np.ndarray]]] = {t: [] for t in terrains}
     if logs:
         for path in logs:
-            terrain, u, pwm = pairs_from_log(path)
+            terrain, u, pwm = pairs_from_log(path, warnings=warnings)
             if terrain in pairs:
                 pairs[terrain].append((u, pwm))
         missing = [t for t, v in pairs.items() if not v]
         if missing:
-            raise UserError(f"no excitation log for {', '.join(missing)} among {len(logs)} logs; "
-                            "record them (sim dataset) or pass --terrains")
+            raise UserError(
+                f"no excitation log for {', '.join(missing)} among {len(logs)} logs; "
+                "record them (sim dataset) or pass --terrains"
+            )
     out = Path(out)
     result = {}
     for terrain in terrains:
@@ -139,8 +165,10 @@ def load_controllers(
     want = list(terrains) if terrains else found
     missing = [t for t in want if t not in found]
     if missing:
-        raise UserError(f"{root}: no bundle for {', '.join(missing)} (found: {', '.join(found) or 'none'});"
-                        " run nav fit for them")
+        raise UserError(
+            f"{root}: no bundle for {', '.join(missing)} (found: {', '.join(found) or 'none'});"
+            " run nav fit for them"
+        )
     order = {t: i for i, t in enumerate(KNOWN)}
     want.sort(key=lambda t: (order.get(t, len(order)), t))
     return {t: TerrainController.load(root / t) for t in want}

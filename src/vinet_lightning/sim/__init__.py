@@ -3,7 +3,8 @@
 Public API (imported lazily, so ``import vinet_lightning.sim`` stays light):
 ``load_world``, ``World``, ``Simulator``, ``Rollout``, ``rollout``, ``record``, ``Driver``,
 ``Command``, ``Odom``, ``NominalInverse``, the built-in drivers, ``load_robot``, ``Robot``,
-``load_terrains``, ``record_dataset`` and the terrain-name constants.
+``load_terrains``, ``record_dataset``, ``LiveSensors`` (sensor messages during a run, for a
+driver with ``wants_sensors``) and the terrain-name constants.
 """
 
 from __future__ import annotations
@@ -11,18 +12,38 @@ from __future__ import annotations
 import importlib
 
 _EXPORTS = {
-    "load_world": "world", "World": "world", "list_worlds": "world",
-    "Simulator": "simulator", "Rollout": "simulator", "rollout": "simulator",
-    "record": "recorder", "RecordResult": "recorder", "make_driver": "recorder",
-    "START_NS": "recorder", "TOPICS": "recorder",
-    "Driver": "drivers", "Command": "drivers", "Odom": "drivers", "NominalInverse": "drivers",
-    "ExcitationDriver": "drivers", "WanderDriver": "drivers", "PurePursuitDriver": "drivers",
-    "ZeroDriver": "drivers", "reference_path": "drivers",
-    "load_robot": "robot", "Robot": "robot",
-    "load_terrains": "terrain", "Terrain": "terrain", "KNOWN_TERRAINS": "terrain",
-    "UNKNOWN_TERRAINS": "terrain", "PERCEPTION_TERRAINS": "terrain", "NAVIGATION_ONLY": "terrain",
-    "record_dataset": "dataset", "load_profile": "dataset",
+    "load_world": "world",
+    "World": "world",
+    "list_worlds": "world",
+    "Simulator": "simulator",
+    "Rollout": "simulator",
+    "rollout": "simulator",
+    "record": "recorder",
+    "RecordResult": "recorder",
+    "make_driver": "recorder",
+    "START_NS": "recorder",
+    "TOPICS": "recorder",
+    "Driver": "drivers",
+    "Command": "drivers",
+    "Odom": "drivers",
+    "NominalInverse": "drivers",
+    "ExcitationDriver": "drivers",
+    "WanderDriver": "drivers",
+    "PurePursuitDriver": "drivers",
+    "ZeroDriver": "drivers",
+    "reference_path": "drivers",
+    "load_robot": "robot",
+    "Robot": "robot",
+    "load_terrains": "terrain",
+    "Terrain": "terrain",
+    "KNOWN_TERRAINS": "terrain",
+    "UNKNOWN_TERRAINS": "terrain",
+    "PERCEPTION_TERRAINS": "terrain",
+    "NAVIGATION_ONLY": "terrain",
+    "record_dataset": "dataset",
+    "load_profile": "dataset",
     "CameraModel": "camera",
+    "LiveSensors": "live",
 }
 
 __all__ = sorted(_EXPORTS)

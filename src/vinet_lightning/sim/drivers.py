@@ -116,8 +116,16 @@ class ExcitationDriver:
     robot home.
     """
 
-    def __init__(self, robot: Robot, bounds, seed: int = 0, hold_s=(0.8, 2.5),
-                 reverse_prob: float = 0.08, tau_s: float = 0.3, margin: float = 2.0):
+    def __init__(
+        self,
+        robot: Robot,
+        bounds,
+        seed: int = 0,
+        hold_s=(0.8, 2.5),
+        reverse_prob: float = 0.08,
+        tau_s: float = 0.3,
+        margin: float = 2.0,
+    ):
         self.rng = np.random.default_rng(seed)
         self.bounds, self.hold_s, self.reverse_prob = bounds, hold_s, reverse_prob
         self.tau_s, self.margin, self.dt = tau_s, margin, 1.0 / robot.rates.control_hz
@@ -154,8 +162,16 @@ class WanderDriver:
     smooth random processes (Ornstein-Uhlenbeck), homing near the edge; cmd_vel -> PWM by
     ``NominalInverse``."""
 
-    def __init__(self, robot: Robot, bounds, seed: int = 0, v_range=(0.2, 0.6),
-                 w_max: float = 0.8, margin: float = 2.0, tau_s: float = 2.5):
+    def __init__(
+        self,
+        robot: Robot,
+        bounds,
+        seed: int = 0,
+        v_range=(0.2, 0.6),
+        w_max: float = 0.8,
+        margin: float = 2.0,
+        tau_s: float = 2.5,
+    ):
         self.rng = np.random.default_rng(seed)
         self.inverse = NominalInverse(robot)
         self.bounds, self.v_range, self.w_max, self.margin = bounds, v_range, w_max, margin
@@ -189,8 +205,15 @@ class PurePursuitDriver:
     correction of the speed from odometry, cmd_vel -> PWM by ``NominalInverse``. Stops at the
     end of the path."""
 
-    def __init__(self, robot: Robot, path: np.ndarray, speed: float = 0.4,
-                 lookahead: float = 0.5, w_max: float = 1.2, k_i: float = 0.5):
+    def __init__(
+        self,
+        robot: Robot,
+        path: np.ndarray,
+        speed: float = 0.4,
+        lookahead: float = 0.5,
+        w_max: float = 1.2,
+        k_i: float = 0.5,
+    ):
         path = np.asarray(path, dtype=float)
         self.xy = path[:, -2:]
         self.plan = path
@@ -212,7 +235,7 @@ class PurePursuitDriver:
         self._sent_plan = True
         # nearest point ahead of the last one (monotone progress along the path)
         j = min(self.i + 200, len(self.xy))
-        d = np.hypot(self.xy[self.i:j, 0] - odom.x, self.xy[self.i:j, 1] - odom.y)
+        d = np.hypot(self.xy[self.i : j, 0] - odom.x, self.xy[self.i : j, 1] - odom.y)
         self.i += int(np.argmin(d))
         if self.s[-1] - self.s[self.i] < 0.05:
             return Command(pwm=(0.0, 0.0), cmd_vel=(0.0, 0.0), plan=plan)

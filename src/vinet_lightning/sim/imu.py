@@ -8,11 +8,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from vinet_lightning.sim.roughness import TrackProfile, make_track_profile
 from vinet_lightning.sim.robot import Robot
+from vinet_lightning.sim.roughness import TrackProfile, make_track_profile
 from vinet_lightning.sim.world import World
 
-__all__ = ["ImuData", "make_profiles", "simulate_imu"]
+__all__ = ["ImuData", "ImuNoise", "imu_times", "make_profiles", "simulate_imu"]
 
 G = 9.81
 
@@ -27,10 +27,52 @@ class ImuData:
     quat: np.ndarray  # (N, 4)
 
 
-def make_profiles(world: World, robot: Robot, rng: np.random.Generator) -> list[tuple[TrackProfile, TrackProfile]]:
+@dataclass
+class ImuNoise:
+    """The random draws of one IMU log, in the order ``simulate_imu`` has always made them (so
+    drawing them up front for a whole run keeps every recorded log unchanged). Rows are IMU
+    samples; a prefix of the samples gives the same IMU values as the whole run (live sensors)."""
+
+    motor: np.ndarray  # (N, 3) broadband drivetrain vibration
+    accel_white: np.ndarray  # (N, 3)
+    gyro_white: np.ndarray  # (N, 3)
+    accel_bias: np.ndarray  # (3,) turn-on bias
+    accel_walk: np.ndarray  # (N, 3) bias random-walk increments
+    gyro_bias: np.ndarray  # (3,)
+    gyro_walk: np.ndarray  # (N, 3)
+
+    @classmethod
+    def draw(cls, n: int, rng: np.random.Generator) -> ImuNoise:
+        """Draw the noise of ``n`` IMU samples from ``rng``."""
+        motor = rng.standard_normal((n, 3))
+        accel_white = rng.standard_normal((n, 3))
+        gyro_white = rng.standard_normal((n, 3))
+        accel_bias = rng.standard_normal(3)
+        accel_walk = rng.standard_normal((n, 3))
+        gyro_bias = rng.standard_normal(3)
+        gyro_walk = rng.standard_normal((n, 3))
+        return cls(motor, accel_white, gyro_white, accel_bias, accel_walk, gyro_bias, gyro_walk)
+
+    def __len__(self) -> int:
+        return len(self.motor)
+
+
+def imu_times(t_end: float, rate_hz: float) -> np.ndarray:
+    """IMU sample times (s) of a history ending at ``t_end``."""
+    return np.arange(0.0, t_end + 1e-9, 1.0 / rate_hz)
+
+
+def make_profiles(
+    world: World, robot: Robot, rng: np.random.Generator
+) -> list[tuple[TrackProfile, TrackProfile]]:
     """Per terrain of the world, independent (left, right) track profiles."""
-    return [(make_track_profile(t.physical.roughness, robot.body, rng),
-             make_track_profile(t.physical.roughness, robot.body, rng)) for t in world.terrains]
+    return [
+        (
+            make_track_profile(t.physical.roughness, robot.body, rng),
+            make_track_profile(t.physical.roughness, robot.body, rng),
+        )
+        for t in world.terrains
+    ]
 
 
 def _by_terrain(idx: np.ndarray, s: np.ndarray, profiles, side: int, which: str) -> np.ndarray:
@@ -41,13 +83,29 @@ def _by_terrain(idx: np.ndarray, s: np.ndarray, profiles, side: int, which: str)
     return out
 
 
-def simulate_imu(history: dict[str, np.ndarray], world: World, robot: Robot,
-                 profiles, rng: np.random.Generator) -> ImuData:
-    """IMU samples at ``robot.imu.rate_hz`` over the physics ``history`` (columns by name)."""
+def simulate_imu(
+    history: dict[str, np.ndarray],
+    world: World,
+    robot: Robot,
+    profiles,
+    rng: np.random.Generator | None,
+    noise: ImuNoise | None = None,
+) -> ImuData:
+    """IMU samples at ``robot.imu.rate_hz`` over the physics ``history`` (columns by name).
+
+    The noise is drawn from ``rng``, or taken from ``noise`` (drawn for at least as many samples,
+    e.g. for a whole run while its history is still growing: every sample but the last then
+    equals the whole run's; the last needs the next one for its rate of change).
+    """
     cfg, body, sus = robot.imu, robot.body, robot.suspension
     t_h = history["t"]
     dt = 1.0 / cfg.rate_hz
-    t = np.arange(0.0, t_h[-1] + 1e-9, dt)
+    t = imu_times(t_h[-1], cfg.rate_hz)
+    n = len(t)
+    if noise is None:
+        noise = ImuNoise.draw(n, rng)
+    elif len(noise) < n:
+        raise ValueError(f"noise drawn for {len(noise)} IMU samples, history needs {n}")
     h = {k: np.interp(t, t_h, v) for k, v in history.items() if k not in ("t", "terrain", "yaw")}
     yaw = np.interp(t, t_h, np.unwrap(history["yaw"]))
     half_b = 0.5 * body.gauge
@@ -65,7 +123,11 @@ def simulate_imu(history: dict[str, np.ndarray], world: World, robot: Robot,
     inputs = np.stack([0.5 * (z_l + z_r), 0.5 * (p_l + p_r) * direction, (z_l - z_r) / body.gauge])
     d_inputs = np.gradient(inputs, dt, axis=1)
     compliance = np.array([tt.physical.compliance for tt in world.terrains])[idx_c]
-    wn = 2 * np.pi * (sus.natural_freq_hard + (sus.natural_freq_soft - sus.natural_freq_hard) * compliance)
+    wn = (
+        2
+        * np.pi
+        * (sus.natural_freq_hard + (sus.natural_freq_soft - sus.natural_freq_hard) * compliance)
+    )
     zeta = sus.damping_hard + (sus.damping_soft - sus.damping_hard) * compliance
     pos, vel, acc = _suspension(inputs, d_inputs, wn, zeta, dt)
     z_acc, pitch, roll = acc[0], pos[1], pos[2]
@@ -73,10 +135,14 @@ def simulate_imu(history: dict[str, np.ndarray], world: World, robot: Robot,
 
     # track links hit the ground at v/p Hz; hard ground transmits more of it
     v_tr = 0.5 * (np.abs(h["v_l"]) + np.abs(h["v_r"]))
-    link = (body.link_vibration * (1.0 - 0.8 * compliance) * (v_tr / 0.5)
-            * np.sin(2 * np.pi * 0.5 * (h["s_l"] + h["s_r"]) / body.link_pitch))
+    link = (
+        body.link_vibration
+        * (1.0 - 0.8 * compliance)
+        * (v_tr / 0.5)
+        * np.sin(2 * np.pi * 0.5 * (h["s_l"] + h["s_r"]) / body.link_pitch)
+    )
     v_full = robot.motor.no_load_speed * body.sprocket_radius
-    motor = cfg.motor_vibration * (v_tr / v_full)[:, None] * rng.standard_normal((len(t), 3))
+    motor = cfg.motor_vibration * (v_tr / v_full)[:, None] * noise.motor[:n]
     motor *= np.array([0.5, 0.5, 1.0])
 
     lever = cfg.mount_xyz[2]
@@ -88,15 +154,16 @@ def simulate_imu(history: dict[str, np.ndarray], world: World, robot: Robot,
     accel = np.stack([ax - G * sp, ay + G * cp * sr, az + G * cp * cr], axis=1)
     gyro = np.stack([roll_rate, pitch_rate, h["w"]], axis=1)
 
-    n = len(t)
     bw = math.sqrt(cfg.rate_hz / 2.0)
-    accel += cfg.accel_noise_density * bw * rng.standard_normal((n, 3))
-    gyro += cfg.gyro_noise_density * bw * rng.standard_normal((n, 3))
+    accel += cfg.accel_noise_density * bw * noise.accel_white[:n]
+    gyro += cfg.gyro_noise_density * bw * noise.gyro_white[:n]
     walk_scale = math.sqrt(dt / 100.0)  # wanders by about the instability over 100 s
-    accel += cfg.accel_bias_sigma * rng.standard_normal(3) + np.cumsum(
-        cfg.accel_bias_instability * walk_scale * rng.standard_normal((n, 3)), axis=0)
-    gyro += cfg.gyro_bias_sigma * rng.standard_normal(3) + np.cumsum(
-        cfg.gyro_bias_instability * walk_scale * rng.standard_normal((n, 3)), axis=0)
+    accel += cfg.accel_bias_sigma * noise.accel_bias + np.cumsum(
+        cfg.accel_bias_instability * walk_scale * noise.accel_walk[:n], axis=0
+    )
+    gyro += cfg.gyro_bias_sigma * noise.gyro_bias + np.cumsum(
+        cfg.gyro_bias_instability * walk_scale * noise.gyro_walk[:n], axis=0
+    )
     return ImuData(t=t, accel=accel, gyro=gyro, quat=_quat(roll, pitch, yaw))
 
 
@@ -125,5 +192,12 @@ def _quat(roll: np.ndarray, pitch: np.ndarray, yaw: np.ndarray) -> np.ndarray:
     cr, sr = np.cos(roll / 2), np.sin(roll / 2)
     cp, sp = np.cos(pitch / 2), np.sin(pitch / 2)
     cy, sy = np.cos(yaw / 2), np.sin(yaw / 2)
-    return np.stack([sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy,
-                     cr * cp * sy - sr * sp * cy, cr * cp * cy + sr * sp * sy], axis=1)
+    return np.stack(
+        [
+            sr * cp * cy - cr * sp * sy,
+            cr * sp * cy + sr * cp * sy,
+            cr * cp * sy - sr * sp * cy,
+            cr * cp * cy + sr * sp * sy,
+        ],
+        axis=1,
+    )

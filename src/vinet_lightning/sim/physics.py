@@ -60,8 +60,23 @@ class TrackPhysics:
     """The planar state of the robot and one explicit physics step (see module docstring)."""
 
     __slots__ = (
-        "_inv_j", "_max_duty", "_r", "_tau_stall", "_w_nl", "vdot", "s_l", "s_r", "v", "v_l",
-        "v_r", "w", "w_l", "w_r", "x", "y", "yaw",
+        "_inv_j",
+        "_max_duty",
+        "_r",
+        "_tau_stall",
+        "_w_nl",
+        "s_l",
+        "s_r",
+        "v",
+        "v_l",
+        "v_r",
+        "vdot",
+        "w",
+        "w_l",
+        "w_r",
+        "x",
+        "y",
+        "yaw",
     )
 
     def __init__(self, robot: Robot):

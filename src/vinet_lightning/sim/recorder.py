@@ -211,7 +211,6 @@ def record(
             world, robot, sim.rngs["texture"], sim.rngs["lighting"], sim.rngs["camera"]
         )
         cam_info = renderer.cam.camera_info()
-    import cv2
 
     rng_odom = odom_rng(seed)
     counts: dict[str, int] = {}

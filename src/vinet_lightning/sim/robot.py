@@ -47,9 +47,21 @@ class Body:
     sprocket_radius: float = 0.03
 
     def __post_init__(self):
-        _check(self, positive=("length", "width", "height", "track_width", "track_contact_length",
-                               "wheel_contact_length", "link_pitch", "mass", "sprocket_radius"),
-               nonneg=("short_bump_gain", "link_vibration"))
+        _check(
+            self,
+            positive=(
+                "length",
+                "width",
+                "height",
+                "track_width",
+                "track_contact_length",
+                "wheel_contact_length",
+                "link_pitch",
+                "mass",
+                "sprocket_radius",
+            ),
+            nonneg=("short_bump_gain", "link_vibration"),
+        )
         if self.track_width >= self.width:
             raise ConfigError("track_width: must be smaller than width (the gauge would be <= 0)")
 
@@ -71,8 +83,11 @@ class Motor:
     max_duty: float = 1.0
 
     def __post_init__(self):
-        _check(self, positive=("battery_voltage", "no_load_speed", "stall_torque", "inertia",
-                               "max_duty"), nonneg=("deadband",))
+        _check(
+            self,
+            positive=("battery_voltage", "no_load_speed", "stall_torque", "inertia", "max_duty"),
+            nonneg=("deadband",),
+        )
         if self.deadband >= 0.5 or self.max_duty > 1.0:
             raise ConfigError("deadband/max_duty: need deadband < 0.5 and max_duty <= 1")
 
@@ -87,8 +102,10 @@ class Suspension:
     damping_soft: float = 0.6
 
     def __post_init__(self):
-        _check(self, positive=("natural_freq_hard", "natural_freq_soft", "damping_hard",
-                               "damping_soft"))
+        _check(
+            self,
+            positive=("natural_freq_hard", "natural_freq_soft", "damping_hard", "damping_soft"),
+        )
 
 
 @dataclass(frozen=True)
@@ -106,10 +123,19 @@ class ImuConfig:
     motor_vibration: float = 0.04
 
     def __post_init__(self):
-        _check(self, positive=("rate_hz",),
-               nonneg=("accel_noise_density", "gyro_noise_density", "accel_bias_sigma",
-                       "gyro_bias_sigma", "accel_bias_instability", "gyro_bias_instability",
-                       "motor_vibration"))
+        _check(
+            self,
+            positive=("rate_hz",),
+            nonneg=(
+                "accel_noise_density",
+                "gyro_noise_density",
+                "accel_bias_sigma",
+                "gyro_bias_sigma",
+                "accel_bias_instability",
+                "gyro_bias_instability",
+                "motor_vibration",
+            ),
+        )
 
 
 @dataclass(frozen=True)
@@ -129,12 +155,17 @@ class CameraConfig:
     min_ray_below_horizon_deg: float = 3.0
 
     def __post_init__(self):
-        _check(self, positive=("width", "height", "hfov_deg", "rate_hz", "jpeg_quality"),
-               nonneg=("exposure_s", "noise_sigma", "min_ray_below_horizon_deg"))
+        _check(
+            self,
+            positive=("width", "height", "hfov_deg", "rate_hz", "jpeg_quality"),
+            nonneg=("exposure_s", "noise_sigma", "min_ray_below_horizon_deg"),
+        )
         if not self.hfov_deg < 170:
             raise ConfigError(f"hfov_deg: must be below 170 degrees, got {self.hfov_deg}")
         if not self.mount_xyz[2] > 0:
-            raise ConfigError(f"mount_xyz: the camera must be above the ground, z={self.mount_xyz[2]}")
+            raise ConfigError(
+                f"mount_xyz: the camera must be above the ground, z={self.mount_xyz[2]}"
+            )
         if not 1 <= self.jpeg_quality <= 100:
             raise ConfigError(f"jpeg_quality: must be in 1..100, got {self.jpeg_quality}")
         fy = (self.width / 2) / math.tan(math.radians(self.hfov_deg) / 2)

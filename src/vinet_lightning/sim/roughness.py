@@ -54,8 +54,13 @@ class TrackProfile:
         return arr[i0] * (1.0 - frac) + arr[(i0 + 1) % len(arr)] * frac
 
 
-def make_track_profile(rough: Roughness, body: Body, rng: np.random.Generator,
-                       n_samples: int = 1 << 16, ds: float = 0.005) -> TrackProfile:
+def make_track_profile(
+    rough: Roughness,
+    body: Body,
+    rng: np.random.Generator,
+    n_samples: int = 1 << 16,
+    ds: float = 0.005,
+) -> TrackProfile:
     """Synthesise one random profile and its track-filtered heave and pitch inputs."""
     length = n_samples * ds
     n = np.fft.rfftfreq(n_samples, d=ds)  # cycles/m

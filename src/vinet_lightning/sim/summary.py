@@ -33,9 +33,13 @@ def summarize_log(path: str | os.PathLike[str]) -> dict:
         raise LogError(f"{path}: MCAP log without a summary section (truncated?)")
     st = summary.statistics
     counts = {summary.channels[cid].topic: n for cid, n in st.channel_message_counts.items()}
-    return {"path": str(path), "meta": meta, "counts": dict(sorted(counts.items())),
-            "duration_s": (st.message_end_time - st.message_start_time) / 1e9,
-            "frames": counts.get("/camera/image/compressed", 0)}
+    return {
+        "path": str(path),
+        "meta": meta,
+        "counts": dict(sorted(counts.items())),
+        "duration_s": (st.message_end_time - st.message_start_time) / 1e9,
+        "frames": counts.get("/camera/image/compressed", 0),
+    }
 
 
 def summarize(target: str | os.PathLike[str]) -> dict:
@@ -70,8 +74,10 @@ def format_summary(s: dict) -> str:
         m = log["meta"]
         rel = os.path.relpath(log["path"], root)
         kind = m.get("kind", "?")
-        lines.append(f"{rel:48s} {kind:11s} {m.get('terrains', '?')[:34]:34s} "
-                     f"{log['duration_s']:7.1f} {log['frames']:6d}")
+        lines.append(
+            f"{rel:48s} {kind:11s} {m.get('terrains', '?')[:34]:34s} "
+            f"{log['duration_s']:7.1f} {log['frames']:6d}"
+        )
         k = by_kind.setdefault(kind, [0, 0.0, 0])
         k[0] += 1
         k[1] += log["duration_s"]
@@ -85,7 +91,9 @@ def format_summary(s: dict) -> str:
     for kind, (n, dur, fr) in sorted(by_kind.items()):
         lines.append(f"{kind}: {n} logs, {dur:.1f} s, {fr} camera frames")
     if frames_by_terrain:
-        lines.append("frames per terrain (single-terrain logs): " + ", ".join(
-            f"{t} {n}" for t, n in sorted(frames_by_terrain.items())))
+        lines.append(
+            "frames per terrain (single-terrain logs): "
+            + ", ".join(f"{t} {n}" for t, n in sorted(frames_by_terrain.items()))
+        )
     lines.append("messages per topic: " + ", ".join(f"{t} {n}" for t, n in sorted(topics.items())))
     return "\n".join(lines)

@@ -26,7 +26,12 @@ __all__ = [
 # Names shared by every area (TEAM.md); known = the paper's p0..p4, in this order.
 KNOWN_TERRAINS = ("black_carpet", "concrete", "grass", "soil", "mulch")
 UNKNOWN_TERRAINS = (
-    "green_carpet", "rocky_surface", "wood_rocks", "asphalt", "small_rocks", "smooth_tiles",
+    "green_carpet",
+    "rocky_surface",
+    "wood_rocks",
+    "asphalt",
+    "small_rocks",
+    "smooth_tiles",
 )
 PERCEPTION_TERRAINS = KNOWN_TERRAINS + UNKNOWN_TERRAINS
 NAVIGATION_ONLY = ("artificial_grass",)
@@ -70,7 +75,9 @@ class Roughness:
         if not 0 < self.waviness < 5:
             raise ConfigError(f"waviness: must be in (0, 5), got {self.waviness}")
         if not 0 < self.n_min < self.n_max:
-            raise ConfigError(f"n_min/n_max: need 0 < n_min < n_max, got {self.n_min}, {self.n_max}")
+            raise ConfigError(
+                f"n_min/n_max: need 0 < n_min < n_max, got {self.n_min}, {self.n_max}"
+            )
 
 
 @dataclass(frozen=True)
@@ -141,8 +148,9 @@ def load_terrains(path: str | os.PathLike[str] | None = None) -> dict[str, Terra
         out[str(name)] = Terrain(str(name), entry.visual, entry.physical, entry.description)
     missing = [n for n in PERCEPTION_TERRAINS + NAVIGATION_ONLY if n not in out]
     if missing:
-        raise ConfigError(f"{path}: missing terrain(s) {', '.join(missing)} (every shared name "
-                          f"must be defined)")
+        raise ConfigError(
+            f"{path}: missing terrain(s) {', '.join(missing)} (every shared name must be defined)"
+        )
     _CACHE[key] = out
     return out
 
@@ -150,6 +158,7 @@ def load_terrains(path: str | os.PathLike[str] | None = None) -> dict[str, Terra
 def check_terrain_name(name: str, catalogue: dict[str, Terrain], where: str) -> str:
     """Return ``name`` if it is in the catalogue, else raise ConfigError listing valid names."""
     if name not in catalogue:
-        raise ConfigError(f"{where}: unknown terrain {name!r}; valid terrains: "
-                          f"{', '.join(catalogue)}")
+        raise ConfigError(
+            f"{where}: unknown terrain {name!r}; valid terrains: {', '.join(catalogue)}"
+        )
     return name

@@ -40,8 +40,18 @@ def _wrapped(draw, x: float, y: float, extent: float, n: int) -> None:
 
 def _ellipse(img, x, y, ax, ay, angle, color, shift=4) -> None:
     s = 1 << shift
-    cv2.ellipse(img, (int(x * s), int(y * s)), (max(int(ax * s), s // 2), max(int(ay * s), s // 2)),
-                angle, 0, 360, [float(c) for c in color], -1, cv2.LINE_AA, shift)
+    cv2.ellipse(
+        img,
+        (int(x * s), int(y * s)),
+        (max(int(ax * s), s // 2), max(int(ay * s), s // 2)),
+        angle,
+        0,
+        360,
+        [float(c) for c in color],
+        -1,
+        cv2.LINE_AA,
+        shift,
+    )
 
 
 def _base(n, vis, rng, px):
@@ -53,8 +63,9 @@ def _base(n, vis, rng, px):
     if len(pal) > 1:
         w = np.clip(0.5 + 0.35 * mix, 0, 1)[..., None]
         img = img * (1 - w) + pal[1] * w
-    bright = 1.0 + vis.variation * (0.18 * periodic_noise(n, 20 * px, rng)
-                                    + 0.08 * periodic_noise(n, 2 * px, rng))
+    bright = 1.0 + vis.variation * (
+        0.18 * periodic_noise(n, 20 * px, rng) + 0.08 * periodic_noise(n, 2 * px, rng)
+    )
     return img * bright[..., None]
 
 
@@ -75,8 +86,13 @@ def _noise(n, vis, rng, px):
     xs, ys = rng.uniform(0, n, k), rng.uniform(0, n, k)
     r = rng.uniform(0.3, 1.0, k) * px * 0.5
     for i in range(k):
-        _wrapped(lambda x, y, i=i: _ellipse(img, x, y, r[i], r[i] * rng.uniform(0.6, 1), 0, cols[i]),
-                 xs[i], ys[i], r[i] + 1, n)
+        _wrapped(
+            lambda x, y, i=i: _ellipse(img, x, y, r[i], r[i] * rng.uniform(0.6, 1), 0, cols[i]),
+            xs[i],
+            ys[i],
+            r[i] + 1,
+            n,
+        )
     return img
 
 
@@ -88,11 +104,19 @@ def _blades(n, vis, rng, px):
     ang = rng.uniform(0, np.pi, k) if vis.variation > 0.35 else rng.normal(1.2, 0.5, k)
     length = px * rng.uniform(0.4, 1.0, k)
     dx, dy = np.cos(ang) * length * 0.5, np.sin(ang) * length * 0.5
-    width = max(1, int(round(px / 12)))
+    width = max(1, round(px / 12))
     for i in range(k):
+
         def draw(x, y, i=i):
-            cv2.line(img, (int(x - dx[i]), int(y - dy[i])), (int(x + dx[i]), int(y + dy[i])),
-                     [float(c) for c in cols[i]], width, cv2.LINE_AA)
+            cv2.line(
+                img,
+                (int(x - dx[i]), int(y - dy[i])),
+                (int(x + dx[i]), int(y + dy[i])),
+                [float(c) for c in cols[i]],
+                width,
+                cv2.LINE_AA,
+            )
+
         _wrapped(draw, xs[i], ys[i], length[i], n)
     return img
 
@@ -105,9 +129,16 @@ def _clumps(n, vis, rng, px):
     for i in range(k):
         a, b = px * rng.uniform(0.15, 0.5), px * rng.uniform(0.1, 0.4)
         ang = rng.uniform(0, 180)
-        _wrapped(lambda x, y, i=i, a=a, b=b, ang=ang: (
-            _ellipse(img, x + 0.15 * a, y + 0.15 * a, a, b, ang, cols[i] * 0.7),
-            _ellipse(img, x, y, a, b, ang, cols[i])), xs[i], ys[i], a + 2, n)
+        _wrapped(
+            lambda x, y, i=i, a=a, b=b, ang=ang: (
+                _ellipse(img, x + 0.15 * a, y + 0.15 * a, a, b, ang, cols[i] * 0.7),
+                _ellipse(img, x, y, a, b, ang, cols[i]),
+            ),
+            xs[i],
+            ys[i],
+            a + 2,
+            n,
+        )
     img *= (1.0 + 0.12 * periodic_noise(n, 1.0, rng))[..., None]
     return img
 
@@ -124,10 +155,18 @@ def _chips(n, vis, rng, px, density=1.0, img=None):
 
         def draw(x, y, a=a, b=b, ang=ang, c=c):
             box = cv2.boxPoints(((x, y), (2 * a, 2 * b), ang))
-            cv2.fillConvexPoly(img, np.round(box * 16).astype(np.int32), [float(v) for v in c],
-                               cv2.LINE_AA, 4)
-            cv2.line(img, tuple(np.round(box[0]).astype(int)), tuple(np.round(box[1]).astype(int)),
-                     [float(v) * 0.6 for v in c], 1, cv2.LINE_AA)
+            cv2.fillConvexPoly(
+                img, np.round(box * 16).astype(np.int32), [float(v) for v in c], cv2.LINE_AA, 4
+            )
+            cv2.line(
+                img,
+                tuple(np.round(box[0]).astype(int)),
+                tuple(np.round(box[1]).astype(int)),
+                [float(v) * 0.6 for v in c],
+                1,
+                cv2.LINE_AA,
+            )
+
         _wrapped(draw, xs[i], ys[i], a + 2, n)
     img *= (1.0 + 0.1 * periodic_noise(n, 0.8, rng))[..., None]
     return img
@@ -148,6 +187,7 @@ def _stones(n, vis, rng, px, density=1.0, img=None):
             _ellipse(img, x + 0.12 * a, y + 0.12 * a, a, b, ang, c * 0.45)  # shadow side
             _ellipse(img, x, y, a, b, ang, c)
             _ellipse(img, x - 0.25 * a, y - 0.25 * a, 0.45 * a, 0.45 * b, ang, c * 1.15)  # lit top
+
         _wrapped(draw, xs[i], ys[i], a + 2, n)
     img *= (1.0 + 0.08 * periodic_noise(n, 0.8, rng))[..., None]
     return img
@@ -167,22 +207,35 @@ def _tiles(n, vis, rng, px):
     img = np.empty((n, n, 3), np.float32)
     img[:] = pal[0]
     img *= shades[idx][:, idx][..., None]
-    img *= (1.0 + vis.variation * 0.3 * periodic_noise(n, size / 6, rng)
-            + 0.03 * periodic_noise(n, 1.0, rng))[..., None]
+    img *= (
+        1.0
+        + vis.variation * 0.3 * periodic_noise(n, size / 6, rng)
+        + 0.03 * periodic_noise(n, 1.0, rng)
+    )[..., None]
     grout = pal[-1]
     gw = max(2, int(size * 0.02))
     for i in range(count):
-        o = int(round(i * size))
-        img[max(o - gw // 2, 0):o + gw - gw // 2, :] = grout
-        img[:, max(o - gw // 2, 0):o + gw - gw // 2] = grout
+        o = round(i * size)
+        img[max(o - gw // 2, 0) : o + gw - gw // 2, :] = grout
+        img[:, max(o - gw // 2, 0) : o + gw - gw // 2] = grout
     return img
 
 
-_FAMILIES = {"fibers": _fibers, "noise": _noise, "blades": _blades, "clumps": _clumps,
-             "chips": _chips, "stones": _stones, "chips_stones": _chips_stones, "tiles": _tiles}
+_FAMILIES = {
+    "fibers": _fibers,
+    "noise": _noise,
+    "blades": _blades,
+    "clumps": _clumps,
+    "chips": _chips,
+    "stones": _stones,
+    "chips_stones": _chips_stones,
+    "tiles": _tiles,
+}
 
 
-def make_texture(vis: Visual, tile_px: int, resolution_m: float, rng: np.random.Generator) -> np.ndarray:
+def make_texture(
+    vis: Visual, tile_px: int, resolution_m: float, rng: np.random.Generator
+) -> np.ndarray:
     """An RGB uint8 (tile_px, tile_px, 3) texture that tiles periodically; pixel = resolution_m."""
     px = vis.scale_m / resolution_m  # feature size in texture pixels
     img = _FAMILIES[vis.family](tile_px, vis, rng, max(px, 1.0))

@@ -32,7 +32,9 @@ class Region:
         given = [s for s in ("rect", "circle", "polygon") if getattr(self, s) is not None]
         if len(given) != 1:
             raise ConfigError("region: give exactly one of rect, circle, polygon")
-        if self.rect is not None and not (self.rect[0] < self.rect[1] and self.rect[2] < self.rect[3]):
+        if self.rect is not None and not (
+            self.rect[0] < self.rect[1] and self.rect[2] < self.rect[3]
+        ):
             raise ConfigError(f"rect: need xmin < xmax and ymin < ymax, got {list(self.rect)}")
         if self.circle is not None and not self.circle[2] > 0:
             raise ConfigError(f"circle: radius must be > 0, got {self.circle[2]}")
@@ -113,7 +115,12 @@ class World:
     def _build_raster(self) -> None:
         spec, m = self.spec, self.MARGIN_M
         res = spec.resolution_m
-        x0, x1, y0, y1 = spec.bounds[0] - m, spec.bounds[1] + m, spec.bounds[2] - m, spec.bounds[3] + m
+        x0, x1, y0, y1 = (
+            spec.bounds[0] - m,
+            spec.bounds[1] + m,
+            spec.bounds[2] - m,
+            spec.bounds[3] + m,
+        )
         if not spec.regions:  # single terrain: one cell
             self._grid = np.zeros((1, 1), dtype=np.uint8)
             self._origin, self._res = (x0, y0), max(x1 - x0, y1 - y0)
@@ -131,8 +138,9 @@ class World:
                 noise = rng.standard_normal((coarse, coarse)).astype(np.float32)
                 noise = cv2.resize(noise, (nx, ny), interpolation=cv2.INTER_CUBIC)
                 g += spec.edge_noise_m * noise / max(float(noise.std()), 1e-6)
-        grid = np.full((ny, nx), self.terrain_names.index(spec.default) if spec.default else 0,
-                       dtype=np.uint8)
+        grid = np.full(
+            (ny, nx), self.terrain_names.index(spec.default) if spec.default else 0, dtype=np.uint8
+        )
         for region in spec.regions:
             grid[region.mask(gx, gy)] = self.terrain_names.index(region.terrain)
         self._grid, self._origin, self._res = grid, (x0, y0), res
@@ -181,8 +189,8 @@ def load_world(name_or_path: str | os.PathLike[str] | World, terrains: dict | No
     text = str(name_or_path)
     path = Path(text)
     field_terrain = None
-    if text.startswith(FIELD_PREFIX) and text[len(FIELD_PREFIX):] in catalogue:
-        field_terrain = text[len(FIELD_PREFIX):]
+    if text.startswith(FIELD_PREFIX) and text[len(FIELD_PREFIX) :] in catalogue:
+        field_terrain = text[len(FIELD_PREFIX) :]
     elif text in catalogue:
         field_terrain = text
     if field_terrain is not None:
@@ -190,8 +198,10 @@ def load_world(name_or_path: str | os.PathLike[str] | World, terrains: dict | No
     elif not (path.suffix in (".yaml", ".yml") and path.is_file()):
         path = conf_path("sim", "worlds", f"{text}.yaml")
         if not path.is_file():
-            raise ConfigError(f"unknown world {text!r}; valid worlds: {', '.join(list_worlds())} "
-                              f"(or a path to a world .yaml)")
+            raise ConfigError(
+                f"unknown world {text!r}; valid worlds: {', '.join(list_worlds())} "
+                f"(or a path to a world .yaml)"
+            )
     data = load_yaml(path)
     if not isinstance(data, dict):
         raise ConfigError(f"{path}: expected a mapping of world fields")

@@ -1,0 +1,449 @@
+"""Navigation experiments: fit per-terrain controllers, derive eq. (1) labels, drive courses.
+
+fit       one GP + NMPC controller per known terrain, from excitation logs ({S, u} pairs from
+          /cmd_pwm and /odom) or from fresh simulated excitation runs
+label     eq. (1): every known controller tracks the same references on each unknown terrain
+          (simulator, or tracking logs with --logs); the least-RMSE controller is the terrain's
+          navigation label. Writes a label table (conf/labels/sim_eq1.yaml) with the RMSE
+          evidence and prints it next to the paper's mapping
+navigate  a closed-loop course (conf/sim/courses/): adaptive scheduling on oracle predictions,
+          with and without debouncing, and with --ckpt on VINet's predictions from the simulated
+          camera and IMU, against single-terrain baselines; prints the tracking table (lateral
+          and overall RMSE, mean ± std over runs), saves a PNG and a JSON
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from vinet_lightning.cli import user_errors_exit
+
+EPILOG = """\
+examples (demo size, about 2 minutes on 2 cores):
+  python -m vinet_lightning.nav fit --logs out/demo/logs --out out/demo/controllers \\
+      --hyperopt-points 200 --restarts 0 --force
+  python -m vinet_lightning.nav label --controllers out/demo/controllers \\
+      --references circle lane_change --out out/demo/sim_eq1.yaml --force
+  python -m vinet_lightning.nav navigate --controllers out/demo/controllers \\
+      --labels out/demo/sim_eq1.yaml --references slalom --seeds 0 --out-dir out/demo/nav --force
+
+full size (the paper's setting; about 3 + 5 + 3 minutes on 2 cores):
+  python -m vinet_lightning.nav fit --out out/controllers --force        # 80 s excitation each
+  python -m vinet_lightning.nav fit --logs out/sim_default --out out/controllers --force  # or logs
+  python -m vinet_lightning.nav label --controllers out/controllers --force   # -> conf/labels/sim_eq1.yaml
+  python -m vinet_lightning.nav navigate --controllers out/controllers --baselines all --force
+  python -m vinet_lightning.nav navigate --controllers out/controllers \\
+      --ckpt runs/cls5/checkpoints/best.ckpt --force        # + adaptive (VINet) in the loop
+"""
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="python -m vinet_lightning.nav",
+        description=__doc__,
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    sub = p.add_subparsers(dest="cmd", required=True, metavar="{fit,label,navigate}")
+    fmt = argparse.ArgumentDefaultsHelpFormatter
+
+    f = sub.add_parser(
+        "fit", help="fit one GP + NMPC controller bundle per known terrain", formatter_class=fmt
+    )
+    f.add_argument(
+        "--logs",
+        nargs="+",
+        default=None,
+        help="excitation .mcap files or folders (a dataset folder: its excitation/*.mcap);"
+        " omit to simulate an excitation run per terrain",
+    )
+    f.add_argument(
+        "--terrains",
+        nargs="+",
+        default=None,
+        help="known terrains to fit (default: black_carpet concrete grass soil mulch)",
+    )
+    f.add_argument(
+        "--duration",
+        type=float,
+        default=80.0,
+        help="without --logs: simulated excitation seconds per terrain (20 pairs/s)",
+    )
+    f.add_argument("--seed", type=int, default=0, help="without --logs: excitation seed")
+    f.add_argument(
+        "--hyperopt-points",
+        type=int,
+        default=None,
+        help="pairs used for the marginal-likelihood fit (default: conf/control/gp.yaml);"
+        " fewer is much faster (O(n^3))",
+    )
+    f.add_argument(
+        "--restarts",
+        type=int,
+        default=None,
+        help="random L-BFGS restarts (default: conf/control/gp.yaml)",
+    )
+    f.add_argument("--no-torchscript", action="store_true", help="skip the TorchScript GP export")
+    f.add_argument("--out", default="out/controllers", help="folder of controller bundles")
+    f.add_argument("--force", action="store_true", help="replace existing bundles")
+    f.add_argument("--quiet", action="store_true", help="no progress bar")
+
+    lb = sub.add_parser(
+        "label", help="eq. (1) navigation labels for unknown terrains", formatter_class=fmt
+    )
+    lb.add_argument("--controllers", default="out/controllers", help="bundles from `nav fit`")
+    lb.add_argument(
+        "--terrains",
+        nargs="+",
+        default=None,
+        help="terrains to label (default: the 6 unknown ones and artificial_grass)",
+    )
+    lb.add_argument(
+        "--references",
+        nargs="+",
+        default=None,
+        help="reference names from conf/control/references.yaml (default: all 6)",
+    )
+    lb.add_argument(
+        "--with-known",
+        action="store_true",
+        help="also run the known terrains, to check eq. (1)'s premise that each known "
+        "terrain's own controller tracks it best (their labels stay their own)",
+    )
+    lb.add_argument("--seeds", nargs="+", type=int, default=[0], help="runs per reference")
+    lb.add_argument(
+        "--logs",
+        nargs="+",
+        default=None,
+        help="label from tracking logs (/plan vs /odom, controller named in the log) "
+        "instead of the simulator",
+    )
+    lb.add_argument("--paper", default="paper", help="label table to compare with")
+    lb.add_argument(
+        "--out", default=None, help="label table to write (default: conf/labels/sim_eq1.yaml)"
+    )
+    lb.add_argument("--force", action="store_true", help="overwrite an existing table")
+    lb.add_argument("--quiet", action="store_true", help="no progress bar")
+
+    n = sub.add_parser(
+        "navigate", help="adaptive vs single-terrain controllers on a course", formatter_class=fmt
+    )
+    n.add_argument(
+        "--course",
+        default="mulch_soil_artificial_grass",
+        help="course in conf/sim/courses/ or a path to a course .yaml",
+    )
+    n.add_argument("--controllers", default="out/controllers", help="bundles from `nav fit`")
+    n.add_argument(
+        "--labels",
+        default=None,
+        help="label table for the oracle (name in conf/labels/ or path; default: the "
+        "course's, falling back to `paper` when it does not exist yet)",
+    )
+    n.add_argument(
+        "--baselines",
+        nargs="+",
+        default=None,
+        help="single controllers to compare (default: the course's; `all` = every one)",
+    )
+    n.add_argument(
+        "--references", nargs="+", default=None, help="subset of the course's references"
+    )
+    n.add_argument("--seeds", nargs="+", type=int, default=None, help="default: the course's seeds")
+    n.add_argument(
+        "--ckpt",
+        default=None,
+        help="VINet checkpoint (`python -m vinet_lightning fit`, e.g. runs/cls5/checkpoints/"
+        "best.ckpt): adds `adaptive (VINet)`, the scheduler fed by VINet's predictions from "
+        "the simulated camera and IMU (same_time pairing, conf/data/default.yaml)",
+    )
+    n.add_argument(
+        "--prep",
+        default=None,
+        help="with --ckpt: preprocessing YAML the checkpoint was trained with "
+        "(default conf/data/default.yaml)",
+    )
+    n.add_argument("--out-dir", default="out/nav", help="where <course>.png and <course>.json go")
+    n.add_argument("--force", action="store_true", help="overwrite existing outputs")
+    n.add_argument("--quiet", action="store_true", help="no progress bar")
+    return p
+
+
+def _bar(total: int, desc: str, quiet: bool):
+    from tqdm import tqdm
+
+    bar = tqdm(total=total, desc=desc, unit="run", disable=quiet, leave=False)
+
+    def step(msg: str) -> None:
+        bar.set_postfix_str(msg, refresh=False)
+        bar.update(1)
+
+    return bar, step
+
+
+def _excitation_logs(items: list[str]) -> list[Path]:
+    from vinet_lightning.errors import UserError
+
+    out: list[Path] = []
+    for it in items:
+        p = Path(it)
+        if p.is_dir():
+            sub = p / "excitation"
+            found = sorted((sub if sub.is_dir() else p).glob("*.mcap"))
+            if not found:
+                raise UserError(f"{p}: no .mcap logs (nor an excitation/ folder with some)")
+            out += found
+        elif p.is_file():
+            out.append(p)
+        else:
+            raise UserError(f"{p}: no such log or folder")
+    return out
+
+
+def _tracking_logs(items: list[str]) -> list[Path]:
+    from vinet_lightning.errors import UserError
+
+    out: list[Path] = []
+    for it in items:
+        p = Path(it)
+        if p.is_dir():
+            found = sorted(p.rglob("*.mcap"))
+            if not found:
+                raise UserError(f"{p}: no .mcap tracking logs")
+            out += found
+        elif p.is_file():
+            out.append(p)
+        else:
+            raise UserError(f"{p}: no such log or folder")
+    return out
+
+
+def _fit(args) -> None:
+    import dataclasses
+
+    from vinet_lightning.atomic import check_overwrite
+    from vinet_lightning.control.settings import load_gp_settings
+    from vinet_lightning.nav.fit import KNOWN, fit_controllers
+
+    terrains = args.terrains or list(KNOWN)
+    out = Path(args.out)
+    for t in terrains:
+        check_overwrite(out / t, args.force)
+    gs = load_gp_settings()
+    over = {
+        k: v
+        for k, v in (("hyperopt_points", args.hyperopt_points), ("restarts", args.restarts))
+        if v is not None
+    }
+    if "hyperopt_points" in over:
+        over["min_points"] = min(gs.min_points, over["hyperopt_points"])
+    gs = dataclasses.replace(gs, **over)
+    logs = _excitation_logs(args.logs) if args.logs else None
+    bar, step = _bar(len(terrains), "fit", args.quiet)
+    done: list[str] = []
+    dropped: list[str] = []
+
+    def progress(terrain: str) -> None:
+        if done:
+            step(done[-1])
+        done.append(terrain)
+
+    with bar:
+        ctls = fit_controllers(
+            out,
+            terrains,
+            logs=logs,
+            duration_s=args.duration,
+            seed=args.seed,
+            gp_settings=gs,
+            torchscript=not args.no_torchscript,
+            progress=progress,
+            warnings=dropped,
+        )
+        step(done[-1])
+    src = f"{len(logs)} excitation logs" if logs else f"{args.duration:.0f} s simulated excitation"
+    for t, c in ctls.items():
+        hp = c.gp.left.hyperparameters
+        print(
+            f"{t:<13} {len(c.gp.left.x):>5} pairs  ℓ(v, ω) left = "
+            f"({hp['length_scales'][0]:.3f}, {hp['length_scales'][1]:.3f})  -> {out / t}"
+        )
+    for w in dropped:
+        print(f"warning: {w}")
+    if dropped:
+        print(f"{len(dropped)} warning(s): messages dropped from the logs (see above)")
+    print(f"fitted {len(ctls)} controllers from {src}")
+
+
+def _label(args) -> None:
+    from vinet_lightning.config import conf_path
+    from vinet_lightning.control.settings import load_reference_specs
+    from vinet_lightning.data.labels import load_label_table
+    from vinet_lightning.errors import UserError
+    from vinet_lightning.nav.fit import KNOWN, load_controllers
+    from vinet_lightning.nav.label import (
+        NAV_ONLY,
+        UNKNOWN,
+        format_label_table,
+        label_from_logs,
+        label_terrains,
+        write_label_table,
+    )
+
+    out = Path(args.out) if args.out else conf_path("labels", "sim_eq1.yaml")
+    from vinet_lightning.atomic import check_overwrite
+
+    check_overwrite(out, args.force)
+    paper = load_label_table(args.paper)
+    if args.logs:
+        logs = _tracking_logs(args.logs)
+        bar, step = _bar(len(logs), "label (logs)", args.quiet)
+        with bar:
+            res = label_from_logs(logs, progress=step)
+        note = f"{len(logs)} logs"
+    else:
+        ctls = load_controllers(args.controllers)
+        specs = load_reference_specs()
+        if args.references:
+            bad = [r for r in args.references if r not in specs]
+            if bad:
+                raise UserError(
+                    f"--references: unknown {', '.join(bad)}; conf/control/"
+                    f"references.yaml has {', '.join(specs)}"
+                )
+            specs = {r: specs[r] for r in args.references}
+        terrains = args.terrains or list(UNKNOWN + NAV_ONLY)
+        if args.with_known:
+            terrains = [t for t in KNOWN if t not in terrains] + list(terrains)
+        total = len(terrains) * len(ctls) * len(specs) * len(args.seeds)
+        bar, step = _bar(total, "label", args.quiet)
+        with bar:
+            res = label_terrains(ctls, specs, terrains, args.seeds, progress=step)
+        note = (
+            f"{len(specs)} references x {len(args.seeds)} seeds: {', '.join(specs)}; "
+            f"controllers {args.controllers}"
+        )
+    write_label_table(out, res, force=args.force, note=note)
+    print(format_label_table(res, paper.labels))
+    faults = sum(v for per in res.faults.values() for v in per.values())
+    if res.faults:
+        print(f"NMPC faulty steps over all runs: {faults}")
+    print(f"wrote {out}")
+
+
+def _navigate(args) -> None:
+    import numpy as np
+
+    from vinet_lightning.atomic import atomic_write_json, check_overwrite
+    from vinet_lightning.control.settings import load_scheduler_settings
+    from vinet_lightning.data.labels import load_label_table
+    from vinet_lightning.errors import ConfigError
+    from vinet_lightning.nav.course import (
+        default_modes,
+        format_course_table,
+        load_course,
+        run_course,
+    )
+    from vinet_lightning.nav.fit import load_controllers
+    from vinet_lightning.nav.plot import plot_course
+
+    course = load_course(args.course)
+    out_dir = Path(args.out_dir)
+    png, js = out_dir / f"{course.name}.png", out_dir / f"{course.name}.json"
+    for p in (png, js):
+        check_overwrite(p, args.force)
+    ctls = load_controllers(args.controllers)
+    try:
+        table = load_label_table(args.labels or course.labels)
+    except ConfigError:
+        if args.labels:
+            raise
+        print(f"note: label table {course.labels!r} not found (run `nav label`); using `paper`")
+        table = load_label_table("paper")
+    labels = dict(table.labels)
+    sched = load_scheduler_settings()
+    baselines = args.baselines
+    if baselines == ["all"]:
+        baselines = list(ctls)
+    vinet = None
+    if args.ckpt:
+        from vinet_lightning.data.settings import load_prep_config
+        from vinet_lightning.nav.vinet_predictor import VINetPredictor, load_vinet_checkpoint
+
+        loaded = load_vinet_checkpoint(args.ckpt)
+        prep = load_prep_config(args.prep)
+        VINetPredictor(args.ckpt, list(ctls), prep, checkpoint=loaded)  # checks, once
+
+        def vinet(seed: int) -> VINetPredictor:
+            return VINetPredictor(args.ckpt, list(ctls), prep, checkpoint=loaded)
+
+    modes = default_modes(course, ctls, labels, sched, baselines, vinet=vinet)
+    refs = args.references or list(course.references)
+    seeds = args.seeds if args.seeds is not None else course.seeds
+    bar, step = _bar(len(modes) * len(refs) * len(seeds), "navigate", args.quiet)
+    with bar:
+        res = run_course(course, ctls, modes, labels, seeds, refs, progress=step)
+    print(format_course_table(res))
+    print(
+        f"labels: {table.name} (artificial_grass -> {labels.get('artificial_grass', '?')}); "
+        f"scheduler: window {sched.window}, min_votes {sched.min_votes}, dwell "
+        f"{sched.min_dwell_s} s; no-debounce: every prediction switches"
+    )
+    for mode, runs in res.by_mode().items():
+        cl = [r.classifier for r in runs if r.classifier]
+        if cl:
+            n = sum(c["predictions"] for c in cl)
+            skipped: dict[str, int] = {}
+            for c in cl:
+                for k, v in c["skipped"].items():
+                    skipped[k] = skipped.get(k, 0) + v
+            agree = np.mean([c["agreement"] for c in cl if "agreement" in c])
+            ms = np.median([c["infer_ms_median"] for c in cl if c["infer_ms_median"]])
+            print(
+                f"{mode}: {n} predictions ({n / len(cl):.0f} per run), agreement with the "
+                f"label of the terrain at the patch centre {agree:.3f}; frames without a "
+                f"sample: {skipped or 'none'}; inference median {ms:.1f} ms ({args.ckpt})"
+            )
+            by: dict[str, dict[str, int]] = {}
+            for c in cl:
+                for ter, counts in c.get("by_terrain", {}).items():
+                    for k, v in counts.items():
+                        by.setdefault(ter, {})[k] = by.setdefault(ter, {}).get(k, 0) + v
+            for ter, counts in by.items():
+                tot = sum(counts.values())
+                want = labels.get(ter, ter)
+                top = ", ".join(f"{k} {v / tot:.2f}" for k, v in
+                                sorted(counts.items(), key=lambda kv: -kv[1]))  # fmt: skip
+                print(f"  patch on {ter:<17} (label {want:<12}) {tot:>5} predictions: {top}")
+    plot_course(res, png)
+    rows = [
+        {
+            "mode": r.mode,
+            "reference": r.reference,
+            "seed": r.seed,
+            **r.error.as_dict(),
+            "switches": r.switches,
+            "ideal_switches": r.ideal_switches,
+            "faults": r.faults,
+            "fault_kinds": r.fault_kinds,
+            "unknown_predictions": r.unknown,
+            **({"classifier": r.classifier} if r.classifier else {}),
+        }
+        for r in res.runs
+    ]
+    atomic_write_json(js, {"course": course.name, "labels": table.name, "runs": rows})
+    print(f"wrote {png} and {js}")
+
+
+@user_errors_exit
+def main(argv: list[str] | None = None) -> int:
+    """Entry point; user mistakes print ``error: ...`` and exit 2."""
+    args = _parser().parse_args(argv)
+    {"fit": _fit, "label": _label, "navigate": _navigate}[args.cmd](args)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,284 @@
+"""Navigation labels by eq. (1): each unknown terrain gets the known controller that tracks best.
+
+In the simulator every known controller p_x tracks the same reference trajectories on a field of
+the unknown terrain i; c_i = argmin_x MSE_i(p_x), MSE over all samples of all trajectories
+(``tracking.pool``). For a real robot the same evidence comes from tracking logs (/plan against
+/odom, the controller named in the log). The result is a label table (conf/labels/*.yaml) that the
+datamodule applies at setup.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+
+import numpy as np
+
+from vinet_lightning.control.controller import TerrainController
+from vinet_lightning.control.reference import Reference, ReferenceSpec, make_reference
+from vinet_lightning.control.tracking import TrackingError, pool, tracking_error
+from vinet_lightning.errors import LogError, UserError
+from vinet_lightning.nav.fit import KNOWN
+
+__all__ = [
+    "NAV_ONLY",
+    "UNKNOWN",
+    "LabelResult",
+    "compare_with",
+    "format_label_table",
+    "label_from_logs",
+    "label_terrains",
+    "track_once",
+    "write_label_table",
+]
+
+UNKNOWN = ("green_carpet", "rocky_surface", "wood_rocks", "asphalt", "small_rocks", "smooth_tiles")
+NAV_ONLY = ("artificial_grass",)
+ACTIVE_TOPIC = "/controller/active"  # std_msgs/String written by the runtime (ARCHITECTURE.md)
+
+
+@dataclasses.dataclass
+class LabelResult:
+    """Per terrain, per controller: the pooled tracking error (eq. (1)'s MSE, as RMSE), plus the
+    per-trajectory errors behind it; ``labels`` holds the argmin of the pooled overall RMSE."""
+
+    evidence: dict[str, dict[str, TrackingError]]
+    per_reference: dict[str, dict[str, dict[str, TrackingError]]]  # terrain → ctl → ref → err
+    faults: dict[str, dict[str, int]]  # terrain → ctl → faulty NMPC steps
+    source: str = "simulator"
+
+    @property
+    def labels(self) -> dict[str, str]:
+        """eq. (1): c_i = argmin_x MSE_i(p_x) for each evaluated terrain."""
+        out = {}
+        for terrain, per in self.evidence.items():
+            ok = {c: e.overall for c, e in per.items() if np.isfinite(e.overall)}
+            if ok:
+                out[terrain] = min(ok, key=ok.get)
+        return out
+
+
+def track_once(
+    controllers: Mapping[str, TerrainController],
+    controller: str,
+    world: str,
+    ref: Reference,
+    seed: int,
+    settle_s: float = 1.0,
+) -> tuple[TrackingError, int]:
+    """One closed-loop run of ``controller`` along ``ref`` in ``world``: (error, faulty steps)."""
+    from vinet_lightning.nav.driver import TrackingDriver
+    from vinet_lightning.sim import rollout
+
+    drv = TrackingDriver(controllers, ref, fixed=controller)
+    ro = rollout(world, drv, ref.duration + settle_s, seed=seed, start_pose=ref.start_pose())
+    faults = drv.fault_counts()
+    return tracking_error(ro.t, ro.pose[:, :2], ref), faults["shifted"] + faults["safe_stop"]
+
+
+def label_terrains(
+    controllers: Mapping[str, TerrainController],
+    references: Mapping[str, ReferenceSpec],
+    terrains: Sequence[str] = UNKNOWN + NAV_ONLY,
+    seeds: Sequence[int] = (0,),
+    progress: Callable[[str], None] | None = None,
+) -> LabelResult:
+    """Run every controller over every reference (and seed) on a field of each terrain."""
+    if not controllers:
+        raise UserError("no controllers to compare; run `python -m vinet_lightning.nav fit` first")
+    if not references:
+        raise UserError("no reference trajectories; check conf/control/references.yaml")
+    refs = {name: make_reference(spec, name) for name, spec in references.items()}
+    first = next(iter(controllers.values())).nmpc.settings
+    for name, ref in refs.items():
+        ref.check_feasible(
+            np.array(first.u_min),
+            np.array(first.u_max),
+            np.array(first.du_max),
+            f"references.{name}",
+        )
+    evidence: dict[str, dict[str, TrackingError]] = {}
+    per_ref: dict[str, dict[str, dict[str, TrackingError]]] = {}
+    faults: dict[str, dict[str, int]] = {}
+    for terrain in terrains:
+        evidence[terrain], per_ref[terrain], faults[terrain] = {}, {}, {}
+        for ctl in controllers:
+            runs, by_ref, nf = [], {}, 0
+            for rname, ref in refs.items():
+                errs = []
+                for seed in seeds:
+                    err, f = track_once(controllers, ctl, f"field_{terrain}", ref, seed)
+                    errs.append(err)
+                    nf += f
+                    if progress:
+                        progress(f"{terrain} · {ctl} · {rname}")
+                by_ref[rname] = pool(errs)
+                runs += errs
+            evidence[terrain][ctl] = pool(runs)
+            per_ref[terrain][ctl] = by_ref
+            faults[terrain][ctl] = nf
+    return LabelResult(evidence, per_ref, faults)
+
+
+# -- from logs (a real robot) ----------------------------------------------------------------------
+def _reference_from_plan(plan: np.ndarray, where: str) -> Reference:
+    """A Reference through the planned (t, x, y) poses; heading from the path tangent."""
+    t, idx = np.unique(plan[:, 0], return_index=True)
+    xy = plan[idx, 1:3]
+    if len(t) < 3:
+        raise LogError(f"{where}: /plan has {len(t)} timed poses; at least 3 are needed")
+    d = np.gradient(xy, axis=0)
+    moving = np.linalg.norm(d, axis=1) > 1e-9
+    if not moving.any():
+        raise LogError(f"{where}: /plan does not move; nothing to track")
+    th = np.arctan2(d[:, 1], d[:, 0])
+    th[~moving] = np.interp(np.flatnonzero(~moving), np.flatnonzero(moving), th[moving])
+    th = np.unwrap(th)
+    v = np.gradient(
+        np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(xy, axis=0), axis=1))]), t
+    )
+    return Reference("plan", t, xy[:, 0], xy[:, 1], th, v, np.gradient(th, t))
+
+
+def _controller_of(path: Path, metadata: Mapping[str, Mapping[str, str]], active: list[str]) -> str:
+    """The controller that drove a log: /controller/active (majority), a `controller` metadata
+    key, or the simulator's driver name ``nmpc_<terrain>``."""
+    if active:
+        vals, counts = np.unique(np.asarray(active), return_counts=True)
+        return str(vals[np.argmax(counts)])
+    for rec in metadata.values():
+        if rec.get("controller"):
+            return str(rec["controller"])
+    drv = str(metadata.get("vinet_sim", {}).get("driver", ""))
+    if drv.startswith("nmpc_") and drv != "nmpc_adaptive":
+        return drv[len("nmpc_") :]
+    raise LogError(
+        f"{path}: cannot tell which controller tracked this log (no /controller/active,"
+        " no `controller` metadata, driver is not nmpc_<terrain>); record it with a "
+        "fixed TrackingDriver or add the metadata"
+    )
+
+
+def label_from_logs(
+    paths: Sequence[str | os.PathLike[str]], progress: Callable[[str], None] | None = None
+) -> LabelResult:
+    """eq. (1) from tracking logs: RMSE of /odom against /plan per (terrain, controller)."""
+    from vinet_lightning.data import load_topic_map, read_log
+    from vinet_lightning.data.streams import extract_streams
+
+    tmap = load_topic_map("default")
+    wanted = {t for t in tmap.streams().values() if t} | {ACTIVE_TOPIC}
+
+    runs: dict[str, dict[str, list[TrackingError]]] = {}
+    for p in paths:
+        path = Path(p)
+        log = read_log(path, wanted)
+        s = extract_streams(log, tmap, require=("odom", "plan"))
+        meta = s.metadata or {}
+        active = [str(getattr(m, "data", "")) for _, m in log.messages.get(ACTIVE_TOPIC, [])]
+        ctl = _controller_of(path, meta, [a for a in active if a])
+        names = [n for n in str(meta.get("vinet_sim", {}).get("terrains", "")).split(",") if n]
+        if len(names) == 1:
+            terrain = names[0]
+        elif s.terrain is not None and len(s.terrain):
+            vals, counts = np.unique(s.terrain["name"], return_counts=True)
+            terrain = str(vals[np.argmax(counts)])
+        else:
+            raise LogError(
+                f"{path}: cannot tell the terrain (no vinet_sim.terrains metadata, no "
+                "/terrain/ground_truth); record one terrain per tracking log"
+            )
+        ref = _reference_from_plan(s.plan, str(path)) if s.plan is not None else None
+        if ref is None:
+            raise LogError(f"{path}: no /plan messages; a tracking log needs its reference")
+        odom = s.odom
+        keep = (odom[:, 0] >= ref.t[0]) & (odom[:, 0] <= ref.t[-1] + 1.0)
+        if keep.sum() < 10:
+            raise LogError(f"{path}: only {int(keep.sum())} /odom messages during the /plan")
+        runs.setdefault(terrain, {}).setdefault(ctl, []).append(
+            tracking_error(odom[keep, 0], odom[keep, 1:3], ref)
+        )
+        if progress:
+            progress(f"{terrain} · {ctl} · {path.name}")
+    if not runs:
+        raise UserError("no tracking logs given; pass --logs with .mcap files or folders")
+    evidence = {t: {c: pool(e) for c, e in per.items()} for t, per in runs.items()}
+    return LabelResult(evidence, {}, {}, source="logs")
+
+
+# -- the table ------------------------------------------------------------------------------------
+def table_dict(result: LabelResult, name: str = "sim_eq1", note: str = "") -> dict:
+    """The label-table mapping (conf/labels contract): classes, labels (known → themselves)."""
+    labels = {k: k for k in KNOWN}  # eq. (1): a known terrain is its own class, whatever runs say
+    labels.update({t: c for t, c in result.labels.items() if t not in KNOWN})
+    evidence = {t: {c: e.as_dict() for c, e in per.items()} for t, per in result.evidence.items()}
+    return {
+        "name": name,
+        "source": f"eq. (1) over {result.source} tracking runs" + (f" ({note})" if note else ""),
+        "classes": list(KNOWN),
+        "labels": labels,
+        "evidence": evidence,
+    }
+
+
+def write_label_table(
+    path: str | os.PathLike[str], result: LabelResult, force: bool = False, note: str = ""
+) -> Path:
+    """Write the table atomically as YAML; refuses to replace an existing file unless ``force``.
+
+    The written file is read back with the datamodule's loader before it replaces the old one.
+    """
+    import yaml
+
+    from vinet_lightning.atomic import atomic_write_text, check_overwrite
+    from vinet_lightning.config import from_dict
+    from vinet_lightning.data.labels import LabelTable
+
+    path = Path(path)
+    check_overwrite(path, force)
+    data = table_dict(result, path.stem, note)
+    header = (
+        "# Navigation labels derived by eq. (1) (written by `python -m vinet_lightning.nav "
+        "label`; do not edit by hand).\n# evidence: RMSE (m) of each known controller, pooled"
+        " over all runs on that terrain.\n"
+    )
+    text = header + yaml.safe_dump(data, sort_keys=False)
+    # the contract: the datamodule's loader must accept what we write (same parse, same checks)
+    from_dict(LabelTable, yaml.safe_load(text), str(path))
+    atomic_write_text(path, text)
+    return path
+
+
+def compare_with(result: LabelResult, reference: Mapping[str, str]) -> tuple[int, int]:
+    """(agreements, compared) of the derived labels against another mapping (e.g. the paper's)."""
+    both = [t for t in result.labels if t in reference and t not in KNOWN]
+    return sum(result.labels[t] == reference[t] for t in both), len(both)
+
+
+def format_label_table(result: LabelResult, paper: Mapping[str, str] | None = None) -> str:
+    """The per-terrain RMSE table (overall / lateral, mm) with the derived label and the paper's."""
+    ctls = list(next(iter(result.evidence.values())))
+    head = f"{'terrain':<17}" + "".join(f"{c:>18}" for c in ctls) + f"  {'eq.(1) label':<14}"
+    head += "  paper" if paper else ""
+    lines = ["overall / lateral RMSE (mm) per controller; * = least overall", head, "-" * len(head)]
+    labels = result.labels
+    for terrain, per in result.evidence.items():
+        row = f"{terrain:<17}"
+        for c in ctls:
+            e = per.get(c)
+            cell = "n/a" if e is None else f"{1e3 * e.overall:.1f}/{1e3 * e.lateral:.1f}"
+            row += f"{(('*' if labels.get(terrain) == c else '') + cell):>18}"
+        lab = labels.get(terrain, "?")
+        if terrain in KNOWN:  # eq. (1) assumes argmin_x MSE_i(p_x) = i here: show whether it holds
+            lab = f"{terrain} ({'holds' if lab == terrain else 'best: ' + lab})"
+        row += f"  {lab:<14}"
+        if paper:
+            pl = paper.get(terrain, "-")
+            row += f"  {pl}{'' if terrain in KNOWN or pl == lab else '  (differs)'}"
+        lines.append(row)
+    agree, n = compare_with(result, paper) if paper else (0, 0)
+    if n:
+        lines.append(f"agreement with the paper's mapping (unknown terrains): {agree}/{n}")
+    return "\n".join(lines)

@@ -1,0 +1,270 @@
+"""VINet in the loop: camera frame + IMU/PWM window → navigation class → the scheduler.
+
+At each control tick the predictor looks whether a camera frame has become usable (every stream
+final up to its time: :meth:`vinet_lightning.sim.live.LiveSensors.ready_s`); if so it builds that
+frame's sample from the messages received so far with the training pipeline's own code
+(:func:`vinet_lightning.data.samples.run_time_sample`: patch from odometry v, ω and heading,
+IMU resampled to ``imu_rate_hz`` through the anti-aliasing filter, PWM held, window ``D``,
+``same_time`` pairing: the window ends at the frame's time), normalises the IMU with the
+checkpoint's train-split ``imu_mean``/``imu_std`` and returns the class with the highest score.
+Predictions come at the camera rate (5 Hz in the sim), one control tick after each frame.
+
+The predicted classes must be controllers: a cls5 checkpoint's classes are the known terrains.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import types
+from collections import Counter
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from vinet_lightning.errors import UserError
+
+__all__ = ["VINetPredictor", "load_vinet_checkpoint"]
+
+IMAGE_TYPE = "sensor_msgs/msg/CompressedImage"
+
+
+def load_vinet_checkpoint(path: str | Path):
+    """(module in eval mode, class names, imu_mean, imu_std, imu_channels) of a checkpoint written
+    by ``python -m vinet_lightning fit``; one UserError for anything else."""
+    import torch
+
+    from vinet_lightning.lit.checks import CHECKPOINT_KEY
+    from vinet_lightning.lit.module import VINetModule
+
+    path = Path(path)
+    if not path.is_file():
+        raise UserError(
+            f"--ckpt {path}: no such checkpoint (train one with `python -m vinet_lightning fit "
+            "--config conf/experiment/cls5.yaml --config conf/profile/cpu_smoke.yaml`; it "
+            "writes runs/cls5/checkpoints/best.ckpt)"
+        )
+    try:
+        raw = torch.load(path, map_location="cpu", weights_only=False)
+    except Exception as exc:  # torch raises many kinds for a file that is not a checkpoint
+        raise UserError(f"--ckpt {path}: not a readable PyTorch checkpoint ({exc})") from None
+    if not isinstance(raw, dict) or not isinstance(raw.get(CHECKPOINT_KEY), dict):
+        raise UserError(
+            f"--ckpt {path}: not a VINet checkpoint (no {CHECKPOINT_KEY!r} section); it was "
+            "written by another model — pass one saved by `python -m vinet_lightning fit`"
+        )
+    # Lightning stores the datamodule's state_dict under its class name (VINetDataModule)
+    states = [raw.get("VINetDataModule")] + [v for k, v in raw.items() if k != "VINetDataModule"]
+    dm = next(
+        (v for v in states if isinstance(v, dict) and v.get("imu_mean") and v.get("imu_std")), None
+    )
+    if dm is None:
+        raise UserError(
+            f"--ckpt {path}: has no IMU normalisation (VINetDataModule imu_mean/imu_std); the "
+            "predictor needs the train-split statistics — use a checkpoint of a fit with "
+            "vinet_lightning.data.VINetDataModule"
+        )
+    try:
+        module = VINetModule.load_from_checkpoint(path, map_location="cpu", weights_only=False)
+    except UserError:
+        raise
+    except Exception as exc:
+        raise UserError(f"--ckpt {path}: cannot rebuild the VINet from it ({exc})") from None
+    module.eval()
+    classes = list(raw[CHECKPOINT_KEY].get("class_names") or module.class_names)
+    channels = int(dm.get("imu_channels", module.net_config.imu_dims))
+    if module.net_config.uses_imu and channels != module.net_config.imu_dims:
+        raise UserError(
+            f"--ckpt {path}: datamodule imu_channels {channels} != net imu_dims "
+            f"{module.net_config.imu_dims}"
+        )
+    mean = np.asarray(dm["imu_mean"], dtype=np.float64)[:channels]
+    std = np.asarray(dm["imu_std"], dtype=np.float64)[:channels]
+    return module, classes, mean, std, channels
+
+
+class VINetPredictor:
+    """A :class:`~vinet_lightning.nav.predictors.Predictor` backed by a VINet checkpoint.
+
+    Needs live sensors (``wants_sensors``; the tracking driver passes them on). ``records`` keeps,
+    per prediction, the frame time, the class and the scores, and with ``keep_inputs`` the raw
+    sample (patch, IMU window) and the network's normalised inputs; ``skipped`` counts frames
+    without a sample by reason (standing still, patch outside the image, window before the start).
+    """
+
+    wants_sensors = True
+
+    def __init__(
+        self,
+        ckpt: str | Path,
+        controllers: Sequence[str],
+        prep=None,
+        keep_inputs: bool = False,
+        checkpoint=None,
+        threads: int | None = 1,
+    ) -> None:
+        import torch
+
+        from vinet_lightning.data.settings import load_prep_config
+
+        self.ckpt = Path(ckpt)
+        loaded = checkpoint if checkpoint is not None else load_vinet_checkpoint(self.ckpt)
+        self.module, self.class_names, mean, std, self.channels = loaded
+        missing = [c for c in self.class_names if c not in controllers]
+        if missing:
+            raise UserError(
+                f"--ckpt {self.ckpt}: its classes {', '.join(self.class_names)} include "
+                f"{', '.join(missing)}, which has no controller (have {', '.join(controllers)}); "
+                "use a cls5 checkpoint (classes = the known terrains) or fit those controllers"
+            )
+        self.prep = prep if prep is not None else load_prep_config()
+        net = self.module.net_config
+        if self.prep.window != net.window or self.prep.patch.size_px != net.patch_size:
+            raise UserError(
+                f"--ckpt {self.ckpt}: network window {net.window} / patch {net.patch_size} px, "
+                f"preprocessing window {self.prep.window} / patch {self.prep.patch.size_px} px"
+            )
+        # exactly CachedBatches' normalisation: float32 (x - mean) * (1 / std)
+        self.mean = mean.astype(np.float32)
+        self.inv_std = 1.0 / std.astype(np.float32)
+        self.keep_inputs = keep_inputs
+        self.threads = threads
+        self._torch = torch
+        self.live = None
+        self.records: list[dict[str, Any]] = []
+        self.skipped: Counter[str] = Counter()
+        self.infer_s: list[float] = []
+
+    # ---- wiring --------------------------------------------------------------------------
+    def attach_sensors(self, live) -> None:
+        """Start of a run: the sensors, the camera model and IMU mounting from /tf_static."""
+        from vinet_lightning.data.geometry import Camera, StaticTf
+        from vinet_lightning.data.topics import load_topic_map
+
+        base = load_topic_map(self.prep.topics).base_frame
+        tf = StaticTf()
+        for tr in live.static_transforms():
+            x, q = tr["transform"]["translation"], tr["transform"]["rotation"]
+            tf.add(tr["header"]["frame_id"], tr["child_frame_id"], (x["x"], x["y"], x["z"]),
+                   (q["x"], q["y"], q["z"], q["w"]))  # fmt: skip
+        ci = live.camera_info()
+        m = tf.lookup("camera_optical_frame", base)
+        self.cam = Camera(int(ci["width"]), int(ci["height"]),
+                          np.array(tuple(ci["k"]), float).reshape(3, 3),
+                          np.array(tuple(ci["d"]), float), m[:3, :3], m[:3, 3])  # fmt: skip
+        m_bi = tf.lookup(base, "imu_link")
+        self.r_bi = m_bi[:3, :3] if m_bi is not None else np.eye(3)
+        self.live = live
+        self.cam_dt = 1.0 / live.robot.camera.rate_hz
+        self._next_frame = 0
+        self.records, self.skipped, self.infer_s = [], Counter(), []
+
+    # ---- the Predictor call --------------------------------------------------------------
+    def __call__(self, t: float, x: float, y: float, yaw: float) -> str | None:
+        """A class when a new frame has become usable since the last call, else None."""
+        if self.live is None:
+            raise RuntimeError("VINetPredictor needs live sensors: drive it in Simulator.run")
+        ready = self.live.ready_s()
+        if ready < self._next_frame * self.cam_dt - 1e-9:
+            return None
+        frames = self.live.frames(ready)  # every frame up to `ready`, in order
+        if len(frames) <= self._next_frame:
+            return None
+        self._next_frame = len(frames)
+        frame = frames[-1]  # the newest; older unclassified ones are stale
+        sample = self.sample_at(frame, ready)
+        if sample.reason is not None:
+            self.skipped[sample.reason] += 1
+            return None
+        return self._classify(t, sample, ready)
+
+    def streams(self, until_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """odom (N, 6), imu (N, 7), pwm (N, 3) received up to ``until_s``, as the log reader's
+        :class:`~vinet_lightning.data.streams.Streams` arrays (times in seconds)."""
+        from vinet_lightning.data.streams import yaw_from_quaternions
+
+        live = self.live
+        o_ns, o = live.odom(until_s)
+        yaw = yaw_from_quaternions(o[:, 2], o[:, 3], o[:, 4], o[:, 5])
+        odom = np.column_stack([o_ns * 1e-9, o[:, 0], o[:, 1], yaw, o[:, 6], o[:, 7]])
+        i_ns, acc, gyr = live.imu(until_s)
+        imu = np.column_stack([i_ns * 1e-9, acc, gyr])
+        p_ns, duty = live.pwm(until_s)
+        pwm = np.column_stack([p_ns * 1e-9, duty])
+        return odom, imu, pwm
+
+    def sample_at(self, frame, until_s: float):
+        """The run-time sample of one live frame from the streams up to ``until_s``."""
+        from vinet_lightning.data.samples import run_time_sample
+
+        odom, imu, pwm = self.streams(until_s)
+        msg = types.SimpleNamespace(format="jpeg", data=frame.jpeg)
+        t_f = frame.stamp_ns * 1e-9  # log time base, as the reader gives it
+        sample = run_time_sample(t_f, msg, IMAGE_TYPE, self.cam, odom, imu, pwm, self.prep,
+                                 r_bi=self.r_bi)  # fmt: skip
+        self._pose_at_frame = [float(np.interp(t_f, odom[:, 0], odom[:, k])) for k in (1, 2, 3)]
+        return sample
+
+    def network_inputs(self, sample) -> tuple[Any, Any]:
+        """(image (1, 3, P, P) float32 in [0, 1], imu (1, D, C) float32 normalised) tensors."""
+        from vinet_lightning.data.dataset import to_float_images
+
+        torch = self._torch
+        imu = sample.imu[None, :, : self.channels] - self.mean
+        imu *= self.inv_std
+        batch = to_float_images({"image": torch.from_numpy(sample.patch[None].copy())})
+        return batch["image"], torch.from_numpy(np.ascontiguousarray(imu, dtype=np.float32))
+
+    def _classify(self, t: float, sample, until_s: float) -> str:
+        torch = self._torch
+        image, imu = self.network_inputs(sample)
+        t0 = time.perf_counter()
+        prev = torch.get_num_threads()
+        if self.threads and self.threads != prev:
+            # one sample inside the control loop: intra-op threads only fight the loop's own
+            # (BLAS, solver) threads for the cores; 1 thread measured 100x faster here
+            torch.set_num_threads(self.threads)
+        try:
+            with torch.inference_mode():
+                probs = torch.softmax(self.module(image, imu), dim=1)[0].numpy()
+        finally:
+            if torch.get_num_threads() != prev:
+                torch.set_num_threads(prev)
+        self.infer_s.append(time.perf_counter() - t0)
+        cls = self.class_names[int(np.argmax(probs))]
+        # t: control time of the prediction (s); until_s: streams used up to this time (s);
+        # t_frame: the frame's log time (s, as the reader and the cache index give it)
+        rec: dict[str, Any] = {"t": t, "until_s": until_s, "t_frame": sample.t, "class": cls,
+                               "probs": probs}  # fmt: skip
+        x, y, yaw = self._pose_at_frame  # where the patch lies in the world (for evaluation)
+        px, py, _ = sample.patch_pose
+        rec["centre"] = (x + math.cos(yaw) * px - math.sin(yaw) * py,
+                         y + math.sin(yaw) * px + math.cos(yaw) * py)  # fmt: skip
+        if self.keep_inputs:
+            rec.update(patch=sample.patch, imu_raw=sample.imu, image=image[0].numpy(),
+                       imu=imu[0].numpy())  # fmt: skip
+        self.records.append(rec)
+        return cls
+
+    def summary(self, world=None, labels=None) -> dict[str, Any]:
+        """Predictions, frames skipped by reason, classes predicted, median inference time, and
+        (given the world and a label table) agreement with the navigation class of the terrain
+        at each patch's centre."""
+        out: dict[str, Any] = {
+            "predictions": len(self.records),
+            "skipped": dict(self.skipped),
+            "classes": dict(Counter(r["class"] for r in self.records)),
+            "infer_ms_median": float(np.median(self.infer_s) * 1e3) if self.infer_s else None,
+        }
+        if world is not None and self.records:
+            lab = dict(labels or {})
+            truth = [lab.get(str(world.terrain_at(*r["centre"])), "") for r in self.records]
+            hits = [r["class"] == c for r, c in zip(self.records, truth)]
+            out["agreement"] = float(np.mean(hits))
+            by: dict[str, Counter] = {}
+            for r in self.records:
+                by.setdefault(str(world.terrain_at(*r["centre"])), Counter())[r["class"]] += 1
+            out["by_terrain"] = {k: dict(v) for k, v in sorted(by.items())}
+        return out

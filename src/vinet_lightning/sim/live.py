@@ -1,0 +1,173 @@
+"""Sensor messages while a run is in progress, for a classifier in the loop.
+
+``Simulator.run`` hands a :class:`LiveSensors` to a driver that sets ``wants_sensors``. It reads the
+physics history as it grows and gives the messages ``record`` writes for the same run, value for
+value: camera frames (the same JPEG bytes), IMU samples, odometry (with the same twist noise) and
+the applied PWM. It draws from copies of the simulator's sensor generators, so the run and what
+is recorded afterwards are the same with and without it.
+
+An IMU sample needs the next physics state for its rates of change, so at control time ``t`` the
+newest final IMU sample is one IMU period old; :meth:`LiveSensors.ready_s` gives that time and
+every stream is served up to a given time.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+
+import numpy as np
+
+from vinet_lightning.sim.simulator import HISTORY_FIELDS
+
+__all__ = ["LiveFrame", "LiveSensors"]
+
+
+@dataclass(frozen=True)
+class LiveFrame:
+    """One camera frame as recorded: stamp (ns since the log epoch), JPEG payload."""
+
+    stamp_ns: int
+    jpeg: bytes
+
+    @property
+    def t(self) -> float:
+        """Simulation time (s)."""
+        from vinet_lightning.sim.recorder import START_NS
+
+        return (self.stamp_ns - START_NS) * 1e-9
+
+
+class LiveSensors:
+    """The sensor messages of the run so far (see module docstring); arrays, times as stamps."""
+
+    def __init__(self, sim, n_steps: int, history: list, rows: list) -> None:
+        from vinet_lightning.sim.imu import ImuNoise, imu_times
+        from vinet_lightning.sim.recorder import odom_rng
+
+        self.sim, self.robot, self.world = sim, sim.robot, sim.world
+        self._hist, self._rows = history, rows
+        rates = self.robot.rates
+        self._dt = 1.0 / rates.physics_hz
+        t_end = n_steps * self._dt
+        self._rngs = {k: copy.deepcopy(v) for k, v in sim.rngs.items()}
+        self._noise = ImuNoise.draw(
+            len(imu_times(t_end, self.robot.imu.rate_hz)), self._rngs["imu"]
+        )
+        self._profiles = None
+        self._renderer = None
+        self._frames: list[LiveFrame] = []
+        self._odom_rng = odom_rng(sim.seed)
+        self._odom: list[tuple] = []  # (stamp ns, x, y, qx, qy, qz, qw, v, w)
+        self._odom_every = max(1, round(rates.physics_hz / rates.odom_hz))
+        self._imu_cache: tuple[int, tuple] | None = None
+
+    # ---- static sensor description -------------------------------------------------------
+    def camera_info(self) -> dict:
+        """The /camera/camera_info fields (no header), as recorded."""
+        from vinet_lightning.sim.camera import CameraModel
+
+        return CameraModel(self.robot).camera_info()
+
+    def static_transforms(self) -> list[dict]:
+        """The /tf_static TransformStamped dicts (base_link -> camera_optical_frame, imu_link)."""
+        from vinet_lightning.sim.recorder import START_NS, _static_transforms
+
+        return _static_transforms(START_NS, self.robot)
+
+    # ---- time ----------------------------------------------------------------------------
+    def now_s(self) -> float:
+        """Time of the newest physics state."""
+        return self._hist[-1][0] if self._hist else 0.0
+
+    def ready_s(self) -> float:
+        """Time up to which every stream is final (the newest final IMU sample); -1 before any."""
+        from vinet_lightning.sim.imu import imu_times
+
+        if not self._hist:
+            return -1.0
+        t = imu_times(self.now_s(), self.robot.imu.rate_hz)
+        return float(t[-2]) if len(t) >= 2 else -1.0
+
+    def _history(self) -> dict[str, np.ndarray]:
+        arr = np.asarray(self._hist, dtype=float)
+        return {k: arr[:, i] for i, k in enumerate(HISTORY_FIELDS)}
+
+    # ---- streams -------------------------------------------------------------------------
+    def imu(self, until_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """IMU up to ``until_s`` (<= ready_s()): stamps (N,) int64 ns, accel (N, 3), gyro (N, 3)
+        in imu_link, equal to the recorded /imu/data."""
+        from vinet_lightning.sim.imu import make_profiles, simulate_imu
+        from vinet_lightning.sim.recorder import stamp_ns
+
+        n_hist = len(self._hist)
+        if self._imu_cache is None or self._imu_cache[0] != n_hist:
+            if self._profiles is None:
+                self._profiles = make_profiles(self.world, self.robot, self._rngs["profile"])
+            d = simulate_imu(
+                self._history(), self.world, self.robot, self._profiles, None, noise=self._noise
+            )
+            stamps = np.array([stamp_ns(t) for t in d.t], dtype=np.int64)
+            self._imu_cache = (n_hist, (d.t, stamps, d.accel, d.gyro))
+        t, stamps, accel, gyro = self._imu_cache[1]
+        k = int(np.searchsorted(t, min(until_s, self.ready_s()) + 1e-9, side="right"))
+        return stamps[:k], accel[:k], gyro[:k]
+
+    def odom(self, until_s: float) -> tuple[np.ndarray, np.ndarray]:
+        """Odometry (/odom) up to ``until_s``: stamps (N,) int64 ns and (N, 8) float64 columns
+        x, y, qx, qy, qz, qw (orientation), v, w (twist with the recorded noise)."""
+        from vinet_lightning.sim.recorder import _message, stamp_ns
+
+        n_hist = len(self._hist)
+        start = len(self._odom) * self._odom_every
+        if start < n_hist:
+            hist = self._history()
+            for i in range(start, n_hist, self._odom_every):
+                ns = stamp_ns(hist["t"][i])
+                m = _message("odom", i, ns, hist, None, None, self.robot, None, self._odom_rng)
+                p, tw = m["pose"]["pose"], m["twist"]["twist"]
+                q = p["orientation"]
+                self._odom.append(
+                    (ns, p["position"]["x"], p["position"]["y"], q["x"], q["y"], q["z"], q["w"],
+                     tw["linear"]["x"], tw["angular"]["z"])
+                )  # fmt: skip
+        stamps = np.array([r[0] for r in self._odom], dtype=np.int64)
+        vals = np.array([r[1:] for r in self._odom], dtype=np.float64).reshape(-1, 8)
+        k = int(np.searchsorted(stamps, stamp_ns(until_s), side="right"))
+        return stamps[:k], vals[:k]
+
+    def pwm(self, until_s: float) -> tuple[np.ndarray, np.ndarray]:
+        """Applied PWM (/cmd_pwm) up to ``until_s``: stamps (N,) int64 ns, duties (N, 2) as the
+        message carries them (vinet_msgs/TrackPwm: float32)."""
+        from vinet_lightning.sim.recorder import stamp_ns
+
+        rows = [r for r in self._rows if r[0] <= until_s + 1e-12]
+        stamps = np.array([stamp_ns(r[0]) for r in rows], dtype=np.int64)
+        duty = np.array([(r[6], r[7]) for r in rows], dtype=np.float32).reshape(-1, 2)
+        return stamps, duty.astype(np.float64)
+
+    def frames(self, until_s: float) -> list[LiveFrame]:
+        """Every camera frame up to ``until_s``, rendered in order (the recorded JPEG bytes)."""
+        from vinet_lightning.sim.recorder import encode_jpeg, frame_indices, stamp_ns
+
+        if not self._hist:
+            return []
+        now = self.now_s()
+        idx = frame_indices(min(until_s, now), len(self._hist), self.robot)
+        if len(idx) > len(self._frames):
+            if self._renderer is None:
+                from vinet_lightning.sim.camera import GroundRenderer
+
+                r = self._rngs
+                self._renderer = GroundRenderer(
+                    self.world, self.robot, r["texture"], r["lighting"], r["camera"]
+                )
+            hist = self._history()
+            q = self.robot.camera.jpeg_quality
+            for k in range(len(self._frames), len(idx)):
+                h = idx[k]
+                rgb = self._renderer.render(
+                    hist["t"][h], hist["x"][h], hist["y"][h], hist["yaw"][h], hist["v"][h]
+                )
+                self._frames.append(LiveFrame(stamp_ns(hist["t"][h]), encode_jpeg(rgb, q, k)))
+        return list(self._frames)
