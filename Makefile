@@ -53,15 +53,15 @@ demo: setup  ## the main job end to end on simulated data (into $(DEMO)/, about 
 	$(PY) -m vinet_lightning.data prepare $(DEMO)/logs --block-s 5 --guard-s 2
 	$(PY) -m vinet_lightning.data inspect $(DEMO)/logs/perception/transition_s0011.mcap --sheet $(DEMO)/contact_sheet.png
 	@echo "== 3/7 controllers: a GP + NMPC per known terrain from the excitation logs"
-	$(PY) -m vinet_lightning.nav fit --logs $(DEMO)/logs --out $(DEMO)/controllers --hyperopt-points 200 --restarts 0 --force
+	$(PY) -m vinet_lightning.nav fit --logs $(DEMO)/logs --out $(DEMO)/controllers --force
 	@echo "== 4/7 navigation labels for the unknown terrains by tracking RMSE (eq. 1)"
-	$(PY) -m vinet_lightning.nav label --controllers $(DEMO)/controllers --references circle lane_change --out $(DEMO)/sim_eq1.yaml --force
+	$(PY) -m vinet_lightning.nav label --controllers $(DEMO)/controllers --references circle lane_change figure_eight --out $(DEMO)/sim_eq1.yaml --force
 	@echo "== 5/7 train VINet (cls5, cpu_smoke profile), logged to MLflow (registry/mlflow.db)"
 	$(PY) -m vinet_lightning fit $(CLS5) $(DEMO_SPLIT) --trainer.default_root_dir $(DEMO)/runs/cls5
 	@echo "== 6/7 test on the unknown terrains against their navigation labels"
 	$(PY) -m vinet_lightning test $(CLS5) $(DEMO_SPLIT) --trainer.default_root_dir $(DEMO)/runs/cls5 --ckpt_path $(DEMO)/runs/cls5/checkpoints/best.ckpt
-	@echo "== 7/7 navigate mulch -> soil -> artificial grass: adaptive vs single-terrain controllers"
-	$(PY) -m vinet_lightning.nav navigate --controllers $(DEMO)/controllers --labels $(DEMO)/sim_eq1.yaml --references slalom --seeds 0 --out-dir $(DEMO)/nav --force
+	@echo "== 7/7 navigate mulch -> soil -> artificial grass: adaptive (oracle, VINet) vs single-terrain controllers"
+	$(PY) -m vinet_lightning.nav navigate --controllers $(DEMO)/controllers --labels $(DEMO)/sim_eq1.yaml --references slalom lane_change --seeds 0 1 --ckpt $(DEMO)/runs/cls5/checkpoints/best.ckpt --out-dir $(DEMO)/nav --force
 	@echo "demo done: $(DEMO)/ (contact_sheet.png, nav/*.png); runs: make mlflow-ui"
 
 train: setup  ## cls5 VINet on the simulated default dataset (cpu_smoke profile): fit + test, in MLflow

@@ -1,6 +1,6 @@
 # A small dataset for `make demo` (well under a minute with 2 workers): 16 s per perception
-# terrain (all 11, so cls5 has unknown terrains to test on), one transition, and 40 s random-PWM
-# excitation per known terrain (800 {S, u} pairs: enough for a demo-sized GP fit).
+# terrain (all 11, so cls5 has unknown terrains to test on), one transition, and 90 s random-PWM
+# excitation per known terrain (1,800 {S, u} pairs, as the default profile).
 name: demo
 description: small dataset for the demo and integration tests
 seed: 0
@@ -19,6 +19,6 @@ groups:
   - kind: excitation
     terrains: [black_carpet, concrete, grass, soil, mulch]
     count: 1
-    duration_s: 40.0
+    duration_s: 90.0
     driver: excite
     camera: false

@@ -184,40 +184,18 @@ def _bar(total: int, desc: str, quiet: bool):
 
 
 def _excitation_logs(items: list[str]) -> list[Path]:
-    from vinet_lightning.errors import UserError
+    """Logs to fit from; a dataset folder stands for its ``excitation/`` logs."""
+    from vinet_lightning.data import find_logs
 
-    out: list[Path] = []
-    for it in items:
-        p = Path(it)
-        if p.is_dir():
-            sub = p / "excitation"
-            found = sorted((sub if sub.is_dir() else p).glob("*.mcap"))
-            if not found:
-                raise UserError(f"{p}: no .mcap logs (nor an excitation/ folder with some)")
-            out += found
-        elif p.is_file():
-            out.append(p)
-        else:
-            raise UserError(f"{p}: no such log or folder")
-    return out
+    return find_logs(
+        [Path(it) / "excitation" if (Path(it) / "excitation").is_dir() else it for it in items]
+    )
 
 
 def _tracking_logs(items: list[str]) -> list[Path]:
-    from vinet_lightning.errors import UserError
+    from vinet_lightning.data import find_logs
 
-    out: list[Path] = []
-    for it in items:
-        p = Path(it)
-        if p.is_dir():
-            found = sorted(p.rglob("*.mcap"))
-            if not found:
-                raise UserError(f"{p}: no .mcap tracking logs")
-            out += found
-        elif p.is_file():
-            out.append(p)
-        else:
-            raise UserError(f"{p}: no such log or folder")
-    return out
+    return find_logs(items)
 
 
 def _fit(args) -> None:

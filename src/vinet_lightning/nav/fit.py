@@ -19,6 +19,7 @@ __all__ = [
     "excitation_pairs",
     "fit_controllers",
     "load_controllers",
+    "log_terrain",
     "pairs_from_log",
     "pairs_from_streams",
 ]
@@ -80,6 +81,22 @@ def pairs_from_streams(
     return _pair(pwm[:, 0], pwm[:, 1:3], odom[:, 0], odom[:, 4:6], lag_s)
 
 
+def log_terrain(streams, path, kind: str) -> str:
+    """The one terrain of a single-terrain log: from its ``vinet_sim`` metadata, else the most
+    frequent ``/terrain/ground_truth`` value; a clear error when the log says neither."""
+    meta = (streams.metadata or {}).get("vinet_sim", {})
+    names = [n for n in str(meta.get("terrains", "")).split(",") if n]
+    if len(names) == 1:
+        return names[0]
+    if streams.terrain is not None and len(streams.terrain):
+        vals, counts = np.unique(streams.terrain["name"], return_counts=True)
+        return str(vals[np.argmax(counts)])
+    raise LogError(
+        f"{path}: cannot tell the terrain (no vinet_sim.terrains metadata and no "
+        f"/terrain/ground_truth); record one terrain per {kind} log"
+    )
+
+
 def pairs_from_log(
     path: str | os.PathLike[str], lag_s: float = 0.1, warnings: list[str] | None = None
 ) -> tuple[str, np.ndarray, np.ndarray]:
@@ -88,18 +105,7 @@ def pairs_from_log(
     from vinet_lightning.data import load_streams
 
     s = load_streams(path, require=("odom", "pwm"))
-    meta = (s.metadata or {}).get("vinet_sim", {})
-    names = [n for n in str(meta.get("terrains", "")).split(",") if n]
-    if len(names) == 1:
-        terrain = names[0]
-    elif s.terrain is not None and len(s.terrain):
-        vals, counts = np.unique(s.terrain["name"], return_counts=True)
-        terrain = str(vals[np.argmax(counts)])
-    else:
-        raise LogError(
-            f"{path}: cannot tell the terrain (no vinet_sim.terrains metadata and no "
-            "/terrain/ground_truth); record one terrain per excitation log"
-        )
+    terrain = log_terrain(s, path, "excitation")
     u, pwm = pairs_from_streams(s, lag_s, str(path), warnings)
     if warnings is not None:
         warnings += [f"{path}: {w}" for w in s.warnings]

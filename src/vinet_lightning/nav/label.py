@@ -20,7 +20,7 @@ from vinet_lightning.control.controller import TerrainController
 from vinet_lightning.control.reference import Reference, ReferenceSpec, make_reference
 from vinet_lightning.control.tracking import TrackingError, pool, tracking_error
 from vinet_lightning.errors import LogError, UserError
-from vinet_lightning.nav.fit import KNOWN
+from vinet_lightning.nav.fit import KNOWN, log_terrain
 
 __all__ = [
     "NAV_ONLY",
@@ -179,17 +179,7 @@ def label_from_logs(
         meta = s.metadata or {}
         active = [str(getattr(m, "data", "")) for _, m in log.messages.get(ACTIVE_TOPIC, [])]
         ctl = _controller_of(path, meta, [a for a in active if a])
-        names = [n for n in str(meta.get("vinet_sim", {}).get("terrains", "")).split(",") if n]
-        if len(names) == 1:
-            terrain = names[0]
-        elif s.terrain is not None and len(s.terrain):
-            vals, counts = np.unique(s.terrain["name"], return_counts=True)
-            terrain = str(vals[np.argmax(counts)])
-        else:
-            raise LogError(
-                f"{path}: cannot tell the terrain (no vinet_sim.terrains metadata, no "
-                "/terrain/ground_truth); record one terrain per tracking log"
-            )
+        terrain = log_terrain(s, path, "tracking")
         ref = _reference_from_plan(s.plan, str(path)) if s.plan is not None else None
         if ref is None:
             raise LogError(f"{path}: no /plan messages; a tracking log needs its reference")
