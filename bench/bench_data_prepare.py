@@ -2,7 +2,9 @@
 
 The floor is the rate at which the same cores fully decode the same JPEG frames (cv2.imdecode,
 one thread per process, ``--workers`` processes), the least any preprocessing must spend per
-frame. The ratio prepare / decode is the figure of merit (issue 3 aims at >= 0.7).
+frame. The ratio prepare / decode is the figure of merit (issue 3 aims at >= 0.7). On a
+shared machine wall times swing with the other jobs; the CPU-time ratio (decode CPU / prepare
+CPU, parent and worker processes, user + sys) is steadier and is printed too.
 
     python bench/bench_data_prepare.py out/sim_default --workers 2
 
@@ -44,6 +46,14 @@ def _decode_all(blobs: list[bytes]) -> int:
     return len(blobs)
 
 
+def _cpu() -> float:
+    """User + sys CPU seconds of this process and its reaped children."""
+    import resource
+
+    a, b = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return a.ru_utime + a.ru_stime + b.ru_utime + b.ru_stime
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -72,24 +82,28 @@ def main() -> int:
         return 2
     ctx = mp.get_context("fork")
     # the machine may be shared: alternate the two measurements and keep the best of each
-    t_dec, t_prep, t_rerun = [], [], []
-    with ProcessPoolExecutor(args.workers, mp_context=ctx) as ex:
-        list(ex.map(_decode_all, [per_log[cam_logs[0]][:5]] * args.workers))  # warm up
-        for _ in range(args.rounds):
-            t = time.perf_counter()
+    t_dec, t_prep, t_rerun, c_dec, c_prep = [], [], [], [], []
+    for _ in range(args.rounds):
+        c = _cpu()
+        t = time.perf_counter()
+        with ProcessPoolExecutor(args.workers, mp_context=ctx) as ex:  # reaped: CPU counted
             n = sum(ex.map(_decode_all, [per_log[lg] for lg in cam_logs]))
-            t_dec.append(time.perf_counter() - t)
-            assert n == frames
-            with tempfile.TemporaryDirectory() as tmp:
-                cfg = load_prep_config(cache_dir=tmp, workers=args.workers)
-                t = time.perf_counter()
-                cs = build_cache(cam_logs, cfg, progress=False)
-                t_prep.append(time.perf_counter() - t)
-                t = time.perf_counter()
-                again = build_cache(cam_logs, cfg, progress=False)
-                t_rerun.append(time.perf_counter() - t)
-            assert again.built == 0
+        t_dec.append(time.perf_counter() - t)
+        c_dec.append(_cpu() - c)
+        assert n == frames
+        with tempfile.TemporaryDirectory() as tmp:
+            cfg = load_prep_config(cache_dir=tmp, workers=args.workers)
+            c = _cpu()
+            t = time.perf_counter()
+            cs = build_cache(cam_logs, cfg, progress=False)
+            t_prep.append(time.perf_counter() - t)
+            c_prep.append(_cpu() - c)
+            t = time.perf_counter()
+            again = build_cache(cam_logs, cfg, progress=False)
+            t_rerun.append(time.perf_counter() - t)
+        assert again.built == 0
     t_dec, t_prep, t_rerun = min(t_dec), min(t_prep), min(t_rerun)
+    c_dec, c_prep = min(c_dec), min(c_prep)
     samples = sum(int(e.meta["samples"]) for e in cs.entries)
     res = {
         "dataset": args.dataset,
@@ -106,6 +120,11 @@ def main() -> int:
         "prepare_frames_per_s": round(frames / t_prep, 1),
         "ratio_prepare_to_decode": round(t_dec / t_prep, 3),
         "unchanged_rerun_s": round(t_rerun, 3),
+        "decode_cpu_s": round(c_dec, 3),
+        "prepare_cpu_s": round(c_prep, 3),
+        "prepare_cpu_ms_per_frame": round(c_prep / frames * 1e3, 3),
+        "decode_cpu_ms_per_frame": round(c_dec / frames * 1e3, 3),
+        "ratio_cpu_decode_to_prepare": round(c_dec / c_prep, 3),
         "python": platform.python_version(),
         "command": " ".join([Path(sys.argv[0]).as_posix(), *sys.argv[1:]]),
     }
@@ -115,6 +134,9 @@ def main() -> int:
     print(f"prepare           : {res['prepare_frames_per_s']:8.1f} frames/s ({t_prep:.2f} s, "
           f"{samples} samples)")  # fmt: skip
     print(f"ratio             : {res['ratio_prepare_to_decode']:.2f}  (aim >= 0.7)")
+    print(f"CPU time          : decode {res['decode_cpu_ms_per_frame']:.3f} ms/frame, prepare "
+          f"{res['prepare_cpu_ms_per_frame']:.3f} ms/frame, ratio "
+          f"{res['ratio_cpu_decode_to_prepare']:.2f}")  # fmt: skip
     print(f"unchanged rerun   : {t_rerun:.2f} s")
     from vinet_lightning.atomic import atomic_write_json
 

@@ -8,6 +8,7 @@ import shutil
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -75,9 +76,21 @@ def test_changed_config_builds_its_own_entries_and_keeps_the_old(logs, prep):
 
 
 def test_parallel_workers_give_the_same_samples(logs, prep):
-    seq = _arrays(build_cache(logs, prep, progress=False))
-    par = _arrays(build_cache(logs, prep.replace(cache_dir=prep.cache_dir + "_par"), workers=2,
-                              progress=False))  # fmt: skip
+    first = build_cache(logs, prep, progress=False)
+    seq = _arrays(first)
+    # a fresh cache folder: the logs are hashed in the workers, then built
+    par_cfg = prep.replace(cache_dir=prep.cache_dir + "_par")
+    par_set = build_cache(logs, par_cfg, workers=2, progress=False)
+    par = _arrays(par_set)
+    assert par_set.built == 3 and par_set.fingerprint == first.fingerprint
+    assert [e.digest for e in par_set.entries] == [e.digest for e in first.entries]
+    memo = json.loads((Path(par_cfg.cache_dir) / "hashes.json").read_text())
+    assert memo == json.loads((Path(prep.cache_dir) / "hashes.json").read_text())
+    assert build_cache(logs, par_cfg, workers=2, progress=False).built == 0  # memo hits only
+    # a memo lost with the entries kept: rehashed in the workers, nothing rebuilt
+    (Path(par_cfg.cache_dir) / "hashes.json").unlink()
+    again = build_cache(logs, par_cfg, workers=2, progress=False)
+    assert again.built == 0 and len(again.entries) == 3
     assert seq.keys() == par.keys()
     for k in seq:
         for x, y in zip(seq[k], par[k]):
@@ -123,3 +136,39 @@ def test_bad_log_is_named_and_others_are_kept(logs, prep, tmp_path):
         build_cache(logs, prep, progress=False)
     cs = build_cache(logs, prep, progress=False, skip_bad=True)
     assert sorted(e.log.name for e in cs.entries) == ["concrete.mcap", "grass.mcap", "mulch.mcap"]
+
+
+@pytest.mark.parametrize("damage", ["short_images", "empty_meta", "missing_imu"])
+def test_entry_damaged_after_the_rename_is_rebuilt(logs, prep, damage):
+    """Entries are not fsync'd: what a power loss can leave (an array file short or empty, an
+    empty meta.json, a file gone) fails the size check and is rebuilt, the rest is kept."""
+    first = build_cache(logs, prep, progress=False)
+    good = {e.log.name: [np.asarray(a).copy() for a in e.arrays()] for e in first.entries}
+    d = next(e.dir for e in first.entries if e.log.name == "grass.mcap")
+    meta = json.loads((d / "meta.json").read_text())
+    assert set(meta["bytes"]) == {"images", "imu", "index"}
+    assert meta["bytes"]["images"] == (d / "images.npy").stat().st_size
+    if damage == "short_images":
+        with open(d / "images.npy", "r+b") as fh:
+            fh.truncate(meta["bytes"]["images"] // 2)
+    elif damage == "empty_meta":
+        (d / "meta.json").write_text("")
+    else:
+        (d / "imu.npy").unlink()
+    again = build_cache(logs, prep, progress=False)
+    assert again.built == 1 and len(again.entries) == 3
+    assert again.fingerprint == first.fingerprint
+    for name, arrays in _arrays(again).items():
+        assert all(np.array_equal(a, b) for a, b in zip(arrays, good[name])), name
+
+
+def test_entry_of_older_code_without_sizes_is_trusted(logs, prep):
+    """An entry written (and fsync'd) before sizes were recorded is not rebuilt."""
+    first = build_cache(logs, prep, progress=False)
+    d = first.entries[0].dir
+    meta = json.loads((d / "meta.json").read_text())
+    del meta["bytes"]
+    (d / "meta.json").write_text(json.dumps(meta))
+    assert build_cache(logs, prep, progress=False).built == 0
+    (d / "index.npy").unlink()  # but a file gone is still noticed
+    assert build_cache(logs, prep, progress=False).built == 1

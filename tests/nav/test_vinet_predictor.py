@@ -22,8 +22,10 @@ STD = [0.3, 0.2, 0.08, 0.05, 0.05, 0.12, 0.15, 0.16]
 @pytest.fixture(scope="module")
 def ckpt(tmp_path_factory):
     """A tiny VINet (mobilenetv3_small_050, random init) fitted 1 step by a Lightning Trainer on
-    the synthetic datamodule at the real input sizes, saved with the known class names and
-    non-trivial normalisation statistics."""
+    the synthetic datamodule at the real input sizes, saved with the known class names,
+    non-trivial normalisation statistics and, as VINetDataModule saves them, the resolved
+    default preprocessing settings (tests/data/test_checkpoint_prep.py trains through the real
+    VINetDataModule)."""
     import lightning.pytorch as pl
 
     from vinet_lightning.lit.module import VINetModule
@@ -44,6 +46,11 @@ def ckpt(tmp_path_factory):
     dm.imu_mean, dm.imu_std = list(MEAN), list(STD)
     path = out / "tiny.ckpt"
     trainer.save_checkpoint(path)
+    from vinet_lightning.data.settings import load_prep_config
+
+    raw = torch.load(path, map_location="cpu", weights_only=False)
+    raw["SyntheticDataModule"]["prep"] = load_prep_config().resolved()
+    torch.save(raw, path)
     return path
 
 
@@ -192,6 +199,7 @@ def test_navigate_with_ckpt(tmp_path, ckpt, bundles, capsys):
     v = [r for r in runs if r["mode"] == "adaptive (VINet)"]
     assert len(v) == 1 and v[0]["classifier"]["predictions"] >= 10
     assert set(v[0]["classifier"]["classes"]) <= set(CLASSES)
+    assert v[0]["classifier"]["prep"] == "checkpoint"  # no --prep: the checkpoint's settings
     with pytest.raises(SystemExit) as e:
         main(["navigate", "--course", str(course), "--controllers", str(bundles), "--ckpt",
               str(tmp_path / "nope.ckpt"), "--out-dir", str(tmp_path / "nav2")])  # fmt: skip

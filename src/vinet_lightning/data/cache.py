@@ -2,7 +2,10 @@
 
 Layout: ``<cache_dir>/<config fingerprint>/<log hash>/{images,imu,index}.npy + meta.json``.
 An entry is written into a temporary directory and renamed into place when complete (meta.json
-last), so an interrupted prepare leaves nothing a rerun would trust. Content hashes are memoised
+last), so an interrupted prepare leaves nothing a rerun would trust. Nothing is fsync'd (one
+fsync cost ~0.1 s per entry, a third of a log's preprocessing): instead meta.json records the
+byte size of each array file, and an entry is trusted only when its meta.json parses and every
+size matches, so files a power loss left empty or short are rebuilt. Content hashes are memoised
 by (size, mtime, inode) in ``<cache_dir>/hashes.json``, so a rerun with nothing changed only
 stats files.
 """
@@ -64,6 +67,9 @@ class CacheSet:
         return h.hexdigest()
 
 
+ARRAYS = ("images", "imu", "index")  # the array files of an entry, <name>.npy
+
+
 def _hash_file(path: Path) -> str:
     h = hashlib.blake2b(digest_size=16)
     with path.open("rb") as fh:
@@ -72,8 +78,9 @@ def _hash_file(path: Path) -> str:
     return h.hexdigest()
 
 
-def log_hash(log: Path, memo: dict[str, Any]) -> str:
-    """Content hash of a log (all its files), using ``memo`` to skip unchanged files."""
+def log_hash(log: Path, memo: dict[str, Any], compute: bool = True) -> str | None:
+    """Content hash of a log (all its files), using ``memo`` to skip unchanged files (adding
+    the files it hashes); with ``compute=False`` None instead of hashing a file."""
     h = hashlib.blake2b(digest_size=12)
     for f in log_files(log):
         st = f.stat()
@@ -81,6 +88,8 @@ def log_hash(log: Path, memo: dict[str, Any]) -> str:
         stamp = [st.st_size, st.st_mtime_ns, st.st_ino]
         hit = memo.get(key)
         if not hit or hit[0] != stamp:
+            if not compute:
+                return None
             memo[key] = hit = [stamp, _hash_file(f)]
         h.update(f.name.encode() + b"\0" + hit[1].encode())
     return h.hexdigest()
@@ -115,14 +124,27 @@ def _write_entry(log: str, cfg: PrepConfig, final: str) -> dict[str, Any]:
     }
     with atomic_path(final) as tmp:
         tmp.mkdir(parents=True)
-        np.save(tmp / "images.npy", s.images)
-        np.save(tmp / "imu.npy", s.imu)
-        np.save(tmp / "index.npy", s.index)
+        for name, arr in zip(ARRAYS, (s.images, s.imu, s.index)):
+            np.save(tmp / f"{name}.npy", arr)
+        meta["bytes"] = {name: (tmp / f"{name}.npy").stat().st_size for name in ARRAYS}
         with (tmp / "meta.json").open("w", encoding="utf-8") as fh:
             json.dump(meta, fh, indent=1)
-            fh.flush()
-            os.fsync(fh.fileno())
     return meta
+
+
+def _complete_meta(d: Path) -> dict[str, Any] | None:
+    """The meta of a complete entry folder, None when it is missing or not to be trusted
+    (unreadable meta.json, an array file missing or of another size than recorded)."""
+    try:
+        meta = json.loads((d / "meta.json").read_text(encoding="utf-8"))
+        sizes = meta.get("bytes")
+        if sizes is None:  # written (fsync'd) before sizes were recorded: trusted as it was
+            return meta if all((d / f"{k}.npy").is_file() for k in ARRAYS) else None
+        if all((d / f"{k}.npy").stat().st_size == sizes[k] for k in ARRAYS):
+            return meta
+    except (OSError, ValueError, KeyError, TypeError):
+        pass
+    return None
 
 
 def _clean_stale(root: Path) -> None:
@@ -166,43 +188,65 @@ def build_cache(
     except (OSError, json.JSONDecodeError):
         memo = {}
     n_memo = json.dumps(memo, sort_keys=True)
-    # hashlib releases the GIL on large blocks: threads hash several logs at once (each log's
-    # files are distinct memo keys, so the shared dict is only ever written per key)
-    from concurrent.futures import ThreadPoolExecutor
-
-    with ThreadPoolExecutor(max(1, workers or cfg.workers)) as pool:
-        digests = dict(zip(logs, pool.map(lambda lg: log_hash(lg, memo), logs)))
+    nw = max(1, workers or cfg.workers)
+    digests = {lg: d for lg in logs if (d := log_hash(lg, memo, compute=False)) is not None}
+    unhashed = [lg for lg in logs if lg not in digests]
+    if unhashed and nw == 1:
+        digests.update((lg, log_hash(lg, memo)) for lg in unhashed)
+        unhashed = []
+    metas = {lg: _complete_meta(root / d) for lg, d in digests.items()}
+    # logs never hashed go to the workers whole (hash, then build unless the entry exists), so
+    # hashing overlaps preprocessing instead of holding the workers back
+    jobs = [(_write_entry, (str(lg), cfg, str(root / digests[lg]))) for lg in logs
+            if lg in digests and metas[lg] is None]  # fmt: skip
+    jobs += [(_hash_and_write, (str(lg), cfg, str(root))) for lg in unhashed]
+    results = _run(jobs, nw, progress) if jobs else []
+    errors, built = [], 0
+    for res in results:
+        if "digest" in res:  # a hash job: its digest and memo lines, then what it built
+            digests[Path(res["log"])] = res["digest"]
+            memo.update(res["memo"])
+            res = res["result"]
+        if res is None:
+            continue
+        if "error" in res:
+            errors.append(res["error"])
+        else:
+            built += 1
     if json.dumps(memo, sort_keys=True) != n_memo:
         atomic_write_json(memo_path, memo)
-    todo = [log for log in logs if not (root / digests[log] / "meta.json").is_file()]
-    errors: list[str] = []
-    if todo:
-        errors = _run(todo, cfg, root, digests, workers or cfg.workers, progress)
     entries = []
     for log in logs:
         d = root / digests[log]
-        if (d / "meta.json").is_file():
-            meta = json.loads((d / "meta.json").read_text())
+        meta = metas.get(log) or _complete_meta(d)
+        if meta is not None:
             entries.append(CacheEntry(log, digests[log], d, meta))
     if errors and not skip_bad:
         raise LogError("; ".join(errors) + " (pass --skip-bad to prepare the other logs anyway)")
     for e in errors:
         print(f"warning: skipped: {e}", file=sys.stderr)
-    return CacheSet(entries, cfg.fingerprint(), root, built=len(todo) - len(errors))
+    return CacheSet(entries, cfg.fingerprint(), root, built=built)
 
 
-def _run(todo: list[Path], cfg: PrepConfig, root: Path, digests: dict, workers: int,
-         progress: bool) -> list[str]:  # fmt: skip
+def _hash_and_write(log: str, cfg: PrepConfig, root: str) -> dict[str, Any]:
+    """Worker: hash a log not in the memo; build its entry unless one exists already."""
+    memo: dict[str, Any] = {}
+    digest = log_hash(Path(log), memo)
+    final = Path(root) / digest
+    done = _complete_meta(final) is not None
+    return {"log": log, "digest": digest, "memo": memo,
+            "result": None if done else _write_entry(log, cfg, str(final))}  # fmt: skip
+
+
+def _run(jobs: list[tuple[Any, tuple]], workers: int, progress: bool) -> list[dict[str, Any]]:
+    """Run (function, args) jobs, in ``workers`` processes when more than one; their results."""
     from tqdm import tqdm
 
-    errors = []
-    bar = tqdm(total=len(todo), desc="prepare", unit="log", disable=not progress, leave=False)
-    jobs = [(str(log), cfg, str(root / digests[log])) for log in todo]
-    if workers <= 1 or len(todo) == 1:
-        for job in jobs:
-            meta = _write_entry(*job)
-            if "error" in meta:
-                errors.append(meta["error"])
+    out = []
+    bar = tqdm(total=len(jobs), desc="prepare", unit="log", disable=not progress, leave=False)
+    if workers <= 1 or len(jobs) == 1:
+        for fn, args in jobs:
+            out.append(fn(*args))
             bar.update()
     else:
         import multiprocessing as mp
@@ -212,12 +256,10 @@ def _run(todo: list[Path], cfg: PrepConfig, root: Path, digests: dict, workers: 
         # fork: works from any script (no __main__ guard needed); the workers only use numpy,
         # scipy and OpenCV (single-threaded), not the parent's torch thread pools
         ctx = mp.get_context("fork" if sys.platform.startswith("linux") else "spawn")
-        with ProcessPoolExecutor(max_workers=min(workers, len(todo)), mp_context=ctx) as ex:
-            futs = [ex.submit(_write_entry, *job) for job in jobs]
+        with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=ctx) as ex:
+            futs = [ex.submit(fn, *args) for fn, args in jobs]
             for fut in as_completed(futs):
-                meta = fut.result()
-                if "error" in meta:
-                    errors.append(meta["error"])
+                out.append(fut.result())
                 bar.update()
     bar.close()
-    return errors
+    return out

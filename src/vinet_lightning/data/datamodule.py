@@ -22,7 +22,7 @@ from vinet_lightning.data.augment import Augment
 from vinet_lightning.data.cache import CacheSet, build_cache
 from vinet_lightning.data.dataset import CachedBatches, VINetLoader, batch_sampler
 from vinet_lightning.data.labels import TERRAINS, load_label_table
-from vinet_lightning.data.settings import load_prep_config
+from vinet_lightning.data.settings import load_prep_config, settings_diff
 from vinet_lightning.data.splits import SPLITS, TEST, TRAIN, VAL, SplitSpec, assign_splits
 from vinet_lightning.errors import ConfigError
 
@@ -139,8 +139,11 @@ class VINetDataModule(L.LightningDataModule):
                 split[np.asarray(rows, dtype=np.int64)] = SPLITS[name]
         else:
             if self._restored:
-                warnings.warn("restored datamodule state is for another cache; split recomputed",
-                              stacklevel=2)  # fmt: skip
+                diff = settings_diff(self._restored.get("prep") or {}, self.prep.resolved())
+                why = (f" (preprocessing differs: {', '.join(diff)})"
+                       if self._restored.get("prep") and diff else "")  # fmt: skip
+                warnings.warn(f"restored datamodule state is for another cache{why}; split "
+                              "recomputed", stacklevel=2)  # fmt: skip
             split = np.full(len(index), -1, dtype=np.int8)
             rows = np.flatnonzero(usable)
             split[rows] = assign_splits(log_id[rows], index["t"][rows], terrain[rows], self.spec)
@@ -253,9 +256,13 @@ class VINetDataModule(L.LightningDataModule):
         return out
 
     def state_dict(self) -> dict[str, Any]:
-        """Normalisation, split rows and what they refer to (saved in checkpoints)."""
+        """Normalisation, split rows and what they refer to, and the resolved preprocessing
+        settings (``prep``: :meth:`PrepConfig.resolved`, ``prep_fingerprint``), so a checkpoint
+        carries what the run-time predictor must reproduce (saved in checkpoints)."""
         return {
             "fingerprint": self.fingerprint,
+            "prep": self.prep.resolved(),
+            "prep_fingerprint": self.prep.fingerprint(),
             "imu_mean": list(self.imu_mean),
             "imu_std": list(self.imu_std),
             "imu_channels": self.imu_channels,

@@ -216,6 +216,40 @@ def _read_mcap(file: Path, data: LogData, topics: Collection[str] | None, decode
         elif isinstance(rec, Metadata):
             data.metadata[rec.name] = dict(rec.metadata)
 
+    def scan_chunk(raw: bytes, others: dict[int, Any]) -> None:
+        """Route a checked chunk's records in order (messages parsed inline: the hot loop)."""
+        nonlocal n_msgs, last_t
+        end = len(raw)
+        unpack = _MSG_REC.unpack_from
+        get = routes.get
+        pos = n = 0
+        last = last_t
+        while pos < end:
+            if pos + 31 <= end:
+                op, length, ch, _, t = unpack(raw, pos)
+            else:
+                op, length = _REC_HEAD.unpack_from(raw, pos)
+            nxt = pos + 9 + length
+            if op == 0x05:
+                route = get(ch)
+                if route is not None:
+                    route[0].append(t)
+                    if route[1] is not None:
+                        route[1].append((t, raw[pos + 31 : nxt]))
+                    if t > last:
+                        last = t
+                    n += 1
+                else:
+                    n_msgs += n
+                    last_t, n = last, 0
+                    on_message(ch, t, raw[pos + 31 : nxt])  # a channel's first message
+                    last = last_t
+            elif pos in others:
+                on_record(others[pos])
+            pos = nxt
+        n_msgs += n
+        last_t = last
+
     if file.suffix == ".zstd":  # rosbag2 --compression-mode file: a zstd-compressed .mcap
         import zstandard
 
@@ -234,7 +268,8 @@ def _read_mcap(file: Path, data: LogData, topics: Collection[str] | None, decode
         for rec in _file_records(fh):
             if isinstance(rec, SimpleNamespace):
                 try:
-                    recs = list(_chunk_records(_chunk_bytes(rec)))
+                    raw_chunk = _chunk_bytes(rec)
+                    others = _check_chunk(raw_chunk)
                 except Exception as exc:
                     data.warn(
                         f"corrupt chunk ({type(exc).__name__}: {exc}) holding messages from "
@@ -242,18 +277,7 @@ def _read_mcap(file: Path, data: LogData, topics: Collection[str] | None, decode
                         "skipped"
                     )
                     continue
-                for r in recs:
-                    if r.__class__ is tuple:
-                        route = routes.get(r[0])
-                        if route is not None:  # the hot path: a channel seen before
-                            n_msgs += 1
-                            if r[1] > last_t:
-                                last_t = r[1]
-                            route[0].append(r[1])
-                            if route[1] is not None:
-                                route[1].append((r[1], bytes(r[2])))
-                            continue
-                    on_record(r)
+                scan_chunk(raw_chunk, others)
             elif rec == "footer":
                 saw_footer = True
             else:
@@ -345,6 +369,37 @@ def _chunk_bytes(chunk: Any) -> bytes:
     if chunk.uncompressed_crc and zlib.crc32(raw) != chunk.uncompressed_crc:
         raise ValueError("CRC mismatch")
     return raw
+
+
+_MSG_REC = struct.Struct("<BQHIQ")  # opcode, length, channel id, sequence, log time
+_REC_HEAD = struct.Struct("<BQ")  # opcode, length
+
+
+def _check_chunk(raw: bytes) -> dict[int, Any]:
+    """Check a decompressed chunk's record structure before any of it is used (a damaged chunk
+    raises and is skipped whole); returns its schema and channel records, parsed, by offset."""
+    from mcap.data_stream import ReadDataStream
+    from mcap.records import Channel, Schema
+
+    end = len(raw)
+    unpack = _REC_HEAD.unpack_from
+    others: dict[int, Any] = {}
+    pos = 0
+    while pos < end:
+        if pos + 9 > end:
+            raise ValueError("record header runs past the chunk's end")
+        opcode, length = unpack(raw, pos)
+        nxt = pos + 9 + length
+        if nxt > end:
+            raise ValueError("record runs past the chunk's end")
+        if opcode == 0x05:
+            if length < 22:
+                raise ValueError("message record too short")
+        elif opcode in (0x03, 0x04):  # schema, channel
+            stream = ReadDataStream(io.BytesIO(raw[pos + 9 : nxt]))
+            others[pos] = Channel.read(stream) if opcode == 0x04 else Schema.read(stream)
+        pos = nxt
+    return others
 
 
 def _chunk_records(raw: bytes) -> Iterable[Any]:

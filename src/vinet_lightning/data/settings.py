@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import hashlib
 import json
@@ -10,11 +11,11 @@ from pathlib import Path
 from typing import Any
 
 from vinet_lightning.config import conf_path, from_dict, load_yaml
-from vinet_lightning.data.topics import load_topic_map
+from vinet_lightning.data.topics import TopicMap, load_topic_map
 from vinet_lightning.errors import ConfigError
 
-__all__ = ["PREP_VERSION", "LabelSettings", "PairingSettings", "PatchSettings", "PrepConfig",
-           "load_prep_config"]  # fmt: skip
+__all__ = ["PREP_VERSION", "RUN_TIME_EXEMPT", "LabelSettings", "PairingSettings", "PatchSettings",
+           "PrepConfig", "load_prep_config", "prep_config_from_resolved", "setting_at", "settings_diff"]  # fmt: skip
 
 # Bump when preprocessing code changes what it writes: every cache entry then rebuilds.
 PREP_VERSION = 2
@@ -66,7 +67,7 @@ class LabelSettings:
 class PrepConfig:
     """Everything that determines the cached samples of a log (plus cache location, workers)."""
 
-    topics: str = "default"
+    topics: str | TopicMap = "default"  # a name, a YAML path, or the map itself (checkpoints)
     imu_rate_hz: float = 30.0
     window: int = 60
     filter_order: int = 4
@@ -86,8 +87,10 @@ class PrepConfig:
         if not 0 < self.cutoff_ratio <= 1:
             raise ConfigError(f"cutoff_ratio: {self.cutoff_ratio} not in (0, 1]")
 
-    def fingerprint(self) -> str:
-        """Hash of every setting that changes samples (topic map and sidecar content included)."""
+    def resolved(self) -> dict[str, Any]:
+        """Every setting that changes samples, as plain JSON data: the topic map's content (not
+        its name), the sidecar's content digest (not its path), ``version`` = PREP_VERSION.
+        What :meth:`fingerprint` hashes, and what a VINetDataModule checkpoint carries."""
         d: dict[str, Any] = dataclasses.asdict(self)
         for k in ("cache_dir", "workers"):
             d.pop(k)
@@ -95,7 +98,11 @@ class PrepConfig:
         side = self.labels.sidecar
         d["labels"]["sidecar"] = _file_digest(side) if side else None
         d["version"] = PREP_VERSION
-        blob = json.dumps(d, sort_keys=True, default=str).encode()
+        return json.loads(json.dumps(d, default=str))  # tuples -> lists: plain, picklable data
+
+    def fingerprint(self) -> str:
+        """Hash of every setting that changes samples (topic map and sidecar content included)."""
+        blob = json.dumps(self.resolved(), sort_keys=True, default=str).encode()
         return hashlib.blake2b(blob, digest_size=8).hexdigest()
 
     def replace(self, **changes: Any) -> PrepConfig:
@@ -119,3 +126,46 @@ def load_prep_config(path: str | Path | None = None, **overrides: Any) -> PrepCo
     path = Path(path) if path else conf_path("data", "default.yaml")
     cfg = from_dict(PrepConfig, load_yaml(path) or {}, str(path))
     return cfg.replace(**overrides) if overrides else cfg
+
+
+# settings a run-time sample does not depend on: pairing is same_time by nature at run time,
+# labels and the IMU-only stride only concern the cache; ``version`` is checked on its own
+RUN_TIME_EXEMPT = ("pairing", "labels", "imu_only_stride_s", "version")
+
+
+def prep_config_from_resolved(
+    d: dict[str, Any], where: str = "preprocessing settings"
+) -> PrepConfig:
+    """The PrepConfig of :meth:`PrepConfig.resolved` settings (e.g. a checkpoint's): the topic map
+    is the stored one itself; a label sidecar (stored as a digest) is left out; ``version`` is
+    ignored (compare it with PREP_VERSION yourself). Unknown or bad fields: ConfigError."""
+    d = copy.deepcopy(dict(d))
+    d.pop("version", None)
+    if isinstance(d.get("labels"), dict):
+        d["labels"]["sidecar"] = None
+    return from_dict(PrepConfig, d, where)
+
+
+def settings_diff(a: dict[str, Any], b: dict[str, Any], skip: tuple[str, ...] = ()) -> list[str]:
+    """Dotted names of the leaves that differ between two resolved-settings dicts (``skip``:
+    top-level keys left out), e.g. ``["patch.side_m", "imu_rate_hz"]``."""
+    out: list[str] = []
+
+    def walk(x: Any, y: Any, name: str) -> None:
+        if isinstance(x, dict) and isinstance(y, dict):
+            for k in sorted(set(x) | set(y)):
+                if not name and k in skip:
+                    continue
+                walk(x.get(k), y.get(k), f"{name}.{k}" if name else str(k))
+        elif x != y:
+            out.append(name)
+
+    walk(a, b, "")
+    return out
+
+
+def setting_at(d: dict[str, Any], dotted: str) -> Any:
+    """The value at a dotted name of a nested dict (None where missing)."""
+    for k in dotted.split("."):
+        d = d.get(k) if isinstance(d, dict) else None
+    return d

@@ -157,13 +157,13 @@ def _parser() -> argparse.ArgumentParser:
         default=None,
         help="VINet checkpoint (`python -m vinet_lightning fit`, e.g. runs/cls5/checkpoints/"
         "best.ckpt): adds `adaptive (VINet)`, the scheduler fed by VINet's predictions from "
-        "the simulated camera and IMU (same_time pairing, conf/data/default.yaml)",
+        "the simulated camera and IMU (same_time pairing, the checkpoint's preprocessing)",
     )
     n.add_argument(
         "--prep",
         default=None,
-        help="with --ckpt: preprocessing YAML the checkpoint was trained with "
-        "(default conf/data/default.yaml)",
+        help="with --ckpt: preprocessing YAML the checkpoint was trained with; only for a "
+        "checkpoint that does not carry its own (older ones; default conf/data/default.yaml)",
     )
     n.add_argument("--out-dir", default="out/nav", help="where <course>.png and <course>.json go")
     n.add_argument("--force", action="store_true", help="overwrite existing outputs")
@@ -351,7 +351,7 @@ def _navigate(args) -> None:
         from vinet_lightning.nav.vinet_predictor import VINetPredictor, load_vinet_checkpoint
 
         loaded = load_vinet_checkpoint(args.ckpt)
-        prep = load_prep_config(args.prep)
+        prep = load_prep_config(args.prep) if args.prep else None  # None: the checkpoint's
         VINetPredictor(args.ckpt, list(ctls), prep, checkpoint=loaded)  # checks, once
 
         def vinet(seed: int) -> VINetPredictor:

@@ -10,6 +10,12 @@ checkpoint's train-split ``imu_mean``/``imu_std`` and returns the class with the
 Predictions come at the camera rate (5 Hz in the sim), one control tick after each frame.
 
 The predicted classes must be controllers: a cls5 checkpoint's classes are the known terrains.
+
+Preprocessing: a checkpoint of a fit with :class:`~vinet_lightning.data.VINetDataModule` carries
+the resolved settings it was trained with (datamodule state ``prep``); the predictor uses them
+(patch geometry, IMU rate, window, filter, rotation, topic map), with ``same_time`` pairing
+whatever the training's. An older checkpoint without them falls back to ``prep`` (``--prep``) or
+conf/data/default.yaml, with a warning. A ``prep`` that contradicts the checkpoint's: UserError.
 """
 
 from __future__ import annotations
@@ -17,6 +23,7 @@ from __future__ import annotations
 import math
 import time
 import types
+import warnings
 from collections import Counter
 from collections.abc import Sequence
 from pathlib import Path
@@ -32,8 +39,10 @@ IMAGE_TYPE = "sensor_msgs/msg/CompressedImage"
 
 
 def load_vinet_checkpoint(path: str | Path):
-    """(module in eval mode, class names, imu_mean, imu_std, imu_channels) of a checkpoint written
-    by ``python -m vinet_lightning fit``; one UserError for anything else."""
+    """(module in eval mode, class names, imu_mean, imu_std, imu_channels, prep) of a checkpoint
+    written by ``python -m vinet_lightning fit``; ``prep``: the datamodule's resolved
+    preprocessing settings (:meth:`PrepConfig.resolved`), None for an older checkpoint. One
+    UserError for anything else."""
     import torch
 
     from vinet_lightning.lit.checks import CHECKPOINT_KEY
@@ -82,7 +91,57 @@ def load_vinet_checkpoint(path: str | Path):
         )
     mean = np.asarray(dm["imu_mean"], dtype=np.float64)[:channels]
     std = np.asarray(dm["imu_std"], dtype=np.float64)[:channels]
-    return module, classes, mean, std, channels
+    prep = dm.get("prep")
+    if prep is not None and not isinstance(prep, dict):
+        raise UserError(f"--ckpt {path}: datamodule 'prep' is {type(prep).__name__}, not settings")
+    return module, classes, mean, std, channels, prep
+
+
+def _resolve_prep(path: Path, trained: dict | None, prep):
+    """(PrepConfig to use at run time, where it came from) — see the module docstring."""
+    from vinet_lightning.data.settings import (
+        PREP_VERSION,
+        RUN_TIME_EXEMPT,
+        load_prep_config,
+        prep_config_from_resolved,
+        setting_at,
+        settings_diff,
+    )  # fmt: skip
+    from vinet_lightning.errors import ConfigError
+
+    if trained is None:
+        given = "--prep" if prep is not None else "conf/data/default.yaml"
+        warnings.warn(
+            f"--ckpt {path}: no preprocessing settings in it (a checkpoint from before they were "
+            f"saved); using {given} — its patch geometry, IMU rate, window and filter must be the "
+            "training's, else the predictions are off (retrain to embed them)",
+            stacklevel=3,
+        )
+        return (prep if prep is not None else load_prep_config()), given
+    try:
+        ckpt_prep = prep_config_from_resolved(trained, f"--ckpt {path}: VINetDataModule prep")
+    except ConfigError as exc:
+        raise UserError(f"{exc} (a checkpoint of another version of vinet_lightning?)") from None
+    version = trained.get("version")
+    if version != PREP_VERSION:
+        warnings.warn(
+            f"--ckpt {path}: trained on samples of preprocessing version {version}, this code "
+            f"makes version {PREP_VERSION}; run-time samples may differ from the training's",
+            stacklevel=3,
+        )
+    if prep is not None:
+        diff = settings_diff(trained, prep.resolved(), skip=RUN_TIME_EXEMPT)
+        if diff:
+            mine = prep.resolved()
+            what = "; ".join(
+                f"{k}: trained {setting_at(trained, k)!r}, --prep {setting_at(mine, k)!r}"
+                for k in diff
+            )
+            raise UserError(
+                f"--ckpt {path} was trained with other preprocessing than --prep gives ({what}); "
+                "leave --prep out: the checkpoint's own settings are used"
+            )
+    return ckpt_prep, "checkpoint"
 
 
 class VINetPredictor:
@@ -107,11 +166,9 @@ class VINetPredictor:
     ) -> None:
         import torch
 
-        from vinet_lightning.data.settings import load_prep_config
-
         self.ckpt = Path(ckpt)
         loaded = checkpoint if checkpoint is not None else load_vinet_checkpoint(self.ckpt)
-        self.module, self.class_names, mean, std, self.channels = loaded
+        self.module, self.class_names, mean, std, self.channels, *rest = loaded
         missing = [c for c in self.class_names if c not in controllers]
         if missing:
             raise UserError(
@@ -119,7 +176,9 @@ class VINetPredictor:
                 f"{', '.join(missing)}, which has no controller (have {', '.join(controllers)}); "
                 "use a cls5 checkpoint (classes = the known terrains) or fit those controllers"
             )
-        self.prep = prep if prep is not None else load_prep_config()
+        # run time: the training's settings (pairing: same_time, see run_time_sample)
+        self.trained_prep: dict | None = rest[0] if rest else None
+        self.prep, self.prep_source = _resolve_prep(self.ckpt, self.trained_prep, prep)
         net = self.module.net_config
         if self.prep.window != net.window or self.prep.patch.size_px != net.patch_size:
             raise UserError(
@@ -257,6 +316,8 @@ class VINetPredictor:
             "skipped": dict(self.skipped),
             "classes": dict(Counter(r["class"] for r in self.records)),
             "infer_ms_median": float(np.median(self.infer_s) * 1e3) if self.infer_s else None,
+            "prep": self.prep_source,
+            "trained_pairing": (self.trained_prep or {}).get("pairing", {}).get("mode"),
         }
         if world is not None and self.records:
             lab = dict(labels or {})
