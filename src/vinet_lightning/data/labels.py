@@ -19,6 +19,12 @@ import numpy as np
 
 from vinet_lightning.config import conf_path, from_dict, load_yaml
 from vinet_lightning.errors import ConfigError
+from vinet_lightning.terrains import (
+    KNOWN_TERRAINS,
+    NAV_ONLY_TERRAINS,
+    PERCEPTION_TERRAINS,
+    UNKNOWN_TERRAINS,
+)
 
 __all__ = [
     "KNOWN_TERRAINS",
@@ -32,12 +38,7 @@ __all__ = [
     "semantic_labels",
 ]
 
-KNOWN_TERRAINS = ("black_carpet", "concrete", "grass", "soil", "mulch")
-UNKNOWN_TERRAINS = (
-    "green_carpet", "rocky_surface", "wood_rocks", "asphalt", "small_rocks", "smooth_tiles",
-)  # fmt: skip
-NAV_ONLY_TERRAINS = ("artificial_grass",)
-TERRAINS = KNOWN_TERRAINS + UNKNOWN_TERRAINS  # the 11 of the perception benchmark
+TERRAINS = PERCEPTION_TERRAINS  # the 11 of the perception benchmark
 
 
 @dataclass(frozen=True)

@@ -13,6 +13,7 @@ from vinet_lightning.control.gp import GPSettings
 from vinet_lightning.control.settings import load_gp_settings, load_nmpc_settings
 from vinet_lightning.control.terrain_gp import TerrainGP
 from vinet_lightning.errors import LogError, UserError
+from vinet_lightning.terrains import KNOWN_TERRAINS
 
 __all__ = [
     "KNOWN",
@@ -24,7 +25,7 @@ __all__ = [
     "pairs_from_streams",
 ]
 
-KNOWN = ("black_carpet", "concrete", "grass", "soil", "mulch")  # p0..p4, the paper's order
+KNOWN = KNOWN_TERRAINS  # p0..p4, the paper's order
 
 
 def _pair(t_pwm: np.ndarray, pwm: np.ndarray, t_odom: np.ndarray, vw: np.ndarray, lag_s: float):

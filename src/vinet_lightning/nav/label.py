@@ -21,6 +21,7 @@ from vinet_lightning.control.reference import Reference, ReferenceSpec, make_ref
 from vinet_lightning.control.tracking import TrackingError, pool, tracking_error
 from vinet_lightning.errors import LogError, UserError
 from vinet_lightning.nav.fit import KNOWN, log_terrain
+from vinet_lightning.terrains import NAV_ONLY_TERRAINS, UNKNOWN_TERRAINS
 
 __all__ = [
     "NAV_ONLY",
@@ -34,8 +35,8 @@ __all__ = [
     "write_label_table",
 ]
 
-UNKNOWN = ("green_carpet", "rocky_surface", "wood_rocks", "asphalt", "small_rocks", "smooth_tiles")
-NAV_ONLY = ("artificial_grass",)
+UNKNOWN = UNKNOWN_TERRAINS
+NAV_ONLY = NAV_ONLY_TERRAINS
 ACTIVE_TOPIC = "/controller/active"  # std_msgs/String written by the runtime (ARCHITECTURE.md)
 
 

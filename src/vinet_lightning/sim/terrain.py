@@ -10,6 +10,12 @@ from typing import Literal
 
 from vinet_lightning.config import conf_path, from_dict, load_yaml
 from vinet_lightning.errors import ConfigError
+from vinet_lightning.terrains import (
+    KNOWN_TERRAINS,
+    NAV_ONLY_TERRAINS,
+    PERCEPTION_TERRAINS,
+    UNKNOWN_TERRAINS,
+)
 
 __all__ = [
     "KNOWN_TERRAINS",
@@ -23,18 +29,7 @@ __all__ = [
     "load_terrains",
 ]
 
-# Names shared by every area (TEAM.md); known = the paper's p0..p4, in this order.
-KNOWN_TERRAINS = ("black_carpet", "concrete", "grass", "soil", "mulch")
-UNKNOWN_TERRAINS = (
-    "green_carpet",
-    "rocky_surface",
-    "wood_rocks",
-    "asphalt",
-    "small_rocks",
-    "smooth_tiles",
-)
-PERCEPTION_TERRAINS = KNOWN_TERRAINS + UNKNOWN_TERRAINS
-NAVIGATION_ONLY = ("artificial_grass",)
+NAVIGATION_ONLY = NAV_ONLY_TERRAINS
 
 Family = Literal["fibers", "noise", "blades", "clumps", "chips", "stones", "chips_stones", "tiles"]
 
