@@ -7,7 +7,7 @@ them from each log's schema records, so third-party tools (``rosbags``, Foxglove
 
 from __future__ import annotations
 
-__all__ = ["MSGDEFS", "TERRAIN_PREDICTION", "TRACK_PWM"]
+__all__ = ["MSGDEFS", "TERRAIN_PREDICTION", "TRACK_PWM", "ros_header", "ros_stamp"]
 
 
 COMPRESSED_IMAGE = """\
@@ -274,3 +274,13 @@ MSGDEFS: dict[str, str] = {
     "vinet_msgs/msg/TrackPwm": TRACK_PWM,
     "vinet_msgs/msg/TerrainPrediction": TERRAIN_PREDICTION,
 }
+
+
+def ros_stamp(ns: int) -> dict:
+    """A ``builtin_interfaces/Time`` (as a dict for the CDR writer) of nanoseconds since the epoch."""
+    return {"sec": ns // 1_000_000_000, "nanosec": ns % 1_000_000_000}
+
+
+def ros_header(ns: int, frame_id: str) -> dict:
+    """A ``std_msgs/Header`` (as a dict for the CDR writer): stamp ``ns``, frame ``frame_id``."""
+    return {"stamp": ros_stamp(ns), "frame_id": frame_id}

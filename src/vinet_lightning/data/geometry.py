@@ -15,6 +15,8 @@ from typing import Any
 import cv2
 import numpy as np
 
+from vinet_lightning.rotations import quat_to_matrix
+
 __all__ = [
     "Camera",
     "StaticTf",
@@ -27,19 +29,6 @@ __all__ = [
     "quat_to_matrix",
     "warp_patch",
 ]
-
-
-def quat_to_matrix(x: float, y: float, z: float, w: float) -> np.ndarray:
-    """Rotation matrix of a unit quaternion (x, y, z, w)."""
-    n = math.sqrt(x * x + y * y + z * z + w * w) or 1.0
-    x, y, z, w = x / n, y / n, z / n, w / n
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-        ]
-    )
 
 
 class StaticTf:

@@ -17,7 +17,8 @@ from typing import Any
 import cv2
 import numpy as np
 
-from vinet_lightning.msgs import MSGDEFS
+from vinet_lightning.msgs import MSGDEFS, ros_header
+from vinet_lightning.rotations import quat_from_matrix
 
 __all__ = ["COLOURS", "SynthLog", "camera_pose", "render", "write_synthetic_log"]
 
@@ -136,28 +137,16 @@ def render(cfg: SynthLog, x: float, y: float, yaw: float, rng: np.random.Generat
     return np.clip(img, 0, 255).astype(np.uint8).reshape(cfg.height, cfg.width, 3)
 
 
-def _stamp(ns: int) -> dict:
-    return {"sec": ns // 1_000_000_000, "nanosec": ns % 1_000_000_000}
-
-
-def _quat_from_matrix(r: np.ndarray) -> tuple[float, float, float, float]:
-    w = math.sqrt(max(0.0, 1 + r[0, 0] + r[1, 1] + r[2, 2])) / 2
-    x = math.copysign(math.sqrt(max(0.0, 1 + r[0, 0] - r[1, 1] - r[2, 2])) / 2, r[2, 1] - r[1, 2])
-    y = math.copysign(math.sqrt(max(0.0, 1 - r[0, 0] + r[1, 1] - r[2, 2])) / 2, r[0, 2] - r[2, 0])
-    z = math.copysign(math.sqrt(max(0.0, 1 - r[0, 0] - r[1, 1] + r[2, 2])) / 2, r[1, 0] - r[0, 1])
-    return x, y, z, w
-
-
 def _messages(cfg: SynthLog) -> list[tuple[int, str, str, dict]]:
     """All messages as (log_time_ns, stream, type, dict), time-sorted."""
     rng = np.random.default_rng(cfg.seed)
     out: list[tuple[int, str, str, dict]] = []
     order_key: dict[int, int] = {}  # message position -> the time it is written at
     ns = lambda t: cfg.start_ns + round(t * 1e9)  # noqa: E731
-    hdr = lambda t, frame: {"stamp": _stamp(ns(t)), "frame_id": frame}  # noqa: E731
+    hdr = lambda t, frame: ros_header(ns(t), frame)  # noqa: E731
     r_bc, t_bc = camera_pose(cfg)
     if cfg.tf_static:
-        q = _quat_from_matrix(r_bc)
+        q = quat_from_matrix(r_bc)
         tfs = [
             {
                 "header": hdr(0.0, "base_link"),

@@ -8,6 +8,7 @@ import math
 import cv2
 import numpy as np
 
+from vinet_lightning.rotations import quat_from_matrix
 from vinet_lightning.sim.robot import Robot
 from vinet_lightning.sim.texture import make_texture, mip_levels, shading_map
 from vinet_lightning.sim.world import World
@@ -38,7 +39,7 @@ class CameraModel:
     @property
     def quaternion(self) -> tuple[float, float, float, float]:
         """Rotation base_link -> camera_optical_frame as (x, y, z, w) for /tf_static."""
-        return _rot_to_quat(self.R_bc)
+        return quat_from_matrix(self.R_bc)
 
     def ground_homography(self) -> np.ndarray:
         """H (3x3) mapping ground points (X, Y, 1) in base_link to pixels: H = K [r1 r2 t]."""
@@ -75,24 +76,6 @@ class CameraModel:
             "binning_y": 0,
             "roi": {"x_offset": 0, "y_offset": 0, "height": 0, "width": 0, "do_rectify": False},
         }
-
-
-def _rot_to_quat(r: np.ndarray) -> tuple[float, float, float, float]:
-    w = math.sqrt(max(0.0, 1 + r[0, 0] + r[1, 1] + r[2, 2])) / 2
-    if w > 1e-6:
-        return (
-            (r[2, 1] - r[1, 2]) / (4 * w),
-            (r[0, 2] - r[2, 0]) / (4 * w),
-            (r[1, 0] - r[0, 1]) / (4 * w),
-            w,
-        )
-    i = int(np.argmax(np.diag(r)))
-    j, k = (i + 1) % 3, (i + 2) % 3
-    q = [0.0, 0.0, 0.0]
-    q[i] = math.sqrt(max(0.0, 1 + r[i, i] - r[j, j] - r[k, k])) / 2
-    q[j] = (r[j, i] + r[i, j]) / (4 * q[i])
-    q[k] = (r[k, i] + r[i, k]) / (4 * q[i])
-    return q[0], q[1], q[2], (r[k, j] - r[j, k]) / (4 * q[i])
 
 
 class GroundRenderer:

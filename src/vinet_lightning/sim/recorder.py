@@ -13,6 +13,7 @@ import numpy as np
 from vinet_lightning import __version__
 from vinet_lightning.atomic import atomic_path, check_overwrite
 from vinet_lightning.errors import ConfigError, UserError
+from vinet_lightning.msgs import ros_header
 from vinet_lightning.sim.drivers import (
     Driver,
     ExcitationDriver,
@@ -105,14 +106,6 @@ def encode_jpeg(rgb: np.ndarray, quality: int, index: int = 0) -> bytes:
     if not ok:
         raise RuntimeError(f"JPEG encoding of frame {index} failed")
     return buf.tobytes()
-
-
-def _stamp(ns: int) -> dict:
-    return {"sec": ns // 10**9, "nanosec": ns % 10**9}
-
-
-def _header(ns: int, frame: str) -> dict:
-    return {"stamp": _stamp(ns), "frame_id": frame}
 
 
 def _yaw_quat(yaw: float) -> dict:
@@ -235,14 +228,14 @@ def record(
         n_events = len(events)
         for j, (t_ns, _, key, i) in enumerate(events):
             if key == "camera_info":
-                msg = {"header": _header(t_ns, "camera_optical_frame"), **cam_info}
+                msg = {"header": ros_header(t_ns, "camera_optical_frame"), **cam_info}
             elif key == "image":
                 h = frame_idx[i]
                 rgb = renderer.render(
                     hist["t"][h], hist["x"][h], hist["y"][h], hist["yaw"][h], hist["v"][h]
                 )
                 msg = {
-                    "header": _header(t_ns, "camera_optical_frame"),
+                    "header": ros_header(t_ns, "camera_optical_frame"),
                     "format": "jpeg",
                     "data": encode_jpeg(rgb, robot.camera.jpeg_quality, i),
                 }
@@ -284,7 +277,7 @@ def _message(key, i, t_ns, hist, ro: Rollout, imu_data, robot: Robot, names, rng
         av = (cfg.accel_noise_density**2) * cfg.rate_hz / 2
         gv = (cfg.gyro_noise_density**2) * cfg.rate_hz / 2
         return {
-            "header": _header(t_ns, "imu_link"),
+            "header": ros_header(t_ns, "imu_link"),
             "orientation": {"x": float(q[0]), "y": float(q[1]), "z": float(q[2]), "w": float(q[3])},
             "orientation_covariance": [1e-4, 0, 0, 0, 1e-4, 0, 0, 0, 1e-3],
             "angular_velocity": {"x": float(g[0]), "y": float(g[1]), "z": float(g[2])},
@@ -303,7 +296,7 @@ def _message(key, i, t_ns, hist, ro: Rollout, imu_data, robot: Robot, names, rng
             cov_t[7 * d] = 1e-6
         cov_t[0], cov_t[35] = n.v_noise**2, n.w_noise**2
         return {
-            "header": _header(t_ns, "odom"),
+            "header": ros_header(t_ns, "odom"),
             "child_frame_id": "base_link",
             "pose": {
                 "pose": {
@@ -322,7 +315,7 @@ def _message(key, i, t_ns, hist, ro: Rollout, imu_data, robot: Robot, names, rng
         }
     if key == "pwm":
         return {
-            "header": _header(t_ns, "base_link"),
+            "header": ros_header(t_ns, "base_link"),
             "left": float(ro.pwm[i, 0]),
             "right": float(ro.pwm[i, 1]),
         }
@@ -350,14 +343,14 @@ def _path_msg(t_ns: int, plan: np.ndarray) -> dict:
         stamp = START_NS + int(round(times[k] * 1e9)) if times is not None else t_ns  # noqa: RUF046 (numpy 1.x round() gives a float)
         poses.append(
             {
-                "header": _header(stamp, "odom"),
+                "header": ros_header(stamp, "odom"),
                 "pose": {
                     "position": {"x": float(xy[k, 0]), "y": float(xy[k, 1]), "z": 0.0},
                     "orientation": _yaw_quat(float(heading[k])),
                 },
             }
         )
-    return {"header": _header(t_ns, "odom"), "poses": poses}
+    return {"header": ros_header(t_ns, "odom"), "poses": poses}
 
 
 def _static_transforms(t_ns: int, robot: Robot) -> list[dict]:
@@ -369,7 +362,7 @@ def _static_transforms(t_ns: int, robot: Robot) -> list[dict]:
     ix, iy, iz = robot.imu.mount_xyz
     return [
         {
-            "header": _header(t_ns, "base_link"),
+            "header": ros_header(t_ns, "base_link"),
             "child_frame_id": "camera_optical_frame",
             "transform": {
                 "translation": {"x": cx, "y": cy, "z": cz},
@@ -377,7 +370,7 @@ def _static_transforms(t_ns: int, robot: Robot) -> list[dict]:
             },
         },
         {
-            "header": _header(t_ns, "base_link"),
+            "header": ros_header(t_ns, "base_link"),
             "child_frame_id": "imu_link",
             "transform": {
                 "translation": {"x": ix, "y": iy, "z": iz},
