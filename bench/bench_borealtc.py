@@ -46,8 +46,17 @@ HPARAMS = (
     "attn_dim",
     "shared_dim",
     "label_smoothing",
+    "encoder",
+    "spectral_frame_s",
+    "spectral_hop_s",
+    "filters",
+    "blocks",
 )
 PREP = {"protocol": "conf/data/borealtc.yaml", "vinet": "conf/data/borealtc_vinet.yaml"}
+RATE = {"protocol": 100.0, "vinet": 30.0}  # Hz of each setting's resampled window
+WINDOW = {"protocol": 170, "vinet": 60}  # D
+ENCODER = {"imu": "attention", "spectral": "spectral"}  # --model -> VINetConfig.imu_encoder
+DEFAULT_EPOCHS = {"attention": 12, "spectral": 8}
 
 
 def _datamodule(args: argparse.Namespace, protocol: str, setting: str, channels: int, fold: int):
@@ -68,7 +77,13 @@ def _confusion(pred: np.ndarray, label: np.ndarray, n: int) -> np.ndarray:
     return cm
 
 
-def _train_imu(args, dm, channels: int, window: int) -> dict:
+def _epochs(args: argparse.Namespace, encoder: str) -> int:
+    if args.epochs is not None:
+        return args.epochs
+    return DEFAULT_EPOCHS[encoder]
+
+
+def _train_imu(args, dm, channels: int, setting: str, encoder: str) -> dict:
     import lightning.pytorch as pl
     import torch
 
@@ -77,9 +92,15 @@ def _train_imu(args, dm, channels: int, window: int) -> dict:
     from vinet_lightning.models.config import VINetConfig
 
     pl.seed_everything(args.seed, verbose=False)
+    epochs = _epochs(args, encoder)
+    rate = RATE[setting]
     net = VINetConfig(num_classes=len(dm.class_names), modality="imu", imu_dims=channels,
-                      window=window, dropout=args.dropout, imu_hidden=args.imu_hidden,
-                      attn_dim=args.attn_dim, shared_dim=args.shared_dim)  # fmt: skip
+                      window=WINDOW[setting], dropout=args.dropout, imu_hidden=args.imu_hidden,
+                      attn_dim=args.attn_dim, shared_dim=args.shared_dim,
+                      imu_encoder=encoder,
+                      spectral_frame=round(args.spectral_frame_s * rate),
+                      spectral_hop=round(args.spectral_hop_s * rate),
+                      spectral_filters=args.filters, spectral_blocks=args.blocks)  # fmt: skip
     loss = LossConfig(shared_embedding=False, label_smoothing=args.label_smoothing)
     model = VINetModule(net=net, loss=loss, lr=args.lr, lr_decay=args.lr_decay,
                         weight_decay=args.weight_decay)  # fmt: skip
@@ -95,7 +116,7 @@ def _train_imu(args, dm, channels: int, window: int) -> dict:
                             state={k: v.clone() for k, v in pl_module.state_dict().items()})  # fmt: skip
 
     trainer = pl.Trainer(
-        max_epochs=args.epochs, accelerator="cpu", devices=1, logger=False,
+        max_epochs=epochs, accelerator="cpu", devices=1, logger=False,
         enable_checkpointing=False, enable_model_summary=False, num_sanity_val_steps=0,
         enable_progress_bar=args.progress, callbacks=[KeepBest()],
         default_root_dir=str(args.cache / "trainer"),
@@ -144,7 +165,6 @@ def cmd_run(args: argparse.Namespace) -> int:
 def _run_cell(args: argparse.Namespace, protocol: str, setting: str, model: str, channels: int):
     runs_dir = args.out / "runs"
     runs_dir.mkdir(parents=True, exist_ok=True)
-    window = {"protocol": 170, "vinet": 60}[setting]
     for fold in args.folds:
         tag = f"_{args.tag}" if args.tag else ""
         name = f"{protocol}_{setting}_{model}_c{channels}{tag}_f{fold}"
@@ -157,7 +177,10 @@ def _run_cell(args: argparse.Namespace, protocol: str, setting: str, model: str,
         dm.prepare_data()
         dm.setup("fit")
         t_data = time.perf_counter() - t0
-        res = _train_imu(args, dm, channels, window) if model == "imu" else _svm(dm)
+        if model == "svm":
+            res = _svm(dm)
+        else:
+            res = _train_imu(args, dm, channels, setting, ENCODER[model])
         cm = _confusion(res["pred"], res["label"], len(dm.class_names))
         out = {
             "protocol": protocol, "setting": setting, "model": model,
@@ -166,11 +189,14 @@ def _run_cell(args: argparse.Namespace, protocol: str, setting: str, model: str,
             "confusion": cm.tolist(), "acc": float(np.trace(cm) / max(cm.sum(), 1)),
             "test_windows": int(cm.sum()), "train_windows": len(dm.split_rows["train"]),
             "val_windows": len(dm.split_rows["val"]), "best_epoch": res["best_epoch"],
-            "val_acc": res["val_acc"], "epochs": args.epochs, "lr": args.lr,
+            "val_acc": res["val_acc"],
+            "epochs": _epochs(args, ENCODER[model]) if model in ENCODER else None, "lr": args.lr,
             "lr_decay": args.lr_decay, "weight_decay": args.weight_decay,
             "imu_hidden": args.imu_hidden, "attn_dim": args.attn_dim,
             "shared_dim": args.shared_dim, "label_smoothing": args.label_smoothing,
-            "batch": args.batch, "data_s": round(t_data, 1),
+            "batch": args.batch, "encoder": ENCODER.get(model, ""),
+            "spectral_frame_s": args.spectral_frame_s, "spectral_hop_s": args.spectral_hop_s,
+            "filters": args.filters, "blocks": args.blocks, "data_s": round(t_data, 1),
             "wall_s": round(time.perf_counter() - t0, 1),
         }  # fmt: skip
         from vinet_lightning.atomic import atomic_write_json
@@ -217,7 +243,8 @@ def cmd_report(args: argparse.Namespace) -> int:
         stem = f"confusion_{key[0]}_{key[1]}_{key[2]}_c{key[3]}" + (f"_{key[4]}" if key[4] else "")
         save_confusion_png(args.out / f"{stem}.png", cm, names, names,
                            f"{key[0]}/{key[1]} {key[2]} {key[3]} ch, {len(rs)} folds")  # fmt: skip
-        model = "IMU branch" if key[2] == "imu" else "SVM-PCA"
+        model = {"imu": "IMU branch (attention)", "spectral": "IMU branch (spectral)",
+                 "svm": "SVM-PCA"}[key[2]]  # fmt: skip
         if key[4]:
             model += f" ({key[4]})"
         table.append(
@@ -242,10 +269,14 @@ def cmd_report(args: argparse.Namespace) -> int:
         "training folds only); `by_log` = whole runs held out (grouped, stratified 5-fold), the "
         "accuracy to expect on a new run. Settings: `protocol` = IMU 100 Hz, 1.7 s windows "
         "(D = 170), stride 0.1 s, wheel data held; `vinet` = 30 Hz, D = 60 (2 s), stride 0.1 s. "
-        "IMU branch: VINet's (attn_dim 64, hidden 32, d = 256, denoising f_s = 5/6), head CE, "
-        "Adam lr 1e-3 decayed 0.85 per epoch, 12 epochs, batch 128, the epoch with the best val "
-        "accuracy tested; a tagged row names its change (`paper_lr_24ep`: lr 3e-4, decay 0.95, "
-        "24 epochs). Every hyper-parameter of a row is in results.json. SVM-PCA: "
+        "IMU branch (spectral): the spectral encoder (`imu_encoder: spectral`, "
+        "models/imu_spectral.py: log amplitude spectra of 0.4 s Hamming frames every 0.2 s per "
+        "channel, BN, 2 blocks of 3x3 conv with 16 maps, linear to d = 256), the FC head, CE, "
+        "Adam lr 1e-3 decayed 0.85 per epoch, 8 epochs, batch 128. IMU branch (attention): the "
+        "paper's encoder (eq. 2-3: attn_dim 64, hidden 32, d = 256, f_s = 5/6), 12 epochs, "
+        "otherwise the same. Both test the epoch with the best val accuracy; a tagged row names "
+        "its change (`paper_lr_24ep`: lr 3e-4, decay 0.95, 24 epochs). Every hyper-parameter of "
+        "a row is in results.json. SVM-PCA: "
         "`models.svm_pca` defaults on the same windows.",
         "",
         "| protocol | setting | model | channels | folds | acc mean ± std | pooled | test windows "
@@ -276,8 +307,11 @@ def cmd_report(args: argparse.Namespace) -> int:
         "peer run tested 18,056), IMU linearly interpolated at 100 Hz, wheel data held.",
         "- Normalisation statistics come from the training partitions only (the published "
         "protocol's include test data).",
-        "- The model is VINet's IMU branch (attention over time steps, eq. 2-3, then linear "
-        "layers), not a CNN on spectrograms.",
+        "- The spectral rows are closest to the peer's CNN (Hamming spectrograms of 0.4 s frames, "
+        "overlap 0.2 s, 3x3 convolutions), but computed inside our IMU branch on the normalised "
+        "window, with log compression, batch norm instead of min-max scaling, 8 epochs "
+        "instead of early stopping over up to 150, and batch 128 instead of 10. The attention rows "
+        "are the paper's IMU branch (attention over time steps, eq. 2-3, then linear layers).",
     ]
     atomic_write_text(args.out / "results.md", "\n".join(head + table + ref) + "\n")
     atomic_write_json(args.out / "results.json", {"rows": rows, "published": PUBLISHED,
@@ -328,13 +362,16 @@ def main(argv: list[str] | None = None) -> int:
     r = sub.add_parser("run", help="train and test some folds (resumable)")
     r.add_argument("--protocol", nargs="+", choices=["protocol", "by_log"], default=["protocol"])
     r.add_argument("--setting", nargs="+", choices=["protocol", "vinet"], default=["protocol"])
-    r.add_argument("--model", nargs="+", choices=["imu", "svm"], default=["imu"])
+    r.add_argument("--model", nargs="+", choices=["spectral", "imu", "svm"], default=["spectral"],
+                   help="spectral: IMU branch with the spectral encoder; imu: with the paper's "
+                   "attention encoder (eq. 2-3); svm: SVM-PCA")  # fmt: skip
     r.add_argument("--channels", nargs="+", type=int, choices=[6, 8, 10], default=[10])
     r.add_argument("--folds", type=int, nargs="+", default=[0, 1, 2, 3, 4])
     r.add_argument("--runs", type=Path, default=ROOT / "out" / "borealtc" / "runs")
     r.add_argument("--parts", type=Path, default=ROOT / "out" / "borealtc" / "partitions")
     r.add_argument("--cache", type=Path, default=ROOT / "cache" / "borealtc")
-    r.add_argument("--epochs", type=int, default=12)
+    r.add_argument("--epochs", type=int, default=None,
+                   help="training epochs (default: 8 spectral, 12 attention)")  # fmt: skip
     r.add_argument("--batch", type=int, default=128)
     r.add_argument("--lr", type=float, default=1e-3)
     r.add_argument("--lr-decay", type=float, default=0.85)
@@ -344,6 +381,10 @@ def main(argv: list[str] | None = None) -> int:
     r.add_argument("--attn-dim", type=int, default=64)
     r.add_argument("--shared-dim", type=int, default=256)
     r.add_argument("--label-smoothing", type=float, default=0.0)
+    r.add_argument("--spectral-frame-s", type=float, default=0.4, help="spectral frame (s)")
+    r.add_argument("--spectral-hop-s", type=float, default=0.2, help="spectral hop (s)")
+    r.add_argument("--filters", type=int, default=16, help="spectral encoder feature maps")
+    r.add_argument("--blocks", type=int, default=2, help="spectral encoder conv blocks")
     r.add_argument("--val-fraction", type=float, default=0.1)
     r.add_argument("--seed", type=int, default=0)
     r.add_argument("--threads", type=int, default=1)

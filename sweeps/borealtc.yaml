@@ -1,5 +1,7 @@
 # BorealTC (real Husky data, issue 14): the IMU branch with 6 channels (IMU), 8 (+ wheel
-# velocities) and 10 (+ motor currents), and SVM-PCA, over the 5 folds of two protocols:
+# velocities) and 10 (+ motor currents), with the spectral encoder (`spectral`, the experiment's
+# default: Hamming spectra + CNN) and the paper's attention encoder (`imu`, eq. 2-3), and SVM-PCA,
+# over the 5 folds of two protocols:
 #   protocol: the published one: 5 s partitions (one log each, `data import borealtc
 #             --partition-s 5`), stratified 5-fold CV over partitions, windows inside a partition
 #   by_log:   whole runs held out (grouped, stratified 5-fold): the accuracy on a new run
@@ -14,7 +16,8 @@ base:
 profile: null
 choices:
   model:
-    imu: {}
+    spectral: {}
+    imu: {set: {model.net.imu_encoder: attention, trainer.max_epochs: 12}}
     svm: {command: svm}
   channels:
     "6": {set: {model.net.imu_dims: 6, data.init_args.imu_channels: 6}}
@@ -25,14 +28,14 @@ choices:
     by_log: {set: {data.init_args.sources: out/borealtc/runs}}
   setting:
     protocol: {set: {data.init_args.prep_config: conf/data/borealtc.yaml, model.net.window: 170}}
-    vinet: {set: {data.init_args.prep_config: conf/data/borealtc_vinet.yaml, model.net.window: 60}}
+    vinet: {set: {data.init_args.prep_config: conf/data/borealtc_vinet.yaml, model.net.window: 60,
+                  model.net.spectral_frame: 12, model.net.spectral_hop: 6}}
 fixed:
-  trainer.max_epochs: 12
   trainer.enable_model_summary: false
   trainer.num_sanity_val_steps: 0
   trainer.logger.init_args.log_model: false
 grid:
-  - {model: [imu, svm], channels: ["6", "8", "10"], protocol: [protocol, by_log],
+  - {model: [spectral, imu, svm], channels: ["6", "8", "10"], protocol: [protocol, by_log],
      setting: [protocol, vinet], data.init_args.fold: [0, 1, 2, 3, 4]}
 seeds: [0]
 objective: {metric: val/acc, direction: maximize}

@@ -14,6 +14,7 @@ choices:
     imu: {config: [conf/model/imu_only.yaml]}
     image: {config: [conf/model/image_only.yaml]}
     vinet: {}
+    vinet_mdrop: {config: [conf/model/modality_dropout.yaml]}   # ours, not the paper's: modality dropout
   imu:
     "6": {set: {model.net.imu_dims: 6, data.init_args.imu_channels: 6}}
     "8": {set: {model.net.imu_dims: 8, data.init_args.imu_channels: 8}}
@@ -25,6 +26,7 @@ grid:
   - {model: [imu], imu: ["6", "8"], model.net.shared_dim: [512, 256]}
   - {model: [image], pretrained: ["no", "yes"], model.net.shared_dim: [512, 256]}
   - {model: [vinet], imu: ["6", "8"], pretrained: ["no", "yes"], model.net.shared_dim: [512, 256]}
+  - {model: [vinet_mdrop], imu: ["8"], pretrained: ["no"], model.net.shared_dim: [256]}
 seeds: [0, 1, 2]
 objective: {metric: val/acc, direction: maximize}
 intermediate: val/acc

@@ -5,16 +5,19 @@
 # This file: the published protocol (5 s partitions, stratified 5-fold CV over partitions, 1.7 s
 # windows every 0.1 s, IMU 100 Hz, wheel data held), fold 0, IMU + wheel velocities + currents:
 #   python -m vinet_lightning fit --config conf/experiment/borealtc.yaml
+# The IMU branch uses the spectral encoder (Hamming spectra of 0.4 s frames every 0.2 s, 16-map
+# CNN; models/imu_spectral.py), 8 epochs; the paper's attention encoder (eq. 2-3) is
+#   --model.net.imu_encoder attention --trainer.max_epochs 12
 # Variants (what sweeps/borealtc.yaml runs):
 #   channels: --model.net.imu_dims 6|8|10 --data.init_args.imu_channels 6|8|10
 #   fold:     --data.init_args.fold 0..4
 #   leak-free (whole runs held out): --data.init_args.sources out/borealtc/runs
 #   VINet default (30 Hz, D = 60): --data.init_args.prep_config conf/data/borealtc_vinet.yaml
-#       --model.net.window 60
+#       --model.net.window 60 --model.net.spectral_frame 12 --model.net.spectral_hop 6
 #   SVM-PCA on the same folds: python -m vinet_lightning svm --config conf/experiment/borealtc.yaml
 trainer:
   default_root_dir: runs/borealtc
-  max_epochs: 12
+  max_epochs: 8
   accelerator: cpu
   devices: 1
   logger:
@@ -27,6 +30,10 @@ model:
     modality: imu
     imu_dims: 10
     window: 170
+    imu_encoder: spectral    # Hamming spectra + CNN; frames in samples at 100 Hz (0.4 s / 0.2 s)
+    spectral_frame: 40
+    spectral_hop: 20
+    spectral_filters: 16
   lr: 0.001
   lr_decay: 0.85
 data:

@@ -17,6 +17,12 @@ model:
     dropout: 0.2
     denoise: true             # eq. (3); false = plain attention (ablation)
     learned_weighting: true   # false = concatenation (ablation)
+    imu_encoder: attention    # attention (eq. 2-3) | spectral (Hamming spectra + CNN; spectral_* below)
+    spectral_frame: 40
+    spectral_hop: 20
+    spectral_filters: 32
+    spectral_blocks: 2
+    modality_dropout: 0.0     # > 0: in training, zero one branch's features for this share of samples
   loss:
     inter_ce: true            # CE on each branch's intermediate head
     shared_embedding: true    # MSE of eq. (6) between F_img and F_imu

@@ -22,6 +22,8 @@ CONFIGS = {
     "imu_only": {"modality": "imu"},
     "imu_only_plain": {"modality": "imu", "denoise": False, "imu_dims": 6},
     "mobilenet": {"backbone": "mobilenetv3_small_050", "patch_size": 64},
+    "spectral": {"imu_encoder": "spectral", "spectral_frame": 12, "spectral_hop": 6},
+    "modality_dropout": {"modality_dropout": 0.5},
 }
 
 
@@ -94,3 +96,27 @@ def test_learned_weighting_starts_equal_and_is_trainable():
 def test_bad_config_is_one_clear_error(field, value, match):
     with pytest.raises(ConfigError, match=match):
         VINetConfig(**{field: value})
+
+
+def test_modality_dropout_zeroes_one_branch_in_training_only():
+    torch.manual_seed(0)
+    cfg = VINetConfig(backbone="mobilenetv3_small_050", modality_dropout=0.9, shared_dim=16)
+    net = VINet(cfg)
+    seen: list[tuple[torch.Tensor, torch.Tensor]] = []
+    net.fusion.register_forward_hook(lambda m, args, out: seen.append(args))
+    image = torch.rand(64, 3, 128, 128)
+    imu = torch.randn(64, 60, 8)
+    net.train()
+    net.forward_all(image, imu)
+    f_img, f_imu = seen[-1]
+    img_off = (f_img == 0).all(1)
+    imu_off = (f_imu == 0).all(1)
+    assert not (img_off & imu_off).any()  # never both
+    assert 0.6 < (img_off | imu_off).float().mean() <= 1.0  # ~90 % of samples lose one branch
+    assert img_off.any() and imu_off.any()
+    net.eval()
+    net.forward_all(image, imu)
+    f_img, f_imu = seen[-1]
+    assert (f_img != 0).any(1).all() and (f_imu != 0).any(1).all()  # eval: both branches
+    with pytest.raises(ConfigError, match="modality_dropout"):
+        VINetConfig(modality_dropout=1.0)

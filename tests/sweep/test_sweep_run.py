@@ -91,6 +91,7 @@ def test_sweep_end_to_end_svm_row_and_a_failing_cell(workdir, capsys):
     csv_lines = (out / "table.csv").read_text().splitlines()
     assert len(csv_lines) == 1 + 3 and "val/acc_mean" in csv_lines[0]
     assert list(out.glob("*.png"))
+    assert (out / "learning_curves.png").stat().st_size > 0  # val/acc per epoch of vinet
     assert main(["status", str(spec)]) == 0
     assert "no_such_net" in capsys.readouterr().out
 

@@ -8,6 +8,7 @@ from vinet_lightning.models.fusion import ConcatFusion, LearnedWeightFusion
 from vinet_lightning.models.image_branch import ImageBranch
 from vinet_lightning.models.imu_attention import IMUAttention
 from vinet_lightning.models.imu_branch import IMUBranch
+from vinet_lightning.models.imu_spectral import SpectralIMUEncoder
 from vinet_lightning.models.svm_pca import SVMPCAConfig, build_svm_pca, imu_window_features
 from vinet_lightning.models.vinet import VINet, build_vinet
 
@@ -18,6 +19,7 @@ __all__ = [
     "ImageBranch",
     "LearnedWeightFusion",
     "SVMPCAConfig",
+    "SpectralIMUEncoder",
     "VINet",
     "VINetConfig",
     "build_svm_pca",

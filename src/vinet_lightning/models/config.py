@@ -8,9 +8,10 @@ from typing import Literal
 
 from vinet_lightning.errors import ConfigError
 
-__all__ = ["Modality", "VINetConfig"]
+__all__ = ["IMUEncoder", "Modality", "VINetConfig"]
 
 Modality = Literal["both", "image", "imu"]
+IMUEncoder = Literal["attention", "spectral"]
 
 
 @dataclass(frozen=True)
@@ -37,6 +38,18 @@ class VINetConfig:
         dropout: dropout probability in the image branch and the head.
         denoise: eq. (3) on (off = the plain attention module, ablation).
         learned_weighting: per-channel learned fusion (off = concatenation, ablation).
+        imu_encoder: ``attention`` (the paper's eq. 2-3: attention, denoising, linear layers) or
+            ``spectral`` (short-time Hamming spectra of each channel and a small CNN,
+            :mod:`vinet_lightning.models.imu_spectral`; ``attn_dim``, ``imu_hidden``,
+            ``sample_rate`` and ``denoise`` do not apply to it).
+        spectral_frame: samples per spectral frame (40 = 0.4 s at 100 Hz).
+        spectral_hop: samples between spectral frames (20 = 0.2 s at 100 Hz).
+        spectral_filters: feature maps of each convolution of the spectral encoder.
+        spectral_blocks: convolution blocks of the spectral encoder.
+        modality_dropout: in training, the probability per sample that the fused head sees only
+            one branch: F_img or F_imu (equally likely) is zeroed before fusion, so the head cannot
+            rely on one modality alone (0 = the paper; VINet only, the branch heads and eq. 6 see
+            both features).
     """
 
     num_classes: int = 5
@@ -54,12 +67,26 @@ class VINetConfig:
     dropout: float = 0.2
     denoise: bool = True
     learned_weighting: bool = True
+    imu_encoder: IMUEncoder = "attention"
+    spectral_frame: int = 40
+    spectral_hop: int = 20
+    spectral_filters: int = 32
+    spectral_blocks: int = 2
+    modality_dropout: float = 0.0
 
     def __post_init__(self) -> None:
         if self.num_classes < 2:
             raise ConfigError(f"num_classes: need at least 2 classes, got {self.num_classes}")
         if self.modality not in ("both", "image", "imu"):
             raise ConfigError(f"modality: {self.modality!r} is not one of 'both', 'image', 'imu'")
+        if self.imu_encoder not in ("attention", "spectral"):
+            raise ConfigError(
+                f"imu_encoder: {self.imu_encoder!r} is not one of 'attention', 'spectral'"
+            )
+        if self.imu_encoder == "spectral" and not 2 <= self.spectral_frame <= self.window:
+            raise ConfigError(
+                f"spectral_frame: must be in [2, window={self.window}], got {self.spectral_frame}"
+            )
         if self.imu_dims < 6:
             raise ConfigError(
                 f"imu_dims: must be 6 (IMU) or 6 + k (IMU + k actuation channels, e.g. 8 with "
@@ -72,11 +99,14 @@ class VINetConfig:
                 f"sample_rate: floor(f_s * D) = floor({self.sample_rate} * {self.window}) keeps "
                 "no time step; raise sample_rate or window"
             )
-        for name in ("patch_size", "window", "shared_dim", "attn_dim", "imu_hidden", "head_hidden"):
+        for name in ("patch_size", "window", "shared_dim", "attn_dim", "imu_hidden", "head_hidden",
+                     "spectral_hop", "spectral_filters", "spectral_blocks"):  # fmt: skip
             if getattr(self, name) < 1:
                 raise ConfigError(f"{name}: must be a positive integer, got {getattr(self, name)}")
         if not 0.0 <= self.dropout < 1.0:
             raise ConfigError(f"dropout: must be in [0, 1), got {self.dropout}")
+        if not 0.0 <= self.modality_dropout < 1.0:
+            raise ConfigError(f"modality_dropout: must be in [0, 1), got {self.modality_dropout}")
 
     @property
     def kept_steps(self) -> int:

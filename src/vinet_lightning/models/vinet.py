@@ -11,6 +11,7 @@ from vinet_lightning.models.config import VINetConfig
 from vinet_lightning.models.fusion import ConcatFusion, LearnedWeightFusion
 from vinet_lightning.models.image_branch import ImageBranch
 from vinet_lightning.models.imu_branch import IMUBranch
+from vinet_lightning.models.imu_spectral import SpectralIMUEncoder
 
 __all__ = ["VINet", "build_vinet"]
 
@@ -38,9 +39,10 @@ class VINet(nn.Module):
     def __init__(self, config: VINetConfig) -> None:
         super().__init__()
         self.config = config
+        self.modality_dropout = float(config.modality_dropout)
         c = config
         self.image_branch: ImageBranch | None = None
-        self.imu_branch: IMUBranch | None = None
+        self.imu_branch: IMUBranch | SpectralIMUEncoder | None = None
         self.fusion: nn.Module | None = None
         self.image_head: nn.Module | None = None
         self.imu_head: nn.Module | None = None
@@ -48,7 +50,12 @@ class VINet(nn.Module):
             self.image_branch = ImageBranch(
                 c.backbone, c.pretrained, c.patch_size, c.shared_dim, c.dropout
             )
-        if c.uses_imu:
+        if c.uses_imu and c.imu_encoder == "spectral":
+            self.imu_branch = SpectralIMUEncoder(
+                c.imu_dims, c.window, c.spectral_frame, c.spectral_hop, c.spectral_filters,
+                c.spectral_blocks, c.shared_dim,
+            )  # fmt: skip
+        elif c.uses_imu:
             self.imu_branch = IMUBranch(
                 c.imu_dims, c.window, c.kept_steps, c.attn_dim, c.imu_hidden, c.shared_dim
             )
@@ -76,6 +83,8 @@ class VINet(nn.Module):
             f_imu = self.imu_branch(imu)
             out["f_imu"] = f_imu
         if self.fusion is not None:
+            if self.training and self.modality_dropout > 0:
+                f_img, f_imu = self._drop_modality(f_img, f_imu)
             fused = self.fusion(f_img, f_imu)
         elif self.image_branch is not None:
             fused = f_img
@@ -87,6 +96,17 @@ class VINet(nn.Module):
         if self.imu_head is not None:
             out["logits_imu"] = self.imu_head(f_imu)
         return out
+
+    def _drop_modality(
+        self, f_img: torch.Tensor, f_imu: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """Zero F_img or F_imu of a random ``modality_dropout`` share of the samples (never both)."""
+        n = f_img.shape[0]
+        drop = torch.rand(n, device=f_img.device) < self.modality_dropout
+        which = torch.rand(n, device=f_img.device) < 0.5  # True: drop the image
+        keep_img = (~(drop & which)).to(f_img.dtype).unsqueeze(1)
+        keep_imu = (~(drop & ~which)).to(f_imu.dtype).unsqueeze(1)
+        return f_img * keep_img, f_imu * keep_imu
 
     def forward(self, image: torch.Tensor, imu: torch.Tensor) -> torch.Tensor:
         """(B, 3, l, l) RGB in [0, 1] and (B, D, C) normalised IMU (+PWM) → scores (B, n)."""

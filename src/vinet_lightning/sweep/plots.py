@@ -1,4 +1,5 @@
-"""PNG plots of a study: the objective per parameter (grid), optimisation history and parameter
+"""PNG plots of a study: the objective per parameter (grid), learning curves (the intermediate
+metric per epoch, mean ± std over seeds of each cell), optimisation history and parameter
 importance (search)."""
 
 from __future__ import annotations
@@ -70,6 +71,47 @@ def _per_parameter(study: optuna.Study, spec: SweepSpec, out_dir: Path) -> list[
     return paths
 
 
+def _learning_curves(study: optuna.Study, spec: SweepSpec, out_dir: Path) -> list[Path]:
+    """``learning_curves.png``: the intermediate metric per epoch of every completed trial, one
+    line per cell (mean over its seeds, a band of ± std): whether the budget has converged."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    cells: dict[str, list[dict[int, float]]] = {}
+    for t in study.get_trials(deepcopy=False):
+        if t.state != TrialState.COMPLETE or not t.intermediate_values:
+            continue
+        name = ", ".join(f"{k.rsplit('.', 1)[-1]}={v}" for k, v in t.params.items() if k != "seed")
+        cells.setdefault(name or "all", []).append(dict(t.intermediate_values))
+    if not cells:
+        return []
+    fig, ax = plt.subplots(figsize=(7.5, 4.5))
+    for name, curves in sorted(cells.items()):
+        steps = sorted(set().union(*curves))
+        mean = [statistics.fmean(c[s] for c in curves if s in c) for s in steps]
+        std = [
+            statistics.stdev([c[s] for c in curves if s in c])
+            if sum(s in c for c in curves) > 1
+            else 0.0
+            for s in steps
+        ]
+        line = ax.plot(steps, mean, marker=".", label=f"{name} (n={len(curves)})")[0]
+        lo = [m - d for m, d in zip(mean, std)]
+        hi = [m + d for m, d in zip(mean, std)]
+        ax.fill_between(steps, lo, hi, color=line.get_color(), alpha=0.15)
+    ax.set_xlabel("epoch")
+    ax.set_ylabel(spec.intermediate or spec.metric)
+    ax.set_title(f"{study.study_name}: learning curves (mean ± std over seeds)")
+    ax.grid(alpha=0.3)
+    if len(cells) <= 20:
+        ax.legend(fontsize=6, loc="best")
+    path = _save(fig, out_dir / "learning_curves.png")
+    plt.close(fig)
+    return [path]
+
+
 def _search_plots(study: optuna.Study, out_dir: Path) -> list[Path]:
     import matplotlib
 
@@ -99,6 +141,7 @@ def write_plots(study: optuna.Study, spec: SweepSpec, out_dir: Path) -> list[Pat
     """Write the study's PNGs into ``out_dir``; return their paths."""
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = _per_parameter(study, spec, out_dir)
+    paths += _learning_curves(study, spec, out_dir)
     if not spec.is_grid:
         paths += _search_plots(study, out_dir)
     return paths
