@@ -56,7 +56,6 @@ PREP = {"protocol": "conf/data/borealtc.yaml", "vinet": "conf/data/borealtc_vine
 RATE = {"protocol": 100.0, "vinet": 30.0}  # Hz of each setting's resampled window
 WINDOW = {"protocol": 170, "vinet": 60}  # D
 ENCODER = {"imu": "attention", "spectral": "spectral"}  # --model -> VINetConfig.imu_encoder
-DEFAULT_EPOCHS = {"attention": 12, "spectral": 8}
 
 
 def _datamodule(args: argparse.Namespace, protocol: str, setting: str, channels: int, fold: int):
@@ -77,12 +76,6 @@ def _confusion(pred: np.ndarray, label: np.ndarray, n: int) -> np.ndarray:
     return cm
 
 
-def _epochs(args: argparse.Namespace, encoder: str) -> int:
-    if args.epochs is not None:
-        return args.epochs
-    return DEFAULT_EPOCHS[encoder]
-
-
 def _train_imu(args, dm, channels: int, setting: str, encoder: str) -> dict:
     import lightning.pytorch as pl
     import torch
@@ -92,7 +85,6 @@ def _train_imu(args, dm, channels: int, setting: str, encoder: str) -> dict:
     from vinet_lightning.models.config import VINetConfig
 
     pl.seed_everything(args.seed, verbose=False)
-    epochs = _epochs(args, encoder)
     rate = RATE[setting]
     net = VINetConfig(num_classes=len(dm.class_names), modality="imu", imu_dims=channels,
                       window=WINDOW[setting], dropout=args.dropout, imu_hidden=args.imu_hidden,
@@ -116,7 +108,7 @@ def _train_imu(args, dm, channels: int, setting: str, encoder: str) -> dict:
                             state={k: v.clone() for k, v in pl_module.state_dict().items()})  # fmt: skip
 
     trainer = pl.Trainer(
-        max_epochs=epochs, accelerator="cpu", devices=1, logger=False,
+        max_epochs=args.epochs, accelerator="cpu", devices=1, logger=False,
         enable_checkpointing=False, enable_model_summary=False, num_sanity_val_steps=0,
         enable_progress_bar=args.progress, callbacks=[KeepBest()],
         default_root_dir=str(args.cache / "trainer"),
@@ -190,7 +182,7 @@ def _run_cell(args: argparse.Namespace, protocol: str, setting: str, model: str,
             "test_windows": int(cm.sum()), "train_windows": len(dm.split_rows["train"]),
             "val_windows": len(dm.split_rows["val"]), "best_epoch": res["best_epoch"],
             "val_acc": res["val_acc"],
-            "epochs": _epochs(args, ENCODER[model]) if model in ENCODER else None, "lr": args.lr,
+            "epochs": args.epochs if model in ENCODER else None, "lr": args.lr,
             "lr_decay": args.lr_decay, "weight_decay": args.weight_decay,
             "imu_hidden": args.imu_hidden, "attn_dim": args.attn_dim,
             "shared_dim": args.shared_dim, "label_smoothing": args.label_smoothing,
@@ -271,12 +263,12 @@ def cmd_report(args: argparse.Namespace) -> int:
         "(D = 170), stride 0.1 s, wheel data held; `vinet` = 30 Hz, D = 60 (2 s), stride 0.1 s. "
         "IMU branch (spectral): the spectral encoder (`imu_encoder: spectral`, "
         "models/imu_spectral.py: log amplitude spectra of 0.4 s Hamming frames every 0.2 s per "
-        "channel, BN, 2 blocks of 3x3 conv with 16 maps, linear to d = 256), the FC head, CE, "
-        "Adam lr 1e-3 decayed 0.85 per epoch, 8 epochs, batch 128. IMU branch (attention): the "
-        "paper's encoder (eq. 2-3: attn_dim 64, hidden 32, d = 256, f_s = 5/6), 12 epochs, "
+        "channel, BN, 2 blocks of 3x3 conv with 32 maps, linear to d = 256), the FC head, CE, "
+        "Adam lr 1e-3 decayed 0.85 per epoch, 12 epochs, batch 128. IMU branch (attention): the "
+        "paper's encoder (eq. 2-3: attn_dim 64, hidden 32, d = 256, f_s = 5/6), "
         "otherwise the same. Both test the epoch with the best val accuracy; a tagged row names "
-        "its change (`paper_lr_24ep`: lr 3e-4, decay 0.95, 24 epochs). Every hyper-parameter of "
-        "a row is in results.json. SVM-PCA: "
+        "its change (`paper_lr_24ep`: lr 3e-4, decay 0.95, 24 epochs; `f16e8`: 16 maps, "
+        "8 epochs). Every hyper-parameter of a row is in results.json. SVM-PCA: "
         "`models.svm_pca` defaults on the same windows.",
         "",
         "| protocol | setting | model | channels | folds | acc mean ± std | pooled | test windows "
@@ -309,7 +301,7 @@ def cmd_report(args: argparse.Namespace) -> int:
         "protocol's include test data).",
         "- The spectral rows are closest to the peer's CNN (Hamming spectrograms of 0.4 s frames, "
         "overlap 0.2 s, 3x3 convolutions), but computed inside our IMU branch on the normalised "
-        "window, with log compression, batch norm instead of min-max scaling, 8 epochs "
+        "window, with log compression, batch norm instead of min-max scaling, 12 epochs "
         "instead of early stopping over up to 150, and batch 128 instead of 10. The attention rows "
         "are the paper's IMU branch (attention over time steps, eq. 2-3, then linear layers).",
     ]
@@ -370,8 +362,7 @@ def main(argv: list[str] | None = None) -> int:
     r.add_argument("--runs", type=Path, default=ROOT / "out" / "borealtc" / "runs")
     r.add_argument("--parts", type=Path, default=ROOT / "out" / "borealtc" / "partitions")
     r.add_argument("--cache", type=Path, default=ROOT / "cache" / "borealtc")
-    r.add_argument("--epochs", type=int, default=None,
-                   help="training epochs (default: 8 spectral, 12 attention)")  # fmt: skip
+    r.add_argument("--epochs", type=int, default=12)
     r.add_argument("--batch", type=int, default=128)
     r.add_argument("--lr", type=float, default=1e-3)
     r.add_argument("--lr-decay", type=float, default=0.85)
@@ -383,7 +374,7 @@ def main(argv: list[str] | None = None) -> int:
     r.add_argument("--label-smoothing", type=float, default=0.0)
     r.add_argument("--spectral-frame-s", type=float, default=0.4, help="spectral frame (s)")
     r.add_argument("--spectral-hop-s", type=float, default=0.2, help="spectral hop (s)")
-    r.add_argument("--filters", type=int, default=16, help="spectral encoder feature maps")
+    r.add_argument("--filters", type=int, default=32, help="spectral encoder feature maps")
     r.add_argument("--blocks", type=int, default=2, help="spectral encoder conv blocks")
     r.add_argument("--val-fraction", type=float, default=0.1)
     r.add_argument("--seed", type=int, default=0)

@@ -10,8 +10,11 @@
    overhead too: it is a second, short pass). The ratio is reported against this training and,
    extrapolated, against a ``--reference-train-s`` training (cpu_smoke on the simulated dataset).
 2. Wall time of the shipped ``smoke`` spec (4 tiny trials) with 1 and with 2 workers.
+3. ``--study NAME``: the same phases read from the completed trials of a study that ran for real
+   (e.g. ``ablation_cls5-cpu_smoke`` on the simulated dataset), instead of 1. and 2.
 
     python bench/bench_sweep.py [--n-train 1024 --epochs 2 --trials 3 --reference-train-s 120]
+    python bench/bench_sweep.py --study ablation_cls5-cpu_smoke [--storage sqlite:///registry/optuna.db]
 
 Writes bench/results/sweep.json. Run with OMP_NUM_THREADS=1 on a small shared machine; the load
 average is recorded (other processes slow the trainings, not the bookkeeping).
@@ -94,9 +97,20 @@ def overhead(args: argparse.Namespace) -> dict:
             )
         finally:
             os.chdir(cwd)
+    out = _summarise(study)
+    out["median"]["overhead_ratio_at_reference"] = (
+        out["median"]["overhead_s"] / args.reference_train_s
+    )
+    out["median"]["sweep_wall_s"] = wall
+    out["median"]["sweep_fixed_cost_s"] = wall - sum(p["trial_wall_s"] for p in out["trials"])
+    return out
+
+
+def _summarise(study: optuna.Study) -> dict:
+    """Median phases of the study's completed trials (those that ran a training)."""
     per = []
     for t in study.get_trials():
-        if t.state.name != "COMPLETE":
+        if t.state.name != "COMPLETE" or "train_start" not in t.user_attrs.get("times", {}):
             continue
         ph = _phases(t.user_attrs["times"])
         trial_s = t.user_attrs["times"]["exit"] - t.user_attrs["times"]["claim"]
@@ -106,10 +120,28 @@ def overhead(args: argparse.Namespace) -> dict:
     keys = per[0].keys()
     med = {k: statistics.median(p[k] for p in per) for k in keys}
     med["overhead_ratio"] = med["overhead_s"] / med["training_s"]
-    med["overhead_ratio_at_reference"] = med["overhead_s"] / args.reference_train_s
-    med["sweep_wall_s"] = wall
-    med["sweep_fixed_cost_s"] = wall - sum(p["trial_wall_s"] for p in per)
+    # the same without the test pass (a trial's own evaluation, not bookkeeping)
+    med["overhead_ratio_excluding_test"] = (med["overhead_s"] - med["test_best_ckpt_s"]) / med[
+        "training_s"
+    ]
     return {"median": med, "trials": per}
+
+
+def real_study(name: str, storage: str) -> int:
+    study = optuna.load_study(study_name=name, storage=storage)
+    ov = _summarise(study)
+    m = ov["median"]
+    print(f"study {name}: per trial (median of {len(ov['trials'])} completed trainings):")
+    for k, v in m.items():
+        if k.endswith("_s"):
+            print(f"  {k:30s} {v:8.2f}")
+    print(f"  overhead / training                {100 * m['overhead_ratio']:.1f} %")
+    print(f"  overhead without the test pass     {100 * m['overhead_ratio_excluding_test']:.1f} %")
+    dest = RESULTS.with_name(f"sweep_{name}.json")
+    atomic_write_json(dest, {"study": name, "storage": storage, "overhead": ov,
+                             "load_avg": os.getloadavg()[0], "cpu_count": os.cpu_count()})  # fmt: skip
+    print(f"wrote {dest}")
+    return 0
 
 
 def workers(n: int) -> float:
@@ -136,7 +168,11 @@ def main() -> int:
         help="training time of cpu_smoke on the simulated dataset (README: about 2 minutes)",
     )
     p.add_argument("--skip-workers", action="store_true")
+    p.add_argument("--study", help="read the phases of this study's trials instead of running")
+    p.add_argument("--storage", default="sqlite:///registry/optuna.db")
     args = p.parse_args()
+    if args.study:
+        return real_study(args.study, args.storage)
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     load0 = os.getloadavg()[0]
     ov = overhead(args)

@@ -17,7 +17,7 @@ profile: null
 choices:
   model:
     spectral: {}
-    imu: {set: {model.net.imu_encoder: attention, trainer.max_epochs: 12}}
+    imu: {set: {model.net.imu_encoder: attention}}
     svm: {command: svm}
   channels:
     "6": {set: {model.net.imu_dims: 6, data.init_args.imu_channels: 6}}

@@ -5,9 +5,9 @@
 # This file: the published protocol (5 s partitions, stratified 5-fold CV over partitions, 1.7 s
 # windows every 0.1 s, IMU 100 Hz, wheel data held), fold 0, IMU + wheel velocities + currents:
 #   python -m vinet_lightning fit --config conf/experiment/borealtc.yaml
-# The IMU branch uses the spectral encoder (Hamming spectra of 0.4 s frames every 0.2 s, 16-map
-# CNN; models/imu_spectral.py), 8 epochs; the paper's attention encoder (eq. 2-3) is
-#   --model.net.imu_encoder attention --trainer.max_epochs 12
+# The IMU branch uses the spectral encoder (Hamming spectra of 0.4 s frames every 0.2 s, 32-map
+# CNN; models/imu_spectral.py), 12 epochs; the paper's attention encoder (eq. 2-3) is
+#   --model.net.imu_encoder attention
 # Variants (what sweeps/borealtc.yaml runs):
 #   channels: --model.net.imu_dims 6|8|10 --data.init_args.imu_channels 6|8|10
 #   fold:     --data.init_args.fold 0..4
@@ -17,7 +17,7 @@
 #   SVM-PCA on the same folds: python -m vinet_lightning svm --config conf/experiment/borealtc.yaml
 trainer:
   default_root_dir: runs/borealtc
-  max_epochs: 8
+  max_epochs: 12
   accelerator: cpu
   devices: 1
   logger:
@@ -33,7 +33,7 @@ model:
     imu_encoder: spectral    # Hamming spectra + CNN; frames in samples at 100 Hz (0.4 s / 0.2 s)
     spectral_frame: 40
     spectral_hop: 20
-    spectral_filters: 16
+    spectral_filters: 32
   lr: 0.001
   lr_decay: 0.85
 data:

@@ -1,0 +1,122 @@
+"""How much a trained VINet relies on each modality: its test accuracy with one branch silenced.
+
+For each checkpoint (a sweep trial's ``checkpoints/best.ckpt``, or any ``fit``'s), the test split
+of the experiment is run three times through the module's own test loop: as trained, with F_img
+zeroed before the fusion (the head sees only the IMU branch), and with F_imu zeroed (only the
+image branch). A model whose accuracy does not move when the IMU is silenced ignores the IMU.
+Also printed: the learned fusion weights' mean per branch (``LearnedWeightFusion``).
+
+    python bench/bench_modality_reliance.py runs/sweeps/cls5_comparison-cpu_smoke/trial_00*/ \\
+        [--sources out/sim_default] [--metric test/acc_unknown]
+
+Writes bench/results/modality_reliance.json (one row per checkpoint).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+RESULTS = ROOT / "bench" / "results" / "modality_reliance.json"
+
+
+def _checkpoint(path: Path) -> Path:
+    return path / "checkpoints" / "best.ckpt" if path.is_dir() else path
+
+
+def _label(path: Path) -> str:
+    job = path / "job.json" if path.is_dir() else None
+    if job and job.is_file():
+        args = json.loads(job.read_text())["args"]
+        pairs = zip(args[::2], args[1::2])
+        keep = [v if k == "--config" else f"{k[2:]}={v}" for k, v in pairs
+                if not k.startswith("--trainer")]  # fmt: skip
+        return " ".join(keep).replace("conf/", "")
+    return str(path)
+
+
+def reliance(ckpt: Path, sources: str, metric: str) -> dict:
+    import lightning.pytorch as pl
+    import torch
+
+    from vinet_lightning.data import VINetDataModule
+    from vinet_lightning.lit.checkpoint import load_vinet_checkpoint
+
+    module = load_vinet_checkpoint(ckpt)[0]
+    state = torch.load(ckpt, map_location="cpu", weights_only=False)["VINetDataModule"]
+    split = state["split_spec"]
+    dm = VINetDataModule(
+        sources=sources, terrains="paper", split=split["name"], label_table=state["label_table"],
+        imu_channels=state["imu_channels"], modality="both", batch_size=128, num_workers=0,
+        val_fraction=split["val_fraction"], block_s=split["block_s"], guard_s=split["guard_s"],
+        seed=split["seed"],
+    )  # fmt: skip
+    fusion = module.net.fusion
+    if fusion is None:
+        raise SystemExit(f"{ckpt}: not a two-branch VINet (modality {module.net_config.modality})")
+    silence: dict[str, str | None] = {"mode": None}
+
+    def hook(_m, args):
+        f_img, f_imu = args
+        if silence["mode"] == "image":
+            f_img = torch.zeros_like(f_img)
+        elif silence["mode"] == "imu":
+            f_imu = torch.zeros_like(f_imu)
+        return f_img, f_imu
+
+    fusion.register_forward_pre_hook(hook)
+    out: dict = {"checkpoint": str(ckpt)}
+    for mode in (None, "image", "imu"):
+        silence["mode"] = mode
+        trainer = pl.Trainer(accelerator="cpu", devices=1, logger=False, enable_progress_bar=False,
+                             enable_model_summary=False, default_root_dir=str(ckpt.parent.parent))  # fmt: skip
+        res = trainer.test(module, datamodule=dm, verbose=False)[0]
+        out[{None: "both", "image": "image_silenced", "imu": "imu_silenced"}[mode]] = float(
+            res[metric]
+        )
+    alpha = getattr(fusion, "alpha", None)  # LearnedWeightFusion: sigma(alpha) weighs F_img
+    if alpha is not None:
+        out["fusion_weight_img"] = float(torch.sigmoid(alpha.detach()).mean())
+    return out
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("paths", nargs="+", type=Path, help="trial folders or checkpoint files")
+    p.add_argument("--sources", default=str(ROOT / "out" / "sim_default"))
+    p.add_argument("--metric", default="test/acc_unknown")
+    p.add_argument("--out", type=Path, default=RESULTS)
+    args = p.parse_args()
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    from vinet_lightning.atomic import atomic_write_json
+
+    rows = []
+    for path in args.paths:
+        row = {"label": _label(path), **reliance(_checkpoint(path), args.sources, args.metric)}
+        rows.append(row)
+        print(f"{row['label']}\n  {args.metric}: both {row['both']:.4f}, image silenced "
+              f"{row['image_silenced']:.4f}, IMU silenced {row['imu_silenced']:.4f}", flush=True)  # fmt: skip
+    by_cell: dict[str, list[dict]] = {}
+    for r in rows:  # a cell: the trial's settings but its seed
+        cell = " ".join(w for w in r["label"].split() if not w.startswith("seed_everything="))
+        by_cell.setdefault(cell, []).append(r)
+    summary = {}
+    for cell, rs in by_cell.items():
+        summary[cell] = {k: statistics.fmean(r[k] for r in rs)
+                         for k in ("both", "image_silenced", "imu_silenced")}  # fmt: skip
+        summary[cell]["n"] = len(rs)
+        print(f"{cell} (n={len(rs)}): both {summary[cell]['both']:.4f}, image silenced "
+              f"{summary[cell]['image_silenced']:.4f}, IMU silenced "
+              f"{summary[cell]['imu_silenced']:.4f}")  # fmt: skip
+    atomic_write_json(args.out, {"metric": args.metric, "rows": rows, "mean_by_cell": summary})
+    print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
