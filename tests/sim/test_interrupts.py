@@ -18,6 +18,12 @@ from vinet_lightning.sim.summary import summarize_log
 pytestmark = pytest.mark.skipif(os.name != "posix", reason="signals")
 
 
+def _sigint_default() -> None:
+    """In the child: Ctrl-C's default action, even when this test runs as a background job (a
+    non-interactive shell starts those with SIGINT ignored, and Python keeps an ignored SIGINT)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _wait_for(proc: subprocess.Popen, found, what: str, limit_s: float = 120) -> None:
     deadline = time.monotonic() + limit_s
     while not found():
@@ -45,6 +51,7 @@ def _start_record(tmp_path: Path, out: Path) -> subprocess.Popen:
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        preexec_fn=_sigint_default,
     )
     _wait_for(proc, lambda: list(tmp_path.glob(f".{out.name}.tmp-*")), "the temporary log")
     time.sleep(0.3)  # some messages are in it now
@@ -82,7 +89,7 @@ def test_ctrl_c_during_parallel_dataset_stops_and_leaves_nothing(tmp_path):
     proc = subprocess.Popen(
         [sys.executable, "-m", "vinet_lightning.sim", "dataset", "--profile", str(profile),
          "--workers", "2", "--quiet", "--out", str(out)],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=_sigint_default,
     )  # fmt: skip
     # a worker is writing a log (hidden temporary name inside the hidden temporary folder)
     _wait_for(proc, lambda: list(tmp_path.glob(".ds.tmp-*/*/.*.mcap.tmp-*")), "a log")

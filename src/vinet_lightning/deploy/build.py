@@ -257,6 +257,9 @@ def controller_checks(ctl_dir: Path, check_file: Path | None = None) -> dict[str
         raise BundleError(f"{ctl_dir}: gp.pt differs from the fitted GP by {d_gp:.3e} PWM "
                           f"(> {GP_TOL:g}) on a 7x7 grid of u")  # fmt: skip
     x0, x_ref, u_ref = _nmpc_problem(ctl)
+    # this checks the answer, not the speed of the machine that builds or verifies the bundle: a
+    # loaded host must not turn a slow solve into the time-budget fallback (the runtime keeps it)
+    ctl.nmpc.settings = dataclasses.replace(s, time_budget_s=float("inf"))
     ctl.nmpc.reset()
     res = ctl.nmpc.step(x0, x_ref, u_ref)
     if res.status != "ok":
