@@ -53,8 +53,6 @@ HPARAMS = (
     "blocks",
 )
 PREP = {"protocol": "conf/data/borealtc.yaml", "vinet": "conf/data/borealtc_vinet.yaml"}
-RATE = {"protocol": 100.0, "vinet": 30.0}  # Hz of each setting's resampled window
-WINDOW = {"protocol": 170, "vinet": 60}  # D
 ENCODER = {"imu": "attention", "spectral": "spectral"}  # --model -> VINetConfig.imu_encoder
 
 
@@ -85,9 +83,12 @@ def _train_imu(args, dm, channels: int, setting: str, encoder: str) -> dict:
     from vinet_lightning.models.config import VINetConfig
 
     pl.seed_everything(args.seed, verbose=False)
-    rate = RATE[setting]
+    from vinet_lightning.data.settings import load_prep_config
+
+    prep = load_prep_config(ROOT / PREP[setting])  # the setting's rate (Hz) and window D
+    rate = prep.imu_rate_hz
     net = VINetConfig(num_classes=len(dm.class_names), modality="imu", imu_dims=channels,
-                      window=WINDOW[setting], dropout=args.dropout, imu_hidden=args.imu_hidden,
+                      window=prep.window, dropout=args.dropout, imu_hidden=args.imu_hidden,
                       attn_dim=args.attn_dim, shared_dim=args.shared_dim,
                       imu_encoder=encoder,
                       spectral_frame=round(args.spectral_frame_s * rate),
