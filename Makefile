@@ -33,9 +33,10 @@ test: setup  ## the fast test suite (under ~15 min on 2 cores)
 test-slow: setup  ## the slow tests (long simulations, full trainings, DDP)
 	$(PY) -m pytest -q -m "slow" -p no:cacheprovider
 
-lint: setup  ## ruff check + format check
+lint: setup  ## ruff check + format check + the import contracts of pyproject.toml (import-linter)
 	$(PY) -m ruff check src tests bench
 	$(PY) -m ruff format --check src tests bench
+	$(VENV)/bin/lint-imports
 
 format: setup  ## ruff format + autofix
 	$(PY) -m ruff format src tests bench
