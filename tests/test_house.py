@@ -21,7 +21,7 @@ def _packages() -> list[str]:
 
 def _where_things_live() -> str:
     text = (ROOT / "README.md").read_text()
-    m = re.search(r"^## Where things live\n(.*?)(?=^## )", text, re.S | re.M)
+    m = re.search(r"^## Where things live\n(.*?)(?=^## |\Z)", text, re.S | re.M)
     assert m, "README.md has no '## Where things live' section"
     return m.group(1)
 
