@@ -56,15 +56,27 @@ PREP = {"protocol": "conf/data/borealtc.yaml", "vinet": "conf/data/borealtc_vine
 ENCODER = {"imu": "attention", "spectral": "spectral"}  # --model -> VINetConfig.imu_encoder
 
 
-def _datamodule(args: argparse.Namespace, protocol: str, setting: str, channels: int, fold: int):
+def _datamodule(
+    args: argparse.Namespace,
+    protocol: str,
+    setting: str,
+    channels: int,
+    fold: int,
+    sources: list[str] | None = None,
+    folds: int = 5,
+):
+    """The fold's datamodule; ``sources`` (default: the protocol's logs) and ``folds`` for the
+    inner folds of a training split. The split's seed is ``--split-seed``: fixed, so that the
+    training seeds of one fold see the same folds."""
     from vinet_lightning.data import VINetDataModule
 
-    sources = args.parts if protocol == "protocol" else args.runs
+    if sources is None:
+        sources = [str(args.parts if protocol == "protocol" else args.runs)]
     return VINetDataModule(
-        sources=str(sources), terrains="borealtc", split="by_log", topics="borealtc",
+        sources=sources, terrains="borealtc", split="by_log", topics="borealtc",
         modality="imu", imu_channels=channels, batch_size=args.batch, num_workers=0,
-        prep_config=str(ROOT / PREP[setting]), cache_dir=str(args.cache), folds=5, fold=fold,
-        val_fraction=args.val_fraction, seed=args.seed, prepare_workers=args.workers,
+        prep_config=str(ROOT / PREP[setting]), cache_dir=str(args.cache), folds=folds, fold=fold,
+        val_fraction=args.val_fraction, seed=args.split_seed, prepare_workers=args.workers,
     )  # fmt: skip
 
 
@@ -165,38 +177,178 @@ def _run_cell(args: argparse.Namespace, protocol: str, setting: str, model: str,
         if dest.exists() and not args.force:
             print(f"{name}: done already ({dest})")
             continue
-        t0 = time.perf_counter()
         dm = _datamodule(args, protocol, setting, channels, fold)
-        dm.prepare_data()
-        dm.setup("fit")
-        t_data = time.perf_counter() - t0
-        if model == "svm":
-            res = _svm(dm)
-        else:
-            res = _train_imu(args, dm, channels, setting, ENCODER[model])
-        cm = _confusion(res["pred"], res["label"], len(dm.class_names))
-        out = {
-            "protocol": protocol, "setting": setting, "model": model,
-            "channels": channels, "fold": fold, "class_names": list(dm.class_names),
-            "tag": args.tag,
-            "confusion": cm.tolist(), "acc": float(np.trace(cm) / max(cm.sum(), 1)),
-            "test_windows": int(cm.sum()), "train_windows": len(dm.split_rows["train"]),
-            "val_windows": len(dm.split_rows["val"]), "best_epoch": res["best_epoch"],
-            "val_acc": res["val_acc"],
-            "epochs": args.epochs if model in ENCODER else None, "lr": args.lr,
-            "lr_decay": args.lr_decay, "weight_decay": args.weight_decay,
-            "imu_hidden": args.imu_hidden, "attn_dim": args.attn_dim,
-            "shared_dim": args.shared_dim, "label_smoothing": args.label_smoothing,
-            "batch": args.batch, "encoder": ENCODER.get(model, ""),
-            "spectral_frame_s": args.spectral_frame_s, "spectral_hop_s": args.spectral_hop_s,
-            "filters": args.filters, "blocks": args.blocks, "data_s": round(t_data, 1),
-            "wall_s": round(time.perf_counter() - t0, 1),
-        }  # fmt: skip
-        from vinet_lightning.atomic import atomic_write_json
-
-        atomic_write_json(dest, out)
+        out = _fit_and_test(args, dm, protocol, setting, model, channels, fold)
+        _write(dest, out, args, dm)
         print(f"{name}: test acc {out['acc']:.4f} on {out['test_windows']} windows, best epoch "
               f"{out['best_epoch']}, {out['wall_s']} s", flush=True)  # fmt: skip
+
+
+def _fit_and_test(
+    args, dm, protocol: str, setting: str, model: str, channels: int, fold: int
+) -> dict:
+    """Train ``model`` on the datamodule's train split (the best val epoch), test it: the
+    fold's record (confusion matrix, accuracy, every hyper-parameter)."""
+    t0 = time.perf_counter()
+    dm.prepare_data()
+    dm.setup("fit")
+    t_data = time.perf_counter() - t0
+    if model == "svm":
+        res = _svm(dm)
+    else:
+        res = _train_imu(args, dm, channels, setting, ENCODER[model])
+    cm = _confusion(res["pred"], res["label"], len(dm.class_names))
+    return {
+        "protocol": protocol, "setting": setting, "model": model,
+        "channels": channels, "fold": fold, "class_names": list(dm.class_names),
+        "tag": args.tag, "seed": args.seed, "split_seed": args.split_seed,
+        "val_fraction": args.val_fraction,
+        "confusion": cm.tolist(), "acc": float(np.trace(cm) / max(cm.sum(), 1)),
+        "test_windows": int(cm.sum()), "train_windows": len(dm.split_rows["train"]),
+        "val_windows": len(dm.split_rows["val"]), "best_epoch": res["best_epoch"],
+        "val_acc": res["val_acc"],
+        "epochs": args.epochs if model in ENCODER else None, "lr": args.lr,
+        "lr_decay": args.lr_decay, "weight_decay": args.weight_decay,
+        "imu_hidden": args.imu_hidden, "attn_dim": args.attn_dim,
+        "shared_dim": args.shared_dim, "label_smoothing": args.label_smoothing,
+        "batch": args.batch, "encoder": ENCODER.get(model, ""), "dropout": args.dropout,
+        "spectral_frame_s": args.spectral_frame_s, "spectral_hop_s": args.spectral_hop_s,
+        "filters": args.filters, "blocks": args.blocks, "data_s": round(t_data, 1),
+        "wall_s": round(time.perf_counter() - t0, 1),
+    }  # fmt: skip
+
+
+def _write(dest: Path, out: dict, args: argparse.Namespace, dm) -> None:
+    """A fold's result file, atomically, with its provenance (the data: the cache's fingerprint
+    of exactly these logs under this preprocessing)."""
+    from vinet_lightning.provenance import write_result
+
+    write_result(dest, out, args=args, seed=args.seed, data=dm.cache)
+
+
+def _candidates(specs: list[str]) -> dict[str, dict]:
+    """``NAME:key=value,key=value`` -> {NAME: {key: value}} (keys: hyper-parameters of ``run``)."""
+    out = {}
+    for spec in specs:
+        name, _, body = spec.partition(":")
+        if not name or not body:
+            raise SystemExit(f"--candidates {spec!r}: expected NAME:key=value[,key=value...]")
+        hp = {}
+        for item in body.split(","):
+            key, _, val = item.partition("=")
+            key = key.strip().replace("-", "_")
+            if key not in HPARAMS or not val:
+                raise SystemExit(
+                    f"--candidates {spec!r}: {key!r} is not one of {', '.join(HPARAMS)}"
+                )
+            hp[key] = type(_DEFAULTS[key])(val) if key in _DEFAULTS else val
+        out[name] = hp
+    return out
+
+
+def _with(args: argparse.Namespace, **changes) -> argparse.Namespace:
+    return argparse.Namespace(**{**vars(args), **changes})
+
+
+def _logs_of(dm, split_names: tuple[str, ...]) -> list[str]:
+    """The logs holding the samples of ``split_names`` (their order in the cache)."""
+    ends = np.cumsum([int(e.meta["samples"]) for e in dm.entries])
+    rows = np.concatenate([dm.split_rows[s] for s in split_names])
+    ids = np.unique(np.searchsorted(ends, rows, side="right"))
+    return [str(dm.entries[i].log) for i in ids]
+
+
+def cmd_nested(args: argparse.Namespace) -> int:
+    """Nested protocol: per outer fold, pick the hyper-parameters on inner folds of its training
+    logs only, then train the pick with every seed and test it on the outer fold."""
+    import torch
+
+    torch.set_num_threads(args.threads)
+    cands = _candidates(args.candidates)
+    runs_dir = args.out / "runs"
+    runs_dir.mkdir(parents=True, exist_ok=True)
+    for protocol in args.protocol:
+        for fold in args.folds:
+            base = f"{protocol}_{args.setting}_{args.model}_c{args.channels}_nested_f{fold}"
+            common = {"candidates": cands, "inner_folds": args.inner_folds}
+            outer = _datamodule(args, protocol, args.setting, args.channels, fold)
+            choice = _choose(args, protocol, fold, base, outer, cands, runs_dir)
+            for seed in args.seeds:
+                dest = runs_dir / f"{base}_s{seed}.json"
+                if dest.exists() and not args.force:
+                    print(f"{dest.stem}: done already")
+                    continue
+                a = _with(args, seed=seed, tag="nested", **cands[choice["chosen"]])
+                out = _fit_and_test(a, outer, protocol, args.setting, args.model,
+                                    args.channels, fold)  # fmt: skip
+                out.update(common, kind="outer", chosen=choice["chosen"],
+                           inner_acc=choice["inner_acc"])  # fmt: skip
+                _write(dest, out, a, outer)
+                print(f"{dest.stem}: {choice['chosen']}, test acc {out['acc']:.4f} on "
+                      f"{out['test_windows']} windows, {out['wall_s']} s", flush=True)  # fmt: skip
+    return 0
+
+
+def _choose(args, protocol: str, fold: int, base: str, outer, cands: dict, runs_dir: Path) -> dict:
+    """The candidate with the best mean accuracy over the inner folds of the outer fold's
+    training logs (train + val; its test logs are never read); resumable per inner run."""
+    outer.prepare_data()
+    outer.setup("fit")
+    logs = _logs_of(outer, ("train", "val"))
+    held_out = set(_logs_of(outer, ("test",)))
+    assert not held_out & set(logs), "an outer test log among the inner folds"
+    acc: dict[str, list[float]] = {}
+    for name, hp in cands.items():
+        for j in range(args.inner_folds):
+            dest = runs_dir / f"{base}_inner{j}_{name}.json"
+            if dest.exists() and not args.force:
+                acc.setdefault(name, []).append(json.loads(dest.read_text())["acc"])
+                continue
+            a = _with(args, seed=args.split_seed, tag=f"inner_{name}", **hp)
+            inner = _datamodule(a, protocol, args.setting, args.channels, j, sources=logs,
+                                folds=args.inner_folds)  # fmt: skip
+            out = _fit_and_test(a, inner, protocol, args.setting, args.model, args.channels, j)
+            out.update(kind="inner", outer_fold=fold, candidate=name, inner_folds=args.inner_folds,
+                       candidates=cands)  # fmt: skip
+            _write(dest, out, a, inner)
+            acc.setdefault(name, []).append(out["acc"])
+            print(f"{dest.stem}: inner acc {out['acc']:.4f}, {out['wall_s']} s", flush=True)
+    means = {n: float(np.mean(v)) for n, v in acc.items()}
+    chosen = max(cands, key=lambda n: means[n])  # ties: the first listed
+    from vinet_lightning.provenance import write_result
+
+    write_result(args.out / "choices" / f"{base}.json",
+                 {"chosen": chosen, "inner_mean_acc": means, "inner_acc": acc,
+                  "candidates": cands, "inner_logs": logs, "outer_test_logs": sorted(held_out)},
+                 args=args, seed=args.split_seed, data=outer.cache)  # fmt: skip
+    print(f"{base}: inner mean acc " + ", ".join(f"{n} {m:.4f}" for n, m in means.items())
+          + f" -> {chosen}", flush=True)  # fmt: skip
+    return {"chosen": chosen, "inner_acc": acc}
+
+
+def _check_row(name: str, rs: list[dict], vary: tuple[str, ...]) -> None:
+    """Refuse a row whose folds / seeds were run with different settings (all keys but the
+    results, the fold, the seed and ``vary``)."""
+    from vinet_lightning.provenance import require_same_settings
+
+    results = {"confusion", "acc", "test_windows", "train_windows", "val_windows", "best_epoch",
+               "val_acc", "data_s", "wall_s", "fold", "seed", "provenance", "inner_acc",
+               "class_names"}  # fmt: skip
+    members = {f"fold {r['fold']} seed {r.get('seed', '?')}": {k: v for k, v in r.items()
+               if k not in results and k not in vary} for r in rs}  # fmt: skip
+    require_same_settings(name, members)
+
+
+def _fold_spread(rs: list[dict]) -> dict:
+    """Mean ± std (over folds) of the per-fold mean over seeds, and the mean std over seeds."""
+    by_fold: dict[int, list[float]] = {}
+    for r in rs:
+        by_fold.setdefault(r["fold"], []).append(r["acc"] * 100)
+    means = np.array([np.mean(v) for v in by_fold.values()])
+    seed_std = [np.std(v, ddof=1) for v in by_fold.values() if len(v) > 1]
+    return {"fold_means": means.round(2).tolist(), "mean": float(means.mean()),
+            "std_over_folds": float(means.std(ddof=1)) if len(means) > 1 else 0.0,
+            "mean_std_over_seeds": float(np.mean(seed_std)) if seed_std else 0.0}  # fmt: skip
 
 
 def _pr(cm: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -210,14 +362,21 @@ def cmd_report(args: argparse.Namespace) -> int:
     from vinet_lightning.lit.metrics import save_confusion_png
 
     groups: dict[tuple, list[dict]] = {}
+    inner: list[dict] = []
     for f in sorted((args.out / "runs").glob("*.json")):
         r = json.loads(f.read_text())
+        if r.get("kind") == "inner":  # the model selection of a nested row
+            inner.append(r)
+            continue
         key = (r["protocol"], r["setting"], r["model"], r["channels"], r.get("tag", ""))
         groups.setdefault(key, []).append(r)
     rows, table = [], []
     label = {6: "IMU", 8: "IMU + wheel vel.", 10: "IMU + wheel vel. + currents"}
     for key in sorted(groups):
-        rs = sorted(groups[key], key=lambda r: r["fold"])
+        rs = sorted(groups[key], key=lambda r: (r["fold"], r.get("seed", 0)))
+        # a nested row's folds may pick different candidates; nothing else may differ
+        vary = tuple({k for r in rs for c in r.get("candidates", {}).values() for k in c})
+        _check_row("/".join(map(str, key)), rs, (*vary, "chosen"))
         cm = np.sum([np.asarray(r["confusion"]) for r in rs], axis=0)
         accs = np.array([r["acc"] for r in rs]) * 100
         prec, rec = _pr(cm)
@@ -231,7 +390,16 @@ def cmd_report(args: argparse.Namespace) -> int:
             "precision": dict(zip(names, (prec * 100).round(2).tolist())),
             "recall": dict(zip(names, (rec * 100).round(2).tolist())),
             "confusion": cm.tolist(), "wall_s": float(sum(r["wall_s"] for r in rs)),
+            "seeds": sorted({r.get("seed", 0) for r in rs}),
+            "chosen": {r["fold"]: r["chosen"] for r in rs if "chosen" in r},
+            "provenance": sorted({(r.get("provenance") or {}).get("commit") or "none"
+                                  for r in rs}),
         }  # fmt: skip
+        if item["chosen"]:
+            item["fold_mean_std"] = _fold_spread(rs)
+            item["inner"] = [{k: r[k] for k in ("outer_fold", "fold", "candidate", "acc")}
+                             for r in inner if r["protocol"] == key[0] and r["setting"] == key[1]
+                             and r["model"] == key[2] and r["channels"] == key[3]]  # fmt: skip
         rows.append(item)
         stem = f"confusion_{key[0]}_{key[1]}_{key[2]}_c{key[3]}" + (f"_{key[4]}" if key[4] else "")
         save_confusion_png(args.out / f"{stem}.png", cm, names, names,
@@ -240,8 +408,14 @@ def cmd_report(args: argparse.Namespace) -> int:
                  "svm": "SVM-PCA"}[key[2]]  # fmt: skip
         if key[4]:
             model += f" ({key[4]})"
+        n_folds, n_seeds = len({r["fold"] for r in rs}), len(item["seeds"])
+        members = f"{n_folds} × {n_seeds} seeds" if n_seeds > 1 else f"{n_folds}"
+        if item["chosen"]:
+            model += " picked per fold: " + ", ".join(
+                f"{v}" for _, v in sorted(item["chosen"].items())
+            )
         table.append(
-            f"| {key[0]} | {key[1]} | {model} | {label[key[3]]} | {len(rs)} | "
+            f"| {key[0]} | {key[1]} | {model} | {label[key[3]]} | {members} | "
             f"{item['mean']:.2f} ± {item['std']:.2f} | {item['pooled']:.2f} | "
             f"{item['test_windows']} | "
             + " / ".join(f"{item['precision'][c]:.1f}" for c in names)
@@ -346,20 +520,8 @@ def cmd_import(args: argparse.Namespace) -> int:
     return 0
 
 
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
-    sub = ap.add_subparsers(dest="cmd")
-    b = sub.add_parser("import", help="time the import and cache build (the default)")
-    b.add_argument("--src", type=Path, default=ROOT.parent / "shared" / "data" / "borealtc")
-    b.add_argument("--workers", type=int, default=2)
-    r = sub.add_parser("run", help="train and test some folds (resumable)")
-    r.add_argument("--protocol", nargs="+", choices=["protocol", "by_log"], default=["protocol"])
-    r.add_argument("--setting", nargs="+", choices=["protocol", "vinet"], default=["protocol"])
-    r.add_argument("--model", nargs="+", choices=["spectral", "imu", "svm"], default=["spectral"],
-                   help="spectral: IMU branch with the spectral encoder; imu: with the paper's "
-                   "attention encoder (eq. 2-3); svm: SVM-PCA")  # fmt: skip
-    r.add_argument("--channels", nargs="+", type=int, choices=[6, 8, 10], default=[10])
-    r.add_argument("--folds", type=int, nargs="+", default=[0, 1, 2, 3, 4])
+def _train_args(r: argparse.ArgumentParser) -> argparse.ArgumentParser:
+    """The data and training options shared by ``run`` and ``nested``."""
     r.add_argument("--runs", type=Path, default=ROOT / "out" / "borealtc" / "runs")
     r.add_argument("--parts", type=Path, default=ROOT / "out" / "borealtc" / "partitions")
     r.add_argument("--cache", type=Path, default=ROOT / "cache" / "borealtc")
@@ -378,13 +540,60 @@ def main(argv: list[str] | None = None) -> int:
     r.add_argument("--filters", type=int, default=32, help="spectral encoder feature maps")
     r.add_argument("--blocks", type=int, default=2, help="spectral encoder conv blocks")
     r.add_argument("--val-fraction", type=float, default=0.1)
-    r.add_argument("--seed", type=int, default=0)
+    r.add_argument(
+        "--split-seed",
+        type=int,
+        default=0,
+        help="seed of the fold assignment (fixed across training seeds)",
+    )
     r.add_argument("--threads", type=int, default=1)
     r.add_argument("--workers", type=int, default=1, help="cache-building processes")
     r.add_argument("--progress", action="store_true")
     r.add_argument("--force", action="store_true", help="rerun folds that have a result")
+    r.add_argument("--folds", type=int, nargs="+", default=[0, 1, 2, 3, 4])
+    return r
+
+
+_DEFAULTS = vars(_train_args(argparse.ArgumentParser()).parse_args([]))
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    sub = ap.add_subparsers(dest="cmd")
+    b = sub.add_parser("import", help="time the import and cache build (the default)")
+    b.add_argument("--src", type=Path, default=ROOT.parent / "shared" / "data" / "borealtc")
+    b.add_argument("--workers", type=int, default=2)
+    r = _train_args(sub.add_parser("run", help="train and test some folds (resumable)"))
+    r.add_argument("--protocol", nargs="+", choices=["protocol", "by_log"], default=["protocol"])
+    r.add_argument("--setting", nargs="+", choices=["protocol", "vinet"], default=["protocol"])
+    r.add_argument("--model", nargs="+", choices=["spectral", "imu", "svm"], default=["spectral"],
+                   help="spectral: IMU branch with the spectral encoder; imu: with the paper's "
+                   "attention encoder (eq. 2-3); svm: SVM-PCA")  # fmt: skip
+    r.add_argument("--channels", nargs="+", type=int, choices=[6, 8, 10], default=[10])
+    r.add_argument("--seed", type=int, default=0, help="training seed")
     r.add_argument("--tag", default="", help="names a hyper-parameter variant (its own row)")
     r.add_argument("--out", type=Path, default=OUT)
+    n = _train_args(sub.add_parser(
+        "nested", help="hyper-parameters chosen on inner folds of each training split, then "
+        "every seed on the outer fold (resumable)"))  # fmt: skip
+    n.add_argument("--protocol", nargs="+", choices=["protocol", "by_log"], default=["protocol"])
+    n.add_argument("--setting", choices=["protocol", "vinet"], default="protocol")
+    n.add_argument("--model", choices=["spectral", "imu"], default="spectral")
+    n.add_argument("--channels", type=int, choices=[6, 8, 10], default=10)
+    n.add_argument(
+        "--candidates",
+        nargs="+",
+        default=["f16e8:filters=16,epochs=8", "f32e12:filters=32,epochs=12"],
+        help="NAME:key=value,... hyper-parameter candidates (default: %(default)s)",
+    )
+    n.add_argument(
+        "--inner-folds",
+        type=int,
+        default=2,
+        help="folds over the outer training logs that choose the candidate",
+    )
+    n.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2], help="training seeds")
+    n.add_argument("--out", type=Path, default=ROOT / "sweeps" / "results" / "borealtc-nested")
     p = sub.add_parser("report", help="tables and confusion matrices from the fold results")
     p.add_argument("--out", type=Path, default=OUT)
     args = ap.parse_args(argv)
@@ -394,7 +603,16 @@ def main(argv: list[str] | None = None) -> int:
     warnings.filterwarnings("ignore", message=".*does not have many workers.*")
     if args.cmd is None:  # `make bench`: the timing of the import
         args = ap.parse_args(["import"])
-    return {"run": cmd_run, "report": cmd_report, "import": cmd_import}[args.cmd](args)
+    if args.cmd == "nested":
+        args.tag, args.seed = "nested", args.seeds[0]
+    cmds = {"run": cmd_run, "nested": cmd_nested, "report": cmd_report, "import": cmd_import}
+    from vinet_lightning.errors import UserError
+
+    try:
+        return cmds[args.cmd](args)
+    except UserError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":
