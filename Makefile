@@ -86,12 +86,13 @@ nav: setup  ## full-size controllers, eq. (1) label table (conf/labels/sim_eq1.y
 	$(PY) -m vinet_lightning.nav navigate --controllers out/controllers --baselines all --force
 
 BOREALTC ?= ../shared/data/borealtc
-BTC_OUT ?= sweeps/results/borealtc
-BTC_RUN ?= --protocol protocol by_log --setting protocol --model spectral svm --channels 10 8 6
-borealtc: setup  ## real Husky data: import BorealTC, IMU branch (spectral) + SVM-PCA over 5 folds of 2 protocols, table in $(BTC_OUT)/ (~2 h on 2 cores; resumable) [BTC_OUT=dir BTC_RUN=...]
+BTC_OUT ?= sweeps/results/borealtc-nested
+BTC_RUN ?= --protocol protocol by_log
+borealtc: setup  ## real Husky data: import BorealTC; IMU branch (spectral) with hyper-parameters chosen on inner folds of each training split, 3 seeds x 5 folds of 2 protocols, + SVM-PCA; table in $(BTC_OUT)/ (many hours on 2 cores; resumable) [BTC_OUT=dir BTC_RUN=...]
 	$(PY) -m vinet_lightning.data import borealtc $(BOREALTC) out/borealtc/runs
 	$(PY) -m vinet_lightning.data import borealtc $(BOREALTC) out/borealtc/partitions --partition-s 5
-	nice $(PY) bench/bench_borealtc.py run $(BTC_RUN) --out $(BTC_OUT)
+	nice $(PY) bench/bench_borealtc.py nested $(BTC_RUN) --out $(BTC_OUT)
+	nice $(PY) bench/bench_borealtc.py run $(BTC_RUN) --model svm --out $(BTC_OUT)
 	$(PY) bench/bench_borealtc.py report --out $(BTC_OUT)
 
 MLFLOW_PORT ?= 5000
