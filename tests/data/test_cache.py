@@ -172,3 +172,45 @@ def test_entry_of_older_code_without_sizes_is_trusted(logs, prep):
     assert build_cache(logs, prep, progress=False).built == 0
     (d / "index.npy").unlink()  # but a file gone is still noticed
     assert build_cache(logs, prep, progress=False).built == 1
+
+
+@pytest.fixture(scope="module")
+def damaged(tmp_path_factory):
+    """A clean 6 s log and a copy with one bit flipped in two of its chunks (two losses)."""
+    from mcap_damage import chunk_flips, make_original
+
+    d = tmp_path_factory.mktemp("damaged")
+    o = make_original(d / "clean.mcap")
+    a, b = chunk_flips(o)[1], chunk_flips(o)[3]
+    data = bytearray(a.data)
+    for off in b.spots:  # both flips in one file
+        data[off] = b.data[off]
+    (d / "broken.mcap").write_bytes(bytes(data))
+    return d
+
+
+def test_damage_of_entries_built_now_is_reported_with_the_full_list(damaged, prep, capsys, quiet):
+    from vinet_lightning.data import VINetDataModule
+    from vinet_lightning.data.__main__ import main
+
+    # prepare: the count, the first losses, and where the full list is
+    assert main(["prepare", str(damaged), "--cache-dir", prep.cache_dir, "--workers", "1"]) == 0
+    err = capsys.readouterr().err
+    assert "1 of the 2 cache entries built now come from damaged" in err
+    assert "broken.mcap" in err and "clean.mcap" not in err
+    listed = Path(err.split("full list: ")[1].split()[0])
+    full = json.loads(listed.read_text())
+    assert (
+        list(full) == [str(damaged / "broken.mcap")]
+        and len(full[str(damaged / "broken.mcap")]) >= 2
+    )
+    # nothing built now: nothing repeated
+    build_cache(damaged, prep, progress=False)
+    assert "damaged" not in capsys.readouterr().err
+    # fit / test build through the datamodule's prepare_data: the same report
+    fresh = str(Path(prep.cache_dir).parent / "cache2")
+    dm = VINetDataModule(sources=str(damaged), cache_dir=fresh, split="all_known", num_workers=0,
+                         prepare_workers=1)  # fmt: skip
+    dm.prepare_data()
+    err = capsys.readouterr().err
+    assert "1 of the 2 cache entries built now" in err and "warnings.json" in err

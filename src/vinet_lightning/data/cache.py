@@ -12,6 +12,7 @@ stats files.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import os
@@ -57,6 +58,22 @@ class CacheSet:
     config_fingerprint: str
     root: Path
     built: int = 0  # entries (re)built by this call
+    # log -> the warnings (lost byte ranges, ...) of the entries built by this call that have any
+    new_warnings: dict[str, list[str]] = dataclasses.field(default_factory=dict)
+
+    def damage_summary(self, first: int = 3) -> str | None:
+        """One message: how many entries built now hold warnings, the first ``first`` of them,
+        and the file with the full list; None when nothing built now has any."""
+        if not self.new_warnings:
+            return None
+        ws = [w for log in sorted(self.new_warnings) for w in self.new_warnings[log]]
+        shown = "".join(f"\n  {w}" for w in ws[:first])
+        more = f"\n  ... {len(ws) - first} more" if len(ws) > first else ""
+        return (
+            f"{len(self.new_warnings)} of the {self.built} cache entries built now come from "
+            f"damaged or incomplete logs ({len(ws)} warnings: lost data is left out of the "
+            f"samples):{shown}{more}\n  full list: {self.root / WARNINGS_FILE}"
+        )
 
     @property
     def fingerprint(self) -> str:
@@ -68,6 +85,7 @@ class CacheSet:
 
 
 ARRAYS = ("images", "imu", "index")  # the array files of an entry, <name>.npy
+WARNINGS_FILE = "warnings.json"  # log -> its entry's warnings, for every entry that has any
 
 
 def _hash_file(path: Path) -> str:
@@ -166,11 +184,15 @@ def build_cache(
     workers: int | None = None,
     progress: bool = True,
     skip_bad: bool = False,
+    report: bool = True,
 ) -> CacheSet:
     """Make sure every log of ``sources`` has a cache entry under ``cfg``; build missing ones.
 
     Logs are preprocessed in parallel processes (``workers``, default ``cfg.workers``). A log that
     cannot be used raises LogError naming it (after the others finished), unless ``skip_bad``.
+    With ``report``, the entries built now from damaged logs are printed to stderr (count, the
+    first warnings, and ``<cache>/warnings.json``, the full list): ``prepare``, ``fit`` and
+    ``test`` all build through here.
     """
     logs = find_logs(sources)
     base = Path(cfg.cache_dir)
@@ -201,7 +223,7 @@ def build_cache(
             if lg in digests and metas[lg] is None]  # fmt: skip
     jobs += [(_hash_and_write, (str(lg), cfg, str(root))) for lg in unhashed]
     results = _run(jobs, nw, progress) if jobs else []
-    errors, built = [], 0
+    errors, built, new_warnings = [], 0, {}
     for res in results:
         if "digest" in res:  # a hash job: its digest and memo lines, then what it built
             digests[Path(res["log"])] = res["digest"]
@@ -213,6 +235,10 @@ def build_cache(
             errors.append(res["error"])
         else:
             built += 1
+            if res.get("warnings"):
+                new_warnings[res["log"]] = list(res["warnings"])
+    if new_warnings:
+        _record_warnings(root, new_warnings)
     if json.dumps(memo, sort_keys=True) != n_memo:
         atomic_write_json(memo_path, memo)
     entries = []
@@ -225,7 +251,21 @@ def build_cache(
         raise LogError("; ".join(errors) + " (pass --skip-bad to prepare the other logs anyway)")
     for e in errors:
         print(f"warning: skipped: {e}", file=sys.stderr)
-    return CacheSet(entries, cfg.fingerprint(), root, built=built)
+    cs = CacheSet(entries, cfg.fingerprint(), root, built=built, new_warnings=new_warnings)
+    if report and (msg := cs.damage_summary()):
+        print(f"warning: {msg}", file=sys.stderr)
+    return cs
+
+
+def _record_warnings(root: Path, new: dict[str, list[str]]) -> None:
+    """Merge the warnings of entries built now into ``root/warnings.json`` (atomically)."""
+    path = root / WARNINGS_FILE
+    try:
+        known = json.loads(path.read_text(encoding="utf-8")) if path.exists() else {}
+    except (OSError, ValueError):
+        known = {}
+    known.update(new)
+    atomic_write_json(path, dict(sorted(known.items())))
 
 
 def _hash_and_write(log: str, cfg: PrepConfig, root: str) -> dict[str, Any]:
