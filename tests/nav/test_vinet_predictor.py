@@ -203,3 +203,30 @@ def test_navigate_with_ckpt(tmp_path, ckpt, bundles, capsys):
               str(tmp_path / "nope.ckpt"), "--out-dir", str(tmp_path / "nav2")])  # fmt: skip
     assert e.value.code == 2
     assert "no such checkpoint" in capsys.readouterr().err
+
+
+def test_navigate_refuses_a_crafted_checkpoint(tmp_path, bundles, capsys):
+    """Issue 19.2: `nav navigate --ckpt evil.ckpt` (a pickle payload that would write a marker)
+    is one clear error; the payload never runs and nothing is written."""
+    import builtins
+
+    from vinet_lightning.nav.__main__ import main
+
+    marker = tmp_path / "marker"
+
+    class Payload:
+        def __reduce__(self):
+            return (builtins.exec, (f"open({str(marker)!r}, 'w').write('ran')",))
+
+    evil = tmp_path / "evil.ckpt"
+    torch.save({"state_dict": {}, "vinet": {"net": {}}, "x": Payload()}, evil)
+    out = tmp_path / "nav"
+    with pytest.raises(SystemExit) as info:
+        main(["navigate", "--ckpt", str(evil), "--controllers", str(bundles),
+              "--out-dir", str(out), "--quiet"])  # fmt: skip
+    assert info.value.code == 2
+    err = capsys.readouterr().err
+    assert (
+        "error: --ckpt" in err and "refused: it holds the pickled global" in err and "exec`" in err
+    )
+    assert not marker.exists() and not out.exists()

@@ -86,8 +86,7 @@ class VINetCLI(LightningCLI):
         pretrained weights are not read again (see ``instantiate_classes``): the checkpoint holds
         the trained ones.
         """
-        import torch
-
+        from vinet_lightning.lit.checkpoint import read_checkpoint_dict
         from vinet_lightning.lit.checks import check_checkpoint
 
         sub = self.config.get("subcommand")
@@ -98,18 +97,21 @@ class VINetCLI(LightningCLI):
             return
         if not Path(ckpt_path).is_file():
             raise UserError(f"--ckpt_path {ckpt_path}: no such checkpoint file")
-        try:
-            ckpt = torch.load(ckpt_path, map_location="cpu", weights_only=True)
-        except Exception as exc:  # a file that is not a torch checkpoint is the user's to fix
-            raise UserError(
-                f"--ckpt_path {ckpt_path}: cannot read it as a checkpoint ({exc})"
-            ) from None
-        if not isinstance(ckpt, dict):
-            raise UserError(f"--ckpt_path {ckpt_path}: not a Lightning checkpoint")
+        # weights only: a crafted checkpoint is refused here, before anything is built or run
+        ckpt = read_checkpoint_dict(ckpt_path, "--ckpt_path")
         net_ns = self.config[sub]["model"]["net"]
         net = net_ns.as_dict() if hasattr(net_ns, "as_dict") else dict(net_ns)
         check_checkpoint(ckpt, from_dict(VINetConfig, net, "model.net"), str(ckpt_path))
         self._weights_in_checkpoint = True
+
+    def _prepare_subcommand_kwargs(self, subcommand: str) -> dict[str, Any]:
+        """The trainer call's arguments; Lightning reads ``ckpt_path`` weights only (its own
+        default is a full unpickle) unless ``--weights_only false`` is given."""
+        kwargs = super()._prepare_subcommand_kwargs(subcommand)
+        if kwargs.get("ckpt_path") and kwargs.get("weights_only") is None:
+            if "weights_only" in self._subcommand_method_arguments.get(subcommand, ()):
+                kwargs["weights_only"] = True
+        return kwargs
 
     def instantiate_classes(self) -> None:
         """Instantiate; with a VINet ``--ckpt_path``, without reading pretrained weights."""

@@ -62,15 +62,6 @@ class ModelCard:
         return {"format": CARD_FORMAT, **asdict(self)}
 
 
-def _datamodule_state(raw: dict) -> dict | None:
-    """The datamodule's state in a Lightning checkpoint (stored under its class name)."""
-    states = [raw.get("VINetDataModule")] + [v for k, v in raw.items() if k != "VINetDataModule"]
-    return next(
-        (v for v in states if isinstance(v, dict) and v.get("imu_mean") and v.get("imu_std")),
-        None,
-    )
-
-
 def _catalog(section: dict, dm: dict, classes: list[str], where: str) -> tuple[dict, str]:
     from vinet_lightning.terrains import DEFAULT_CATALOG, TerrainCatalog, load_catalog
 
@@ -122,29 +113,22 @@ def _label_map(dm: dict, catalog: dict, where: str) -> dict[str, str]:
 def read_checkpoint(path: str | Path) -> ModelCard:
     """The card of a checkpoint written by ``python -m vinet_lightning fit``; one UserError
     naming the file for anything else (missing, unreadable, another model's checkpoint)."""
-    import torch
-
+    from vinet_lightning.lit.checkpoint import datamodule_state, read_checkpoint_dict
     from vinet_lightning.lit.checks import CHECKPOINT_KEY
 
     path = Path(path)
     where = f"checkpoint {path}"
     if not path.is_file():
         raise UserError(f"{where}: no such file")
-    try:
-        raw = torch.load(path, map_location="cpu", weights_only=True)
-    except Exception as exc:  # torch raises many kinds for a file that is not a safe checkpoint
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise UserError(
-            f"{where}: not a readable PyTorch checkpoint ({first[:200]}); pass a .ckpt written "
-            "by `python -m vinet_lightning fit`"
-        ) from None
+    # weights only: a crafted checkpoint is one CheckpointRefused, nothing of it runs
+    raw = read_checkpoint_dict(path, "checkpoint")
     section = raw.get(CHECKPOINT_KEY) if isinstance(raw, dict) else None
     if not isinstance(section, dict) or not isinstance(raw.get("state_dict"), dict):
         raise UserError(
             f"{where}: not a VINet checkpoint (no {CHECKPOINT_KEY!r} section and state_dict); it "
             "was written by another model — pass one saved by `python -m vinet_lightning fit`"
         )
-    dm = _datamodule_state(raw)
+    dm = datamodule_state(raw)
     if dm is None:
         raise UserError(
             f"{where}: has no IMU normalisation (datamodule imu_mean/imu_std); a registered "
