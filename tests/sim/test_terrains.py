@@ -23,6 +23,12 @@ from vinet_lightning.sim.dataset import plan_logs
 from vinet_lightning.sim.recorder import make_driver
 from vinet_lightning.sim.texture import make_texture
 
+
+def authored() -> dict:
+    """conf/sim/terrains.yaml's terrains (the catalogue also holds material terrains)."""
+    return {n: t for n, t in load_terrains().items() if t.material is None}
+
+
 # PWM pairs (left, right) that probe speed, turning, deadband and spin behaviour
 PROBES = [(0.3, 0.3), (0.6, 0.6), (1.0, 1.0), (0.3, 0.7), (0.2, 0.9), (-0.5, 0.5), (0.8, 0.5)]
 
@@ -32,7 +38,7 @@ def behaviour():
     """Per terrain: the steady [v, w] for every probe, concatenated."""
     return {
         t: np.concatenate([rollout(t, ConstantPwm(*p), 2.5).twist[-10:].mean(0) for p in PROBES])
-        for t in load_terrains()
+        for t in authored()
     }
 
 
@@ -41,7 +47,7 @@ def appearance():
     """Per terrain: mean and spread of each colour channel of its texture."""
     res = load_robot().texture.resolution_m
     out = {}
-    for name, t in load_terrains().items():
+    for name, t in authored().items():
         px = make_texture(t.visual, 256, res, np.random.default_rng(0)).reshape(-1, 3).astype(float)
         out[name] = np.r_[px.mean(0), px.std(0)]
     return out
@@ -57,7 +63,7 @@ def _nearest_known(feat: dict, name: str, rel: bool) -> tuple[str, dict]:
 
 
 def test_catalogue_has_every_shared_name():
-    cat = load_terrains()
+    cat = authored()
     assert set(cat) == set(PERCEPTION_TERRAINS) | set(NAVIGATION_ONLY)
     assert len(cat) == 12
 
@@ -84,7 +90,7 @@ def test_green_carpet_looks_unlike_black_carpet_and_behaves_like_it(behaviour, a
 def test_every_terrain_behaves_and_looks_distinct_from_every_known_one(behaviour, appearance):
     """No two catalogue entries are copies: each differs from each known terrain in
     behaviour or in appearance (the carpets differ from black carpet in looks)."""
-    for name in load_terrains():
+    for name in authored():
         for k in KNOWN_TERRAINS:
             if k == name:
                 continue

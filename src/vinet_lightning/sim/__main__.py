@@ -13,6 +13,8 @@ examples:
   python -m vinet_lightning.sim record --world transition --driver track:figure8 --out out/t.mcap
   python -m vinet_lightning.sim record --world mulch --driver excite --no-camera --out out/x.mcap
   python -m vinet_lightning.sim dataset --profile demo --out out/sim_demo --workers 2
+  python -m vinet_lightning.sim dataset --profile demo --coupling permuted --out out/sim_perm
+  python -m vinet_lightning.sim catalog --seed 3 --known 5 --unknown 6   # -> conf/terrains/sampled_s3.yaml
   python -m vinet_lightning.sim summary out/sim_demo
   python -m vinet_lightning.sim list
 
@@ -29,7 +31,9 @@ def _parser() -> argparse.ArgumentParser:
         epilog=EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    sub = p.add_subparsers(dest="cmd", required=True, metavar="{record,dataset,summary,list}")
+    sub = p.add_subparsers(
+        dest="cmd", required=True, metavar="{record,dataset,catalog,summary,list}"
+    )
 
     r = sub.add_parser(
         "record",
@@ -76,8 +80,41 @@ def _parser() -> argparse.ArgumentParser:
         "--out", required=True, help="output folder (dataset.json + perception/, excitation/ logs)"
     )
     d.add_argument("--workers", type=int, default=1, help="parallel worker processes")
+    d.add_argument(
+        "--coupling",
+        choices=["authored", "material", "permuted"],
+        default=None,
+        help="look vs mechanics (default: the profile's): authored = conf/sim/terrains.yaml, "
+        "material = both from the material (look mixed with an independent draw by --rho), "
+        "permuted = looks shuffled among the terrains",
+    )
+    d.add_argument("--rho", type=float, default=None, help="with material: coupling in [0, 1]")
+    d.add_argument(
+        "--appearance",
+        choices=["fixed", "per_log"],
+        default=None,
+        help="per_log: hue, wetness and brightness of every terrain vary from log to log",
+    )
+    d.add_argument(
+        "--catalog", default=None, help="terrain catalog for the profile's `terrains_from` groups"
+    )
+    d.add_argument("--seed", type=int, default=None, help="base seed (default: the profile's)")
     d.add_argument("--force", action="store_true", help="replace an existing output folder")
     d.add_argument("--quiet", action="store_true", help="no progress bar")
+
+    c = sub.add_parser(
+        "catalog",
+        help="draw a terrain catalog of materials from the prior (conf/sim/materials.yaml)",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    c.add_argument("--seed", type=int, required=True, help="same seed -> same catalog")
+    c.add_argument("--known", type=int, default=5, help="known terrains (distinct structures)")
+    c.add_argument("--unknown", type=int, default=6, help="unknown terrains")
+    c.add_argument("--name", default=None, help="catalog name (default sampled_s<seed>)")
+    c.add_argument(
+        "--conf", default=None, help="configuration folder to write into (default: conf/)"
+    )
+    c.add_argument("--force", action="store_true", help="replace an existing catalog")
 
     s = sub.add_parser("summary", help="print what a dataset folder or log contains")
     s.add_argument("target", help="dataset folder, folder of .mcap logs, or one .mcap log")
@@ -130,10 +167,43 @@ def main(argv: list[str] | None = None) -> int:
 
         if args.workers < 1:
             raise UserError(f"--workers: must be >= 1, got {args.workers}")
+        from vinet_lightning.sim.dataset import load_profile
+
+        prof = load_profile(
+            args.profile,
+            coupling=args.coupling,
+            rho=args.rho,
+            appearance=args.appearance,
+            catalog=args.catalog,
+            seed=args.seed,
+        )
         record_dataset(
-            args.profile, args.out, force=args.force, workers=args.workers, progress=not args.quiet
+            prof, args.out, force=args.force, workers=args.workers, progress=not args.quiet
         )
         print(format_summary(summarize(args.out)))
+        print(f"coupling {prof.coupling} (rho {prof.rho}), appearance {prof.appearance}")
+    elif args.cmd == "catalog":
+        from vinet_lightning.sim.catalog import write_catalog
+        from vinet_lightning.sim.terrain import load_terrains
+
+        cat_path, sim_path = write_catalog(
+            args.seed, args.known, args.unknown, args.name, args.conf, args.force
+        )
+        print(f"wrote {cat_path} (terrain catalog) and {sim_path} (its materials)")
+        if args.conf is None:
+            have = load_terrains()
+            import yaml
+
+            for n in yaml.safe_load(cat_path.read_text())["known"]:
+                p = have[n].physical
+                print(f"  {n:<36} rolling {p.rolling_resistance:.3f} slip {p.slip:.3f} "
+                      f"chi {p.icr_expansion:.2f} roughness {p.roughness.level:.0f}")  # fmt: skip
+        name = cat_path.stem
+        print(
+            f"next: python -m vinet_lightning.nav fit --catalog {name} --out out/{name}/controllers"
+            f"\n      python -m vinet_lightning.nav label --controllers out/{name}/controllers "
+            f"--out conf/labels/{name}_eq1.yaml"
+        )
     elif args.cmd == "summary":
         from vinet_lightning.sim.summary import format_summary, summarize
 

@@ -7,6 +7,8 @@ Per track i (left l, right r), with duty d_i in [-1, 1]:
                        M_r = mu_t·W·L/4 (outer track pushes, inner track brakes)
   sprocket             J·dw_i/dt = tau_m - tau_l
   slip                 V_i = r·w_i·(1 - i_i),  i_i = slip + slip_gain·|tau_l/r| / (W/2)
+                                               + vibration_slip·r·|w_i|  (rough ground, material
+                                               terrains; 0 for conf/sim/terrains.yaml)
   ICR kinematics       v = (V_l + V_r)/2,  omega = (V_r - V_l)/(chi·B)   (Mandow et al. 2007)
 
 Scalar Python floats on purpose: one step is a few microseconds, much faster than numpy on
@@ -38,6 +40,7 @@ class TerrainCoeffs:
     slip: float
     slip_per_torque: float  # slip_gain / (r·W/2)
     chi_b: float  # chi·B
+    slip_per_speed: float = 0.0  # vibration_slip·r: slip per rad/s of sprocket speed
 
 
 def terrain_coeffs(robot: Robot, terrain: Terrain) -> TerrainCoeffs:
@@ -53,6 +56,7 @@ def terrain_coeffs(robot: Robot, terrain: Terrain) -> TerrainCoeffs:
         slip=p.slip,
         slip_per_torque=p.slip_gain / (r * w / 2.0),
         chi_b=p.icr_expansion * b.gauge,
+        slip_per_speed=p.vibration_slip * r,
     )
 
 
@@ -111,8 +115,13 @@ class TrackPhysics:
         ts, wn, ij = self._tau_stall, self._w_nl, self._inv_j
         w_l += dt * ij * (ts * (e_l - w_l / wn) - tau_l)
         w_r += dt * ij * (ts * (e_r - w_r / wn) - tau_r)
-        slip_l = min(c.slip + c.slip_per_torque * abs(tau_l), 0.9)
-        slip_r = min(c.slip + c.slip_per_torque * abs(tau_r), 0.9)
+        slip_l = c.slip + c.slip_per_torque * abs(tau_l)
+        slip_r = c.slip + c.slip_per_torque * abs(tau_r)
+        if c.slip_per_speed:  # traction lost to vibration (material terrains only)
+            slip_l += c.slip_per_speed * abs(w_l)
+            slip_r += c.slip_per_speed * abs(w_r)
+        slip_l = min(slip_l, 0.9)
+        slip_r = min(slip_r, 0.9)
         v_l = self._r * w_l * (1.0 - slip_l)
         v_r = self._r * w_r * (1.0 - slip_r)
         v = 0.5 * (v_l + v_r)

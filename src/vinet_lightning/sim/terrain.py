@@ -6,7 +6,7 @@ import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
 
 from vinet_lightning.config import conf_path, from_dict, load_yaml
 from vinet_lightning.errors import ConfigError
@@ -88,9 +88,20 @@ class Physical:
     deadband: float
     roughness: Roughness
     compliance: float
+    vibration_slip: float = 0.0
+    """Slip per m/s of track speed lost to vibration on rough ground (material terrains with
+    ``physics.roughness_traction``; 0 in conf/sim/terrains.yaml, where roughness reaches only
+    the IMU)."""
 
     def __post_init__(self):
-        for name in ("rolling_resistance", "slip", "slip_gain", "turning_resistance", "deadband"):
+        for name in (
+            "rolling_resistance",
+            "slip",
+            "slip_gain",
+            "turning_resistance",
+            "deadband",
+            "vibration_slip",
+        ):
             value = getattr(self, name)
             if not (value >= 0 and math.isfinite(value)):
                 raise ConfigError(f"{name}: must be >= 0, got {value!r}")
@@ -108,12 +119,14 @@ class Physical:
 
 @dataclass(frozen=True)
 class Terrain:
-    """One terrain of the catalogue; appearance and behaviour are independent."""
+    """One terrain of the simulator: authored (appearance and behaviour independent knobs) or
+    derived from a ``material`` (sim/material.py: both come from it)."""
 
     name: str
     visual: Visual
     physical: Physical
     description: str = ""
+    material: Any = None  # a sim.material.Material for material terrains
 
 
 @dataclass(frozen=True)
@@ -130,9 +143,15 @@ def load_terrains(path: str | os.PathLike[str] | None = None) -> dict[str, Terra
     """Load the catalogue (default conf/sim/terrains.yaml) as ``{name: Terrain}``, cached by path.
 
     Every shared terrain name must be present; a bad field raises one ConfigError naming it.
+    The default catalogue also holds the material terrains (sim/material.py): the paper's
+    terrains as materials (``m_<name>``, conf/sim/materials.yaml ``paper_like``) and the
+    terrains of sampled catalogs (conf/sim/sampled/*.yaml, written by ``sim catalog``).
     """
+    default = path is None
     path = Path(path) if path is not None else conf_path("sim", "terrains.yaml")
     key = str(path.resolve())
+    if default:
+        key += "+materials:" + _materials_key()
     if key in _CACHE:
         return _CACHE[key]
     data = load_yaml(path)
@@ -147,8 +166,24 @@ def load_terrains(path: str | os.PathLike[str] | None = None) -> dict[str, Terra
         raise ConfigError(
             f"{path}: missing terrain(s) {', '.join(missing)} (every shared name must be defined)"
         )
+    if default:
+        from vinet_lightning.sim.material import material_terrains
+
+        for name, t in material_terrains().items():
+            if name in out:
+                raise ConfigError(f"{t.description}: terrain {name!r} is already defined in {path}")
+            out[name] = t
     _CACHE[key] = out
     return out
+
+
+def _materials_key() -> str:
+    """Changes when the material prior or a sampled catalog's terrains change."""
+    files = [
+        conf_path("sim", "materials.yaml"),
+        *sorted(conf_path("sim", "sampled").glob("*.yaml")),
+    ]
+    return ";".join(f"{p}:{p.stat().st_mtime_ns}" for p in files if p.is_file())
 
 
 def check_simulated(names, what: str) -> None:
