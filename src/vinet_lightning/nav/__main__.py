@@ -97,6 +97,16 @@ def _parser() -> argparse.ArgumentParser:
         help="random L-BFGS restarts (default: conf/control/gp.yaml)",
     )
     f.add_argument("--no-torchscript", action="store_true", help="skip the TorchScript GP export")
+    f.add_argument(
+        "--measure",
+        nargs="*",
+        default=["lane_change"],
+        metavar="REF",
+        help="references (conf/control/references.yaml) each controller tracks on a simulated "
+        "field of its own terrain; the RMSE and how it was measured go into controllers.json "
+        "(a registry policy's tracking_rmse_max_m); none given: not measured",
+    )
+    f.add_argument("--measure-seeds", nargs="+", type=int, default=[0], help="seeds of --measure")
     f.add_argument("--out", default="out/controllers", help="folder of controller bundles")
     f.add_argument("--force", action="store_true", help="replace existing bundles")
     f.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -236,6 +246,7 @@ def _fit(args) -> None:
     out = Path(args.out)
     for t in args.terrains or catalog.known:
         check_overwrite(out / t, args.force)
+    specs = _measure_specs(args.measure)  # checked before the fit, not after
     gs = load_gp_settings()
     over = {
         k: v
@@ -283,6 +294,49 @@ def _fit(args) -> None:
     if dropped:
         print(f"{len(dropped)} warning(s): messages dropped from the logs (see above)")
     print(f"fitted {len(ctls)} controllers from {src} (catalog {catalog.name}) -> {out}")
+    if specs:
+        _measure(args, ctls, catalog, out, specs)
+
+
+def _measure_specs(names: list[str]) -> dict:
+    """The ``--measure`` references by name (conf/control/references.yaml); one error if any
+    is not there."""
+    from vinet_lightning.control.settings import load_reference_specs
+    from vinet_lightning.errors import UserError
+
+    if not names:
+        return {}
+    specs = load_reference_specs()
+    bad = [r for r in names if r not in specs]
+    if bad:
+        raise UserError(f"--measure {' '.join(bad)}: not in conf/control/references.yaml "
+                        f"({', '.join(specs)})")  # fmt: skip
+    return {r: specs[r] for r in names}
+
+
+def _measure(args, ctls, catalog, out: Path, specs: dict) -> None:
+    """Each controller's tracking RMSE on its own terrain, into controllers.json."""
+    from vinet_lightning.nav.label import measure_controllers
+    from vinet_lightning.sim.terrain import load_terrains
+
+    have = load_terrains()
+    other = [t for t in ctls if t not in have]
+    if other:  # another robot's terrains: the simulator cannot drive on them
+        print(f"tracking RMSE not measured for {', '.join(other)}: the simulator has no such "
+              "terrain (controllers.json leaves it missing; a policy's tracking_rmse_max_m "
+              "then fails for them)")  # fmt: skip
+    ctls = {t: c for t, c in ctls.items() if t in have}
+    if not ctls:
+        return
+    n = len(ctls) * len(specs) * len(args.measure_seeds)
+    bar, step = _bar(n, "measure", args.quiet)
+    with bar:
+        res = measure_controllers(out, ctls, specs, args.measure_seeds, step, catalog)
+    for t, per in res.evidence.items():
+        e = per[t]
+        print(f"{t:<13} tracking RMSE on {t}: {1e3 * e.overall:.1f} mm (lateral "
+              f"{1e3 * e.lateral:.1f}) over {', '.join(specs)}, seeds {args.measure_seeds}")  # fmt: skip
+    print(f"measured in the simulator -> {out / 'controllers.json'} (tracking_rmse)")
 
 
 def _label(args) -> None:

@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import os
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -24,6 +25,7 @@ __all__ = [
     "log_terrain",
     "pairs_from_log",
     "pairs_from_streams",
+    "write_tracking",
 ]
 
 KNOWN = KNOWN_TERRAINS  # p0..p4, the paper's order
@@ -212,12 +214,13 @@ def fit_controllers(
         ctl = TerrainController.build(terrain, gp, load_nmpc_settings(terrain, nmpc_conf))
         ctl.save(out / terrain, torchscript=torchscript)
         result[terrain] = ctl
-    _write_index(out, cat)
+    _write_index(out, cat, refitted=list(terrains))
     return result
 
 
-def _write_index(out: Path, cat: TerrainCatalog) -> None:
-    """``controllers.json``: the catalog and every bundle present, in the catalog's class order."""
+def _write_index(out: Path, cat: TerrainCatalog, refitted: Sequence[str] = ()) -> None:
+    """``controllers.json``: the catalog and every bundle present, in the catalog's class order;
+    the tracking measurements of bundles kept as they were (not of those ``refitted`` now)."""
     import json
 
     from vinet_lightning.atomic import atomic_write_text
@@ -225,16 +228,44 @@ def _write_index(out: Path, cat: TerrainCatalog) -> None:
     present = [t for t in cat.known if (out / t / "manifest.json").is_file()]
     index = {"format": INDEX_FORMAT, "catalog": cat.to_dict(), "terrains": present}
     old = out / INDEX
+    keep = [t for t in present if t not in set(refitted)]
     if old.is_file():
         try:
             prev = json.loads(old.read_text("utf-8"))
         except ValueError:
             prev = {}
-        if isinstance(prev, dict) and isinstance(prev.get("tracking_rmse"), dict):
-            index["tracking_rmse"] = {
-                k: v for k, v in prev["tracking_rmse"].items() if k in present
-            }
+        for key in ("tracking_rmse", "tracking_measured"):
+            if isinstance(prev, dict) and isinstance(prev.get(key), dict):
+                index[key] = {k: v for k, v in prev[key].items() if k in keep}
     atomic_write_text(old, json.dumps(index, indent=2) + "\n")
+
+
+def write_tracking(
+    bundles: str | os.PathLike[str],
+    rmse: Mapping[str, float],
+    measured: Mapping[str, Mapping[str, Any]],
+) -> Path:
+    """Record each controller's measured tracking RMSE on its own terrain (metres) in
+    ``controllers.json`` (``tracking_rmse``, what a registry policy's ``tracking_rmse_max_m``
+    checks) with how it was measured (``tracking_measured``: source, references, seeds, ...)."""
+    import json
+
+    from vinet_lightning.atomic import atomic_write_text
+
+    path = Path(bundles) / INDEX
+    if not path.is_file():
+        raise UserError(f"{path}: no controllers.json; run `python -m vinet_lightning.nav fit`")
+    doc = json.loads(path.read_text("utf-8"))
+    stray = sorted(set(rmse) - set(doc.get("terrains", [])))
+    if stray:
+        raise UserError(f"{path}: no bundle for {', '.join(stray)}; cannot record its tracking")
+    bad = [t for t, v in rmse.items() if not np.isfinite(v)]
+    if bad:
+        raise UserError(f"tracking RMSE of {', '.join(bad)} is not finite (no samples tracked?)")
+    doc.setdefault("tracking_rmse", {}).update({t: round(float(v), 6) for t, v in rmse.items()})
+    doc.setdefault("tracking_measured", {}).update({t: dict(m) for t, m in measured.items()})
+    atomic_write_text(path, json.dumps(doc, indent=2) + "\n")
+    return path
 
 
 def bundle_catalog(bundles: str | os.PathLike[str]) -> TerrainCatalog | None:

@@ -36,6 +36,8 @@ __all__ = [
     "format_label_table",
     "label_from_logs",
     "label_terrains",
+    "measure_controllers",
+    "own_terrain_tracking",
     "track_once",
     "write_label_table",
 ]
@@ -105,6 +107,82 @@ def label_terrains(
     from vinet_lightning.sim.terrain import check_simulated
 
     check_simulated(terrains, "nav label without --logs (label from tracking logs: --logs)")
+    refs = _references(controllers, references)
+    evidence: dict[str, dict[str, TrackingError]] = {}
+    per_ref: dict[str, dict[str, dict[str, TrackingError]]] = {}
+    faults: dict[str, dict[str, int]] = {}
+    for terrain in terrains:
+        evidence[terrain], per_ref[terrain], faults[terrain] = {}, {}, {}
+        for ctl in controllers:
+            runs = _track_all(controllers, ctl, terrain, refs, seeds, progress)
+            evidence[terrain][ctl], per_ref[terrain][ctl], faults[terrain][ctl] = runs
+    return LabelResult(evidence, per_ref, faults, classes=cat.known, catalog=cat.name)
+
+
+def own_terrain_tracking(
+    controllers: Mapping[str, TerrainController],
+    references: Mapping[str, ReferenceSpec],
+    seeds: Sequence[int] = (0,),
+    progress: Callable[[str], None] | None = None,
+    catalog: TerrainCatalog | None = None,
+) -> LabelResult:
+    """Each controller p_x along every reference (and seed) on a field of its own terrain x: the
+    tracking error a registry policy bounds (``tracking_rmse_max_m``); the same closed-loop runs
+    and pooled error as eq. (1), on the diagonal only."""
+    if not controllers:
+        raise UserError("no controllers to measure; run `python -m vinet_lightning.nav fit` first")
+    cat = catalog or load_catalog()
+    _check_controllers(controllers, cat)
+    from vinet_lightning.sim.terrain import check_simulated
+
+    check_simulated(list(controllers), "measuring the controllers in the simulator")
+    refs = _references(controllers, references)
+    evidence, per_ref, faults = {}, {}, {}
+    for t in controllers:
+        e, by_ref, nf = _track_all(controllers, t, t, refs, seeds, progress)
+        evidence[t], per_ref[t], faults[t] = {t: e}, {t: by_ref}, {t: nf}
+    return LabelResult(evidence, per_ref, faults, classes=cat.known, catalog=cat.name)
+
+
+def measure_controllers(
+    bundles: str | os.PathLike[str],
+    controllers: Mapping[str, TerrainController],
+    references: Mapping[str, ReferenceSpec],
+    seeds: Sequence[int] = (0,),
+    progress: Callable[[str], None] | None = None,
+    catalog: TerrainCatalog | None = None,
+) -> LabelResult:
+    """``own_terrain_tracking`` written into ``bundles/controllers.json``: per controller its
+    RMSE (m) and how it was measured (simulator world, references, seeds, per reference, faults,
+    commit and time)."""
+    from vinet_lightning.nav.fit import write_tracking
+    from vinet_lightning.provenance import provenance
+
+    res = own_terrain_tracking(controllers, references, seeds, progress, catalog)
+    prov = provenance(seed=list(seeds))
+    stamp = {k: prov[k] for k in ("commit", "dirty", "time_utc")}
+    rmse, how = {}, {}
+    for t, per in res.evidence.items():
+        e = per[t]
+        rmse[t] = e.overall
+        how[t] = {
+            "source": "simulator", "world": f"field_{t}",
+            "method": "closed-loop NMPC of this controller alone along each reference (settle "
+                      "1 s); RMSE of the position to the reference in its path frame, pooled "
+                      "over all samples of all runs (the error of eq. 1)",
+            "references": {n: dataclasses.asdict(sp) for n, sp in references.items()},
+            "seeds": list(seeds), **e.as_dict(), "samples": e.samples,
+            "per_reference": {n: round(x.overall, 6) for n, x in res.per_reference[t][t].items()},
+            "faulty_steps": res.faults[t][t], **stamp,
+        }  # fmt: skip
+    write_tracking(bundles, rmse, how)
+    return res
+
+
+def _references(
+    controllers: Mapping[str, TerrainController], references: Mapping[str, ReferenceSpec]
+) -> dict[str, Reference]:
+    """The references, each checked feasible under the controllers' NMPC bounds."""
     if not references:
         raise UserError("no reference trajectories; check conf/control/references.yaml")
     refs = {name: make_reference(spec, name) for name, spec in references.items()}
@@ -116,27 +194,31 @@ def label_terrains(
             np.array(first.du_max),
             f"references.{name}",
         )
-    evidence: dict[str, dict[str, TrackingError]] = {}
-    per_ref: dict[str, dict[str, dict[str, TrackingError]]] = {}
-    faults: dict[str, dict[str, int]] = {}
-    for terrain in terrains:
-        evidence[terrain], per_ref[terrain], faults[terrain] = {}, {}, {}
-        for ctl in controllers:
-            runs, by_ref, nf = [], {}, 0
-            for rname, ref in refs.items():
-                errs = []
-                for seed in seeds:
-                    err, f = track_once(controllers, ctl, f"field_{terrain}", ref, seed)
-                    errs.append(err)
-                    nf += f
-                    if progress:
-                        progress(f"{terrain} · {ctl} · {rname}")
-                by_ref[rname] = pool(errs)
-                runs += errs
-            evidence[terrain][ctl] = pool(runs)
-            per_ref[terrain][ctl] = by_ref
-            faults[terrain][ctl] = nf
-    return LabelResult(evidence, per_ref, faults, classes=cat.known, catalog=cat.name)
+    return refs
+
+
+def _track_all(
+    controllers: Mapping[str, TerrainController],
+    ctl: str,
+    terrain: str,
+    refs: Mapping[str, Reference],
+    seeds: Sequence[int],
+    progress: Callable[[str], None] | None,
+) -> tuple[TrackingError, dict[str, TrackingError], int]:
+    """``ctl`` along every reference and seed on ``field_<terrain>``: (pooled error, pooled per
+    reference, faulty NMPC steps)."""
+    runs, by_ref, nf = [], {}, 0
+    for rname, ref in refs.items():
+        errs = []
+        for seed in seeds:
+            err, f = track_once(controllers, ctl, f"field_{terrain}", ref, seed)
+            errs.append(err)
+            nf += f
+            if progress:
+                progress(f"{terrain} · {ctl} · {rname}")
+        by_ref[rname] = pool(errs)
+        runs += errs
+    return pool(runs), by_ref, nf
 
 
 def _check_controllers(controllers: Mapping[str, TerrainController], cat: TerrainCatalog) -> None:

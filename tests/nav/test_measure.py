@@ -1,0 +1,59 @@
+"""nav fit measures each controller's tracking RMSE on its own terrain (real GP fits, real casadi
+NMPC in the simulator) into controllers.json; the demo policy's RMSE rule then holds."""
+
+from __future__ import annotations
+
+import json
+
+from vinet_lightning.config import conf_path
+from vinet_lightning.nav.__main__ import main
+from vinet_lightning.registry.policy import evaluate, load_policy
+
+FIT = ["fit", "--duration", "30", "--hyperopt-points", "150", "--restarts", "0",
+       "--no-torchscript", "--quiet", "--force"]  # fmt: skip
+
+
+def _rules():
+    return load_policy(conf_path("registry", "demo_policy.yaml")).aliases["champion"]
+
+
+def test_fit_measures_tracking_and_the_demo_policy_checks_it(tmp_path, capsys):
+    out = tmp_path / "ctl"
+    main([*FIT, "--terrains", "black_carpet", "mulch", "--out", str(out), "--measure", "straight"])
+    printed = capsys.readouterr().out
+    assert "black_carpet  tracking RMSE on black_carpet:" in printed
+    index = json.loads((out / "controllers.json").read_text())
+    rmse, how = index["tracking_rmse"], index["tracking_measured"]
+    assert set(rmse) == {"black_carpet", "mulch"}
+    for t, v in rmse.items():
+        assert 0 < v < 0.05, (t, v)  # a controller on its own terrain tracks within centimetres
+        m = how[t]
+        assert m["source"] == "simulator" and m["world"] == f"field_{t}"
+        assert m["references"]["straight"]["shape"] == "straight" and m["seeds"] == [0]
+        assert m["samples"] > 100 and m["overall"] == v and len(m["commit"]) == 40
+    rules = _rules()
+    assert rules.tracking_rmse_max_m is not None
+    metrics = {"val/acc": 0.5, "test/acc_unknown": 0.5}
+    checks = evaluate(rules, metrics, ["black_carpet", "mulch"], list(rmse), rmse)
+    assert [c for c in checks if "tracking RMSE" in c.rule] and all(c.ok for c in checks), checks
+    # a tighter bound fails on the measured value, not on a missing one
+    tight = type(rules)(tracking_rmse_max_m=min(rmse.values()) / 2)
+    assert any(c.ok is False for c in evaluate(tight, {}, [], list(rmse), rmse))
+
+    # refitting one controller drops its (now stale) measurement and keeps the other's
+    main([*FIT, "--terrains", "mulch", "--out", str(out), "--measure"])
+    index = json.loads((out / "controllers.json").read_text())
+    assert set(index["tracking_rmse"]) == {"black_carpet"}
+    assert set(index["tracking_measured"]) == {"black_carpet"}
+    checks = evaluate(rules, metrics, [], ["black_carpet", "mulch"], index["tracking_rmse"])
+    assert [c.ok for c in checks if c.rule.startswith("tracking RMSE of mulch")] == [None]
+
+
+def test_unknown_measure_reference_is_one_clear_error_before_fitting(tmp_path, capsys):
+    import pytest
+
+    with pytest.raises(SystemExit) as exc:
+        main([*FIT, "--terrains", "mulch", "--out", str(tmp_path / "c"), "--measure", "zigzag"])
+    assert exc.value.code == 2
+    assert "--measure zigzag: not in conf/control/references.yaml" in capsys.readouterr().err
+    assert not (tmp_path / "c").exists()  # nothing fitted, nothing written
