@@ -210,7 +210,7 @@ TODAY = {
 def test_authored_reproduces_todays_logs_byte_for_byte(tmp_path):
     prof = load_profile("test", coupling="authored")
     keep = [g for g in prof.groups if g.terrains in (["concrete", "mulch"], ["grass"])]
-    prof = replace(prof, groups=[replace(keep[0], terrains=["concrete"])] + keep[1:])
+    prof = replace(prof, groups=[replace(keep[0], terrains=["concrete"]), *keep[1:]])
     # seeds: concrete gets seed 0 as before; grass was log 2 (seed 2) -> shift the base seed
     from vinet_lightning.sim.dataset import _record_one
 

@@ -206,7 +206,7 @@ def _rotate_hue(rgb, hue_deg: float, gain: float) -> tuple[int, int, int]:
     r, g, b = (min(max(c / 255.0, 0.0), 1.0) for c in rgb)
     h, lightness, s = colorsys.rgb_to_hls(r, g, b)
     r, g, b = colorsys.hls_to_rgb((h + hue_deg / 360.0) % 1.0, lightness, s)
-    return tuple(int(round(min(max(c * gain * 255.0, 0.0), 255.0))) for c in (r, g, b))
+    return tuple(round(min(max(c * gain * 255.0, 0.0), 255.0)) for c in (r, g, b))
 
 
 _SOIL_UNDER_PLANTS = (96, 74, 52)  # the ground between blades
