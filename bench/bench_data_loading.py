@@ -75,9 +75,9 @@ def main() -> int:
     for r in runs:
         print(f"  {r['workers']} workers: {r['samples_per_s']:10.0f} samples/s "
               f"({r['samples']} in {r['seconds']:.2f} s)")  # fmt: skip
-    from vinet_lightning.atomic import atomic_write_json
+    from vinet_lightning.provenance import write_result
 
-    atomic_write_json(args.out, res)
+    write_result(args.out, res, args=args, seed=0, data=dm.cache)
     print(f"wrote {args.out}")
     return 0
 

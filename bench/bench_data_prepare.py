@@ -138,9 +138,9 @@ def main() -> int:
           f"{res['prepare_cpu_ms_per_frame']:.3f} ms/frame, ratio "
           f"{res['ratio_cpu_decode_to_prepare']:.2f}")  # fmt: skip
     print(f"unchanged rerun   : {t_rerun:.2f} s")
-    from vinet_lightning.atomic import atomic_write_json
+    from vinet_lightning.provenance import write_result
 
-    atomic_write_json(args.out, res)
+    write_result(args.out, res, args=args, data=[str(lg) for lg in cam_logs])
     print(f"wrote {args.out}")
     return 0
 

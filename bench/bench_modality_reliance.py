@@ -93,7 +93,7 @@ def main() -> int:
     p.add_argument("--out", type=Path, default=RESULTS)
     args = p.parse_args()
     os.environ.setdefault("OMP_NUM_THREADS", "1")
-    from vinet_lightning.atomic import atomic_write_json
+    from vinet_lightning.provenance import write_result
 
     rows = []
     for path in args.paths:
@@ -113,7 +113,8 @@ def main() -> int:
         print(f"{cell} (n={len(rs)}): both {summary[cell]['both']:.4f}, image silenced "
               f"{summary[cell]['image_silenced']:.4f}, IMU silenced "
               f"{summary[cell]['imu_silenced']:.4f}")  # fmt: skip
-    atomic_write_json(args.out, {"metric": args.metric, "rows": rows, "mean_by_cell": summary})
+    write_result(args.out, {"metric": args.metric, "rows": rows, "mean_by_cell": summary},
+                 args=args, data={"sources": args.sources, "checkpoints": args.paths})  # fmt: skip
     print(f"wrote {args.out}")
     return 0
 

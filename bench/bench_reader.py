@@ -223,9 +223,10 @@ def main() -> int:
             print(f"  keep-rate {r:<22} {100 * v['keep_rate']:6.1f} % of untouched chunks "
                   f"({v['kept_of_untouched']}/{v['untouched']}), {100 * v['share_of_log_kept']:.1f} "
                   f"% of the log kept, {v['invented']} invented")  # fmt: skip
-    from vinet_lightning.atomic import atomic_write_json
+    from vinet_lightning.provenance import write_result
 
-    print(f"wrote {atomic_write_json(args.out, result)}")
+    data = {n: p for n, p in logs.items() if n == "given"} or None  # recorded logs: by seed
+    print(f"wrote {write_result(args.out, result, args=args, seed=args.seed, data=data)}")
     return 0
 
 

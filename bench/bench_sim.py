@@ -173,7 +173,8 @@ def main(argv: list[str] | None = None) -> int:
 
     import cv2
 
-    from vinet_lightning.atomic import atomic_write_json
+    from vinet_lightning.config import conf_path
+    from vinet_lightning.provenance import write_result
 
     cv2.setNumThreads(1)  # as in the dataset workers: one core per process
     out: dict = {
@@ -223,7 +224,8 @@ def main(argv: list[str] | None = None) -> int:
         f"load average before {out['load_avg_before']}, after {out['load_avg_after']} "
         f"on {out['machine']['cpus']} CPUs"
     )
-    atomic_write_json(args.out, out)
+    sim_conf = [conf_path("sim", "terrains.yaml"), conf_path("sim", "robot.yaml")]
+    write_result(args.out, out, args=args, seed=0, data=sim_conf)
     print(f"wrote {args.out}")
     return 0
 

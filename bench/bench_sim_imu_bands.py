@@ -84,7 +84,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", default=str(RESULTS), help="JSON output")
     args = ap.parse_args(argv)
 
-    from vinet_lightning.atomic import atomic_write_json
+    from vinet_lightning.config import conf_path
+    from vinet_lightning.provenance import write_result
     from vinet_lightning.sim import KNOWN_TERRAINS, load_terrains
 
     t0 = time.perf_counter()
@@ -126,7 +127,8 @@ def main(argv: list[str] | None = None) -> int:
                 + ", ".join(f"{k}->{'/'.join(v)}" for k, v in detail["confused"].items() if v)
             )
     out["wall_s"] = round(time.perf_counter() - t0, 1)
-    atomic_write_json(args.out, out)
+    sim_conf = [conf_path("sim", "terrains.yaml"), conf_path("sim", "robot.yaml")]
+    write_result(args.out, out, args=args, seed=[1, 2], data=sim_conf)
     print(f"wrote {args.out} ({out['wall_s']} s)")
     return 0
 

@@ -34,8 +34,8 @@ from pathlib import Path
 import optuna
 import yaml
 
-from vinet_lightning.atomic import atomic_write_json
 from vinet_lightning.config import conf_path
+from vinet_lightning.provenance import write_result
 from vinet_lightning.sweep.driver import run_sweep
 
 RESULTS = Path(__file__).resolve().parent / "results" / "sweep.json"
@@ -138,8 +138,9 @@ def real_study(name: str, storage: str) -> int:
     print(f"  overhead / training                {100 * m['overhead_ratio']:.1f} %")
     print(f"  overhead without the test pass     {100 * m['overhead_ratio_excluding_test']:.1f} %")
     dest = RESULTS.with_name(f"sweep_{name}.json")
-    atomic_write_json(dest, {"study": name, "storage": storage, "overhead": ov,
-                             "load_avg": os.getloadavg()[0], "cpu_count": os.cpu_count()})  # fmt: skip
+    write_result(dest, {"study": name, "storage": storage, "overhead": ov,
+                        "load_avg": os.getloadavg()[0], "cpu_count": os.cpu_count()},
+                 args={"study": name, "storage": storage}, data=storage)  # fmt: skip
     print(f"wrote {dest}")
     return 0
 
@@ -200,7 +201,7 @@ def main() -> int:
               f"(speed-up {w1 / w2:.2f}x)")  # fmt: skip
         result["smoke_wall_s"] = {"workers_1": w1, "workers_2": w2, "speedup": w1 / w2}
     result["load_avg_end"] = os.getloadavg()[0]
-    atomic_write_json(RESULTS, result)
+    write_result(RESULTS, result, args=args, seed=0)
     print(f"wrote {RESULTS}")
     return 0
 

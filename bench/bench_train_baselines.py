@@ -26,10 +26,10 @@ os.environ.setdefault("JSONARGPARSE_DEPRECATION_WARNINGS", "off")
 import torch
 
 from vinet_lightning.__main__ import cli
-from vinet_lightning.atomic import atomic_write_json
 from vinet_lightning.config import conf_path
 from vinet_lightning.lit.mlflow_logging import git_commit
 from vinet_lightning.lit.svm_run import run_svm
+from vinet_lightning.provenance import write_result
 
 MODELS = {
     "vinet": [],
@@ -110,7 +110,7 @@ def main(argv: list[str] | None = None) -> int:
         print(
             f"{name:<12}{r['val_acc_known']:>17.4f}{r['test_acc_unknown_nav']:>26.4f}{r['seconds']:>9.1f}"
         )
-    atomic_write_json(
+    write_result(
         a.out,
         {
             "command": " ".join([Path(sys.executable).name, *sys.argv]),
@@ -122,6 +122,8 @@ def main(argv: list[str] | None = None) -> int:
             f"torch threads {torch.get_num_threads()}",
             "results": results,
         },
+        args=a,
+        data=a.data,
     )
     print(f"wrote {a.out}")
     return 0

@@ -21,9 +21,9 @@ from pathlib import Path
 
 import torch
 
-from vinet_lightning.atomic import atomic_write_json
 from vinet_lightning.models.config import VINetConfig
 from vinet_lightning.models.vinet import VINet
+from vinet_lightning.provenance import write_result
 
 RESULTS = Path(__file__).resolve().parent / "results" / "train_latency.json"
 
@@ -100,7 +100,7 @@ def main(argv: list[str] | None = None) -> int:
             f"{100 * r['backbone_share_of_eager']:.0f}% of eager; IMU branch "
             f"{r['imu_branch']['median_ms']:.2f} ms"
         )
-    atomic_write_json(
+    write_result(
         a.out,
         {
             "command": " ".join(["python", *sys.argv]),
@@ -110,6 +110,8 @@ def main(argv: list[str] | None = None) -> int:
             "loadavg_before_after": [round(load0, 2), round(os.getloadavg()[0], 2)],
             "results": rows,
         },
+        args=a,
+        seed=0,
     )
     print(f"wrote {a.out}")
     return 0

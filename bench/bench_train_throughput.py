@@ -27,10 +27,10 @@ from pathlib import Path
 import lightning.pytorch as pl
 import torch
 
-from vinet_lightning.atomic import atomic_write_json
 from vinet_lightning.lit.losses import LossConfig, vinet_loss
 from vinet_lightning.lit.module import VINetModule
 from vinet_lightning.models.config import VINetConfig
+from vinet_lightning.provenance import write_result
 
 RESULTS = Path(__file__).resolve().parent / "results" / "train_throughput.json"
 
@@ -156,7 +156,7 @@ def main(argv: list[str] | None = None) -> int:
         "loadavg_before_after": [round(x, 2) for x in (*load0[:1], *os.getloadavg()[:1])],
     }
     print(json.dumps(res, indent=1))
-    atomic_write_json(a.out, res)
+    write_result(a.out, res, args=a, seed=0)
     print(f"ratio lightning/bare = {l_ / b:.3f} wall, {lc / bc:.3f} CPU time  (wrote {a.out})")
     return 0
 
