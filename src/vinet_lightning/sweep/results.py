@@ -20,6 +20,7 @@ import optuna
 from optuna.trial import TrialState
 
 from vinet_lightning.atomic import atomic_write_text
+from vinet_lightning.sweep.row_checks import check_rows, write_provenance
 from vinet_lightning.sweep.spec import SweepSpec
 
 __all__ = ["Row", "collect_rows", "render_tables", "write_tables"]
@@ -267,8 +268,10 @@ def render_tables(study: optuna.Study, spec: SweepSpec) -> dict[str, str]:
 
 
 def write_tables(study: optuna.Study, spec: SweepSpec, out_dir: Path) -> list[Path]:
-    """Write the three tables into ``out_dir`` atomically; return their paths."""
-    paths = []
+    """Write the three tables into ``out_dir`` atomically, with ``provenance.json``; return
+    their paths. A row whose seeds ran with different settings is refused (UserError)."""
+    check_rows(study, spec)
+    paths = [write_provenance(study, spec, out_dir)]
     for name, text in render_tables(study, spec).items():
         paths.append(atomic_write_text(out_dir / name, text))
     return paths

@@ -26,6 +26,7 @@ from optuna.trial import TrialState
 
 from vinet_lightning.config import repo_root
 from vinet_lightning.sweep import tracking
+from vinet_lightning.sweep.row_checks import SETTINGS_ATTR, trial_settings
 from vinet_lightning.sweep.spec import SweepSpec, cli_value
 from vinet_lightning.sweep.storage import public_url
 from vinet_lightning.sweep.study import cell_of, claim_next
@@ -198,6 +199,9 @@ class Worker(threading.Thread):
             "parent_pid": os.getpid(),
             "threads": ctx.threads,
         }
+        trial.set_user_attr(
+            SETTINGS_ATTR, trial_settings(job["command"], job["args"], seed, managed)
+        )
         job_path = trial_dir / "job.json"
         result_path = Path(job["result"])
         result_path.unlink(missing_ok=True)

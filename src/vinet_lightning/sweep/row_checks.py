@@ -1,0 +1,79 @@
+"""What each sweep trial ran with, and the table's refusal of a row whose seeds disagree on it.
+
+A worker records ``trial_settings`` as the trial's ``settings`` user attribute: the command, its
+CLI settings without the seed and the per-trial bookkeeping (run folder, MLflow run), the sha256
+of every ``--config`` file, and the commit it ran at. ``check_rows`` refuses a table row (a cell:
+its seeds) whose completed trials differ in any of it but the seed and the commit (one clear
+error naming the row and the setting); ``write_provenance`` writes the table's
+``provenance.json`` (every trial's commit and settings, with ``vinet_lightning.provenance``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import optuna
+from optuna.trial import TrialState
+
+from vinet_lightning.hashing import sha256_file
+from vinet_lightning.provenance import git_state, require_same_settings, write_result
+from vinet_lightning.sweep.spec import SEED_KEY, SPLIT_SEED_KEY, SweepSpec
+
+__all__ = ["check_rows", "trial_settings", "write_provenance"]
+
+SETTINGS_ATTR = "settings"
+_VARY = ("seed", "commit", "dirty")  # what the seeds of one row may differ in
+
+
+def trial_settings(
+    command: str, args: Sequence[str], seed: int | None, managed: Mapping[str, Any]
+) -> dict[str, Any]:
+    """The settings of one trial from its CLI ``args`` (``--config F`` / ``--key value``)."""
+    configs: dict[str, str] = {}
+    settings: dict[str, str] = {}
+    skip = {f"--{k}" for k in (*managed, SEED_KEY, SPLIT_SEED_KEY)}
+    it = iter(args)
+    for flag in it:
+        value = next(it, "")
+        if flag == "--config":
+            p = Path(value)
+            configs[value] = sha256_file(p) if p.is_file() else "missing"
+        elif flag not in skip:
+            settings[flag[2:]] = value
+    g = git_state()
+    return {"command": command, "configs": configs, "cli": settings, "seed": seed,
+            "commit": g["commit"], "dirty": g["dirty"]}  # fmt: skip
+
+
+def _groups(study: optuna.Study) -> dict[str, list[optuna.trial.FrozenTrial]]:
+    out: dict[str, list] = {}
+    for t in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)):
+        if t.user_attrs.get("group") is not None:
+            out.setdefault(str(t.user_attrs["group"]), []).append(t)
+    return out
+
+
+def check_rows(study: optuna.Study, spec: SweepSpec) -> None:
+    """Refuse (UserError) a row whose completed seeds ran with different settings; trials from
+    before settings were recorded count as ``(absent)``, so a row mixing them is refused too,
+    and a row with none recorded is not checked."""
+    for group, trials in _groups(study).items():
+        recorded = {f"trial {t.number}": t.user_attrs.get(SETTINGS_ATTR) or {} for t in trials}
+        if len(recorded) > 1 and any(recorded.values()):
+            require_same_settings(f"{study.study_name}: {group}", recorded, ignore=_VARY)
+
+
+def write_provenance(study: optuna.Study, spec: SweepSpec, out_dir: Path) -> Path:
+    """``out_dir/provenance.json``: the spec, and per completed trial its seed, commit, settings."""
+    trials = {
+        str(t.number): {"group": t.user_attrs.get("group"), "label": t.user_attrs.get("label"),
+                        **(t.user_attrs.get(SETTINGS_ATTR) or {"settings": "not recorded"})}
+        for ts in _groups(study).values() for t in ts
+    }  # fmt: skip
+    body = {"study": study.study_name, "spec": str(spec.path),
+            "spec_fingerprint": study.user_attrs.get("spec_fingerprint"), "trials": trials}  # fmt: skip
+    return write_result(Path(out_dir) / "provenance.json", body,
+                        args={"spec": str(spec.path), "study": study.study_name},
+                        data=str(study.user_attrs.get("spec_fingerprint")))  # fmt: skip

@@ -1,0 +1,64 @@
+"""The settings each trial records, the table's refusal of a row whose seeds disagree on them,
+and provenance.json beside the tables (real Optuna storages, real config files)."""
+
+from __future__ import annotations
+
+import json
+import shutil
+
+import optuna
+import pytest
+from sweep_helpers import write_spec
+
+from vinet_lightning.config import conf_path
+from vinet_lightning.errors import UserError
+from vinet_lightning.sweep.results import write_tables
+from vinet_lightning.sweep.row_checks import SETTINGS_ATTR, check_rows, trial_settings
+from vinet_lightning.sweep.spec import load_spec
+from vinet_lightning.sweep.worker import trial_args
+
+
+def _study(workdir, spec, settings: list[dict]) -> optuna.Study:
+    study = optuna.create_study(study_name=spec.name, direction="maximize",
+                                storage=f"sqlite:///{workdir / 'optuna.db'}")  # fmt: skip
+    cell = next(iter(spec.cells()))
+    for s in settings:
+        study.add_trial(optuna.trial.create_trial(
+            state=optuna.trial.TrialState.COMPLETE, value=0.5,
+            user_attrs={"group": cell.group, "metrics": {"val/acc": 0.5}, SETTINGS_ATTR: s}))  # fmt: skip
+    return study
+
+
+def test_a_row_whose_seeds_ran_other_settings_is_refused(workdir):
+    base = workdir / "base.yaml"
+    shutil.copy(conf_path("experiment", "synthetic.yaml"), base)
+    spec = load_spec(write_spec(workdir, "rows", base=[str(base)], seeds=[0, 1],
+                                grid={"model.net.shared_dim": [16]}))  # fmt: skip
+    managed = {"trainer.default_root_dir": "runs/t0"}
+    params = {"model.net.shared_dim": 16}
+
+    def settings(seed):
+        return trial_settings("fit", trial_args(spec, None, params, seed, managed), seed, managed)
+
+    s0, s1 = settings(0), settings(1)
+    assert s0["configs"][str(base)] != "missing" and "seed_everything" not in s0["cli"]
+    assert "trainer.default_root_dir" not in s0["cli"] and s0["cli"]["model.net.shared_dim"] == "16"
+    assert len(s0["commit"]) == 40
+    ok = _study(workdir, spec, [s0, s1])
+    check_rows(ok, spec)  # seeds may differ in the seed (and the commit) only
+    out = workdir / "tables"
+    files = write_tables(ok, spec, out)
+    prov = json.loads((out / "provenance.json").read_text())
+    assert out / "provenance.json" in files and len(prov["trials"]) == 2
+    assert prov["provenance"]["commit"] == s0["commit"]
+    assert {t["seed"] for t in prov["trials"].values()} == {0, 1}
+
+    # the base config edited between the two seeds: refused, naming the row and the file
+    base.write_text(base.read_text() + "\n# edited\n")
+    bad = _study(workdir, load_spec(write_spec(workdir, "rows2", base=[str(base)], seeds=[0, 1],
+                 grid={"model.net.shared_dim": [16]})), [s0, settings(1)])  # fmt: skip
+    with pytest.raises(UserError, match=rf"row 'rows2: .*configs\.{base}"):
+        check_rows(bad, load_spec(workdir / "rows2.yaml"))
+    with pytest.raises(UserError, match="disagree on setting"):
+        write_tables(bad, load_spec(workdir / "rows2.yaml"), workdir / "t2")
+    assert not (workdir / "t2" / "table.md").exists()  # nothing written
