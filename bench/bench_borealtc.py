@@ -339,6 +339,49 @@ def _check_row(name: str, rs: list[dict], vary: tuple[str, ...]) -> None:
     require_same_settings(name, members)
 
 
+def versus_peer(mean: float, std: float, peer: float = PEER) -> str:
+    """``on par`` when the peer's figure lies within mean ± std, else above / below."""
+    if abs(mean - peer) <= std:
+        return f"on par with the peer's {peer:.2f} % (difference {mean - peer:+.2f} within ± {std:.2f})"
+    word = "above" if mean > peer else "below"
+    return f"{word} the peer's {peer:.2f} % (difference {mean - peer:+.2f}, spread ± {std:.2f})"
+
+
+def _nested_section(rows: list[dict]) -> list[str]:
+    """The nested rows explained: per outer fold the candidate its inner folds chose, the spread
+    over seeds and folds, and the comparison with the peer."""
+    out = []
+    for r in (r for r in rows if r.get("chosen")):
+        fs = r["fold_mean_std"]
+        out += [
+            "",
+            f"## Nested protocol: {r['protocol']} / {r['setting']} / {r['model']} / "
+            f"{r['channels']} channels",
+            "",
+            "Hyper-parameters chosen per outer fold on inner folds of its training logs only "
+            "(the outer test logs are never read for the choice); the choice is then trained "
+            f"with seeds {r['seeds']} and tested on the outer fold. Candidates: "
+            + ", ".join(f"`{n}` {hp}" for n, hp in (r["hparams_candidates"] or {}).items())
+            + ".",
+            "",
+            f"- mean ± std over all {len(r['fold_acc'])} (fold, seed) runs: "
+            f"**{r['mean']:.2f} ± {r['std']:.2f}** (pooled {r['pooled']:.2f}); "
+            f"{versus_peer(r['mean'], r['std'])}" if r["protocol"] == "protocol" else
+            f"- mean ± std over all {len(r['fold_acc'])} (fold, seed) runs: "
+            f"**{r['mean']:.2f} ± {r['std']:.2f}** (pooled {r['pooled']:.2f}); no public figure "
+            "holds whole runs out",
+            f"- per fold (mean over seeds): {fs['fold_means']}; std over folds "
+            f"{fs['std_over_folds']:.2f}, mean std over seeds {fs['mean_std_over_seeds']:.2f}",
+            "- chosen per fold: " + ", ".join(f"fold {k}: `{v}`" for k, v in r["chosen"].items()),
+            "- inner accuracies: " + "; ".join(
+                f"fold {i['outer_fold']} inner {i['fold']} `{i['candidate']}` {100 * i['acc']:.2f}"
+                for i in sorted(r["inner"], key=lambda i: (i["outer_fold"], i["candidate"], i["fold"]))),
+            f"- commits: {', '.join(c[:10] for c in r['provenance'])} (every fold file holds its "
+            "provenance: commit, dirty flag, time, load, seed, arguments, data fingerprint)",
+        ]  # fmt: skip
+    return out
+
+
 def _fold_spread(rs: list[dict]) -> dict:
     """Mean ± std (over folds) of the per-fold mean over seeds, and the mean std over seeds."""
     by_fold: dict[int, list[float]] = {}
@@ -358,7 +401,7 @@ def _pr(cm: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def cmd_report(args: argparse.Namespace) -> int:
-    from vinet_lightning.atomic import atomic_write_json, atomic_write_text
+    from vinet_lightning.atomic import atomic_write_text
     from vinet_lightning.lit.metrics import save_confusion_png
 
     groups: dict[tuple, list[dict]] = {}
@@ -396,6 +439,7 @@ def cmd_report(args: argparse.Namespace) -> int:
                                   for r in rs}),
         }  # fmt: skip
         if item["chosen"]:
+            item["hparams_candidates"] = rs[0].get("candidates")
             item["fold_mean_std"] = _fold_spread(rs)
             item["inner"] = [{k: r[k] for k in ("outer_fold", "fold", "candidate", "acc")}
                              for r in inner if r["protocol"] == key[0] and r["setting"] == key[1]
@@ -480,9 +524,12 @@ def cmd_report(args: argparse.Namespace) -> int:
         "instead of early stopping over up to 150, and batch 128 instead of 10. The attention rows "
         "are the paper's IMU branch (attention over time steps, eq. 2-3, then linear layers).",
     ]
-    atomic_write_text(args.out / "results.md", "\n".join(head + table + ref) + "\n")
-    atomic_write_json(args.out / "results.json", {"rows": rows, "published": PUBLISHED,
-                                                   "peer_this_copy": PEER})  # fmt: skip
+    nested = _nested_section(rows)
+    atomic_write_text(args.out / "results.md", "\n".join(head + table + nested + ref) + "\n")
+    from vinet_lightning.provenance import write_result
+
+    write_result(args.out / "results.json", {"rows": rows, "published": PUBLISHED,
+                 "peer_this_copy": PEER}, args=args)  # fmt: skip
     print("\n".join(head[-2:] + table))
     return 0
 
@@ -492,10 +539,10 @@ def cmd_import(args: argparse.Namespace) -> int:
     print the figures and write bench/results/borealtc_import.json."""
     import tempfile
 
-    from vinet_lightning.atomic import atomic_write_json
     from vinet_lightning.data.cache import build_cache
     from vinet_lightning.data.importers.borealtc import import_borealtc
     from vinet_lightning.data.settings import load_prep_config
+    from vinet_lightning.provenance import write_result
 
     if not args.src.is_dir():
         print(f"bench_borealtc: no dataset at {args.src}; nothing to time")
@@ -516,7 +563,8 @@ def cmd_import(args: argparse.Namespace) -> int:
         out["windows"] = int(sum(int(e.meta["samples"]) for e in cs.entries))
     for k, v in out.items():
         print(f"{k:>22}: {v}")
-    atomic_write_json(ROOT / "bench" / "results" / "borealtc_import.json", out)
+    write_result(ROOT / "bench" / "results" / "borealtc_import.json", out, args=args,
+                 data=args.src)  # fmt: skip
     return 0
 
 
