@@ -26,6 +26,7 @@ from vinet_lightning.lit.metrics import (
     test_summary,
 )
 from vinet_lightning.lit.mlflow_logging import log_artifact, publish_test_artifacts, run_id_of
+from vinet_lightning.lit.nav_metrics import nav_test_metrics
 from vinet_lightning.models.config import VINetConfig
 from vinet_lightning.models.vinet import VINet
 
@@ -109,6 +110,8 @@ class VINetModule(pl.LightningModule):
         self.terrain_names = list(getattr(dm, "terrain_names", self.class_names))
         cat = getattr(dm, "catalog", None)
         self.catalog = cat.to_dict() if hasattr(cat, "to_dict") else cat
+        table = getattr(dm, "_table", None)  # its label table: eq. (1) evidence for the regret
+        self.nav_evidence = dict(getattr(table, "evidence", None) or {})
 
     def forward(self, image: torch.Tensor, imu: torch.Tensor) -> torch.Tensor:
         """Class scores (B, n) of the wrapped network."""
@@ -222,6 +225,10 @@ class VINetModule(pl.LightningModule):
         hits = self._reduced("test_terrain_hits")
         res = test_summary(cm, sem, hits, self.class_names, self.terrain_names)
         self._log_summary("test", cm)
+        evidence = getattr(self, "nav_evidence", {})
+        nav = nav_test_metrics(cm, sem, self.class_names, self.terrain_names, evidence)
+        for key, value in nav.items():  # majority baseline, regret (lit/nav_metrics.py)
+            self.log(f"test/{key}", float(value), sync_dist=False)
         for name, value in res["per_terrain"].items():
             self.log(f"test/acc_terrain/{name}", value, sync_dist=False)
         for key in ("acc_unknown", "acc_known"):

@@ -58,7 +58,7 @@ def collect_rows(study: optuna.Study, spec: SweepSpec) -> list[Row]:
         row.planned += 1
     for row in rows.values():
         row.paper = _paper_for(spec, row.params)
-        row.values = {m: [] for m in spec.table.metrics}
+        row.values = {m: [] for m in _metrics(spec)}
     for t in study.get_trials(deepcopy=False):
         group = t.user_attrs.get("group")
         row = rows.get(group)
@@ -66,7 +66,7 @@ def collect_rows(study: optuna.Study, spec: SweepSpec) -> list[Row]:
             continue
         if t.state == TrialState.COMPLETE:
             metrics = t.user_attrs.get("metrics") or {}
-            for m in spec.table.metrics:
+            for m in _metrics(spec):
                 if m in metrics:
                     row.values[m].append(float(metrics[m]))
         elif t.state == TrialState.FAIL and t.user_attrs.get("fail_kind") != "interrupted":
@@ -74,6 +74,19 @@ def collect_rows(study: optuna.Study, spec: SweepSpec) -> list[Row]:
         elif t.state == TrialState.PRUNED:
             row.pruned += 1
     return list(rows.values())
+
+
+#: shown beside every test accuracy: what a constant answer scores, balanced accuracy, and the
+#: navigation regret of the chosen controllers (lit/nav_metrics.py)
+BASELINE_METRICS = ("test/majority_baseline", "test/balanced_acc", "test/regret")
+
+
+def _metrics(spec: SweepSpec) -> tuple[str, ...]:
+    """The spec's table metrics, then the baselines whenever a test accuracy is among them."""
+    own = tuple(spec.table.metrics)
+    if not any(m.startswith("test/acc") for m in own):
+        return own
+    return own + tuple(m for m in BASELINE_METRICS if m not in own)
 
 
 def _fmt_value(v: Any, latex: bool) -> str:
@@ -115,8 +128,15 @@ def _columns(spec: SweepSpec, rows: list[Row]) -> tuple[list[tuple], list[tuple]
     return rkeys, ckeys
 
 
+_BASELINE_LABELS = {
+    "test/majority_baseline": "majority baseline",
+    "test/balanced_acc": "balanced acc",
+    "test/regret": "nav regret",
+}
+
+
 def _label(spec: SweepSpec, name: str) -> str:
-    return spec.table.labels.get(name, name.rsplit(".", 1)[-1])
+    return spec.table.labels.get(name, _BASELINE_LABELS.get(name, name.rsplit(".", 1)[-1]))
 
 
 def _grid_table(spec: SweepSpec, rows: list[Row], latex: bool) -> list[list[str]]:
@@ -136,7 +156,7 @@ def _grid_table(spec: SweepSpec, rows: list[Row], latex: bool) -> list[list[str]
             suffix = " (" + ", ".join(
                 f"{_label(spec, p)} {_fmt_value(v, latex)}" for p, v in zip(spec.table.cols, ck)
             ) + ")"  # fmt: skip
-        header += [f"{_label(spec, m)}{suffix}" for m in spec.table.metrics]
+        header += [f"{_label(spec, m)}{suffix}" for m in _metrics(spec)]
         header.append(f"seeds{suffix}")
         if has_paper:
             header.append(f"{spec.table.paper_label}{suffix}")
@@ -146,9 +166,9 @@ def _grid_table(spec: SweepSpec, rows: list[Row], latex: bool) -> list[list[str]
         for ck in ckeys:
             r = lookup.get((rk, ck))
             if r is None:
-                line += ["–"] * (len(spec.table.metrics) + 1 + has_paper)
+                line += ["–"] * (len(_metrics(spec)) + 1 + has_paper)
                 continue
-            line += [_fmt_cell(r.values[m], latex) for m in spec.table.metrics]
+            line += [_fmt_cell(r.values[m], latex) for m in _metrics(spec)]
             extra = []
             if r.failed:
                 extra.append(f"{r.failed} failed")
@@ -168,7 +188,7 @@ def _search_table(study: optuna.Study, spec: SweepSpec, latex: bool, top: int = 
     header = [
         "trial",
         *[_label(spec, p) for p in params],
-        *[_label(spec, m) for m in spec.table.metrics],
+        *[_label(spec, m) for m in _metrics(spec)],
     ]
     out = [header]
     for t in done[:top]:
@@ -177,7 +197,7 @@ def _search_table(study: optuna.Study, spec: SweepSpec, latex: bool, top: int = 
         for p in params:
             v = t.params.get(p)
             line.append(f"{v:.3g}" if isinstance(v, float) else _fmt_value(v, latex))
-        line += [f"{metrics[m]:.4f}" if m in metrics else "–" for m in spec.table.metrics]
+        line += [f"{metrics[m]:.4f}" if m in metrics else "–" for m in _metrics(spec)]
         out.append(line)
     return out
 
@@ -226,21 +246,21 @@ def _csv(spec: SweepSpec, study: optuna.Study, rows: list[Row]) -> str:
     buf = io.StringIO()
     w = csv.writer(buf)
     if not spec.is_grid:
-        w.writerow(["trial", "state", *spec.search, *spec.table.metrics])
+        w.writerow(["trial", "state", *spec.search, *_metrics(spec)])
         for t in study.get_trials(deepcopy=False):
             m = t.user_attrs.get("metrics") or {}
             w.writerow([t.number, t.state.name, *(t.params.get(p) for p in spec.search),
-                        *(m.get(k) for k in spec.table.metrics)])  # fmt: skip
+                        *(m.get(k) for k in _metrics(spec))])  # fmt: skip
         return buf.getvalue()
     names = list(dict.fromkeys(p for r in rows for p in r.params))
     head = [*names, "seeds_done", "seeds_planned", "failed", "pruned"]
-    for m in spec.table.metrics:
+    for m in _metrics(spec):
         head += [f"{m}_mean", f"{m}_std", f"{m}_values"]
     w.writerow([*head, "paper"])
     for r in rows:
         line: list[Any] = [r.params.get(p, "") for p in names]
         line += [r.done, r.planned, r.failed, r.pruned]
-        for m in spec.table.metrics:
+        for m in _metrics(spec):
             mean, std = _mean_std(r.values[m])
             line += ["" if mean is None else f"{mean:.6f}", "" if std is None else f"{std:.6f}",
                      json.dumps([round(v, 6) for v in r.values[m]])]  # fmt: skip

@@ -34,6 +34,7 @@ __all__ = [
 ]
 
 SEED_KEY = "seed_everything"
+SPLIT_SEED_KEY = "data.init_args.seed"
 COMMANDS = ("fit", "svm")
 PRUNERS = ("none", "median", "percentile", "threshold", "successive_halving", "hyperband")
 _TOP_KEYS = {
@@ -186,6 +187,7 @@ class SweepSpec:
                 out[name] = value
         if seed is not None:
             out[SEED_KEY] = seed
+            out.setdefault(SPLIT_SEED_KEY, seed)  # seeds vary the split's blocks, not only init
         return out
 
     def command_for(self, params: dict[str, Any]) -> str:
