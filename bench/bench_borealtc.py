@@ -31,6 +31,8 @@ from pathlib import Path
 
 import numpy as np
 
+import vinet_lightning.provenance  # noqa: F401  (records the commit at the run's start)
+
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "sweeps" / "results" / "borealtc"
 PUBLISHED = {"CNN (paper)": 93.96, "Mamba (paper)": 93.51, "SVM (paper)": 78.04}

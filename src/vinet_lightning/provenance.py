@@ -84,6 +84,11 @@ def git_state(repo: str | os.PathLike[str] | None = None) -> dict[str, Any]:
     return {"commit": commit, "dirty": bool(changed), "dirty_paths": changed[:50]}
 
 
+# the code a long run executes is the code at its start: the commit when this module was first
+# imported (a bench imports it at the top), not whatever HEAD is when a result is written
+_STARTED = git_state()
+
+
 def package_versions(names: Iterable[str] = PACKAGES) -> dict[str, str]:
     """Installed versions of ``names`` (those not installed are left out)."""
     out = {}
@@ -155,7 +160,9 @@ def provenance(
 ) -> dict[str, Any]:
     """The provenance dict of a result made now, by this code, with ``args`` (an argparse
     Namespace, a dataclass or a dict), ``seed`` and ``data`` (see ``data_fingerprint``);
-    ``extra`` keys are added as they are (JSON-converted)."""
+    ``extra`` keys are added as they are (JSON-converted). ``commit``/``dirty`` are the
+    repository's when this module was first imported (the run's start); ``at_write`` holds the
+    state at writing when it differs."""
     try:
         cores = len(os.sched_getaffinity(0))
     except AttributeError:  # not on Linux
@@ -164,8 +171,9 @@ def provenance(
         load = [round(x, 2) for x in os.getloadavg()]
     except OSError:
         load = None
+    now = git_state()
     out: dict[str, Any] = {
-        **git_state(),
+        **_STARTED,
         "time_utc": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
         "host": platform.node(),
         "platform": platform.platform(),
@@ -180,6 +188,8 @@ def provenance(
         "data": data_fingerprint(data),
         "packages": package_versions(),
     }
+    if now.get("commit") != _STARTED.get("commit") or now.get("dirty") != _STARTED.get("dirty"):
+        out["at_write"] = now  # HEAD moved (or the tree changed) while this process ran
     out.update({k: _jsonable(v) for k, v in extra.items()})
     return out
 
