@@ -5,15 +5,17 @@
 # This file: the published protocol (5 s partitions, stratified 5-fold CV over partitions, 1.7 s
 # windows every 0.1 s, IMU 100 Hz, wheel data held), fold 0, IMU + wheel velocities + currents:
 #   python -m vinet_lightning fit --config conf/experiment/borealtc.yaml
+# The hyper-parameters below are one fixed candidate (f32e12); `make borealtc` chooses between
+# candidates per outer fold on inner folds of its training logs only (bench/bench_borealtc.py nested).
 # The IMU branch uses the spectral encoder (Hamming spectra of 0.4 s frames every 0.2 s, 32-map
 # CNN; models/imu_spectral.py), 12 epochs; the paper's attention encoder (eq. 2-3) is
 #   --model.net.imu_encoder attention
 # Variants (what sweeps/borealtc.yaml runs):
-#   channels: --model.net.imu_dims 6|8|10 --data.init_args.imu_channels 6|8|10
+#   channels: --data.init_args.imu_channels 6|8|10 (the network's C and D follow the data)
 #   fold:     --data.init_args.fold 0..4
 #   leak-free (whole runs held out): --data.init_args.sources out/borealtc/runs
 #   VINet default (30 Hz, D = 60): --data.init_args.prep_config conf/data/borealtc_vinet.yaml
-#       --model.net.window 60 --model.net.spectral_frame 12 --model.net.spectral_hop 6
+#       --model.net.spectral_frame 12 --model.net.spectral_hop 6
 #   SVM-PCA on the same folds: python -m vinet_lightning svm --config conf/experiment/borealtc.yaml
 trainer:
   default_root_dir: runs/borealtc
@@ -28,8 +30,6 @@ model:
   net:
     num_classes: 5
     modality: imu
-    imu_dims: 10
-    window: 170
     imu_encoder: spectral    # Hamming spectra + CNN; frames in samples at 100 Hz (0.4 s / 0.2 s)
     spectral_frame: 40
     spectral_hop: 20
@@ -48,6 +48,6 @@ data:
     topics: borealtc                   # conf/data/topics/borealtc.yaml
     prep_config: conf/data/borealtc.yaml
     modality: imu                      # no camera
-    imu_channels: 10                   # 6 IMU + velL, velR + curL, curR; must equal model.net.imu_dims
+    imu_channels: 10                   # 6 IMU + velL, velR + curL, curR (the network's C follows)
     batch_size: 128
     num_workers: 0

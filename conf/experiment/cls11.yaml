@@ -9,7 +9,6 @@ trainer:
 model:
   net:
     num_classes: 11
-    imu_dims: 8
 data:
   class_path: vinet_lightning.data.VINetDataModule
   init_args:

@@ -15,15 +15,15 @@ trainer:
 model:
   net:
     num_classes: 5
-    imu_dims: 8
 data:
   class_path: vinet_lightning.data.VINetDataModule
   init_args:
     sources: out/sim_default    # folder of MCAP logs: the simulated paper-sized dataset (sim --profile default)
     terrains: paper             # conf/terrains/paper.yaml: the paper's 5 known + 6 unknown terrains
     split: known_unknown        # the paper's cls5: train/val on known, test on unknown terrains
-    label_table: paper          # conf/labels/paper.yaml (or an eq. (1) table such as sim_eq1)
+    label_table: sim_eq1        # the simulator's own eq. (1) labels (nav label); `paper` (the
+                                #   paper's Table) only for real logs of the paper's robot
     modality: both              # same samples for VINet and both branch baselines
-    imu_channels: 8             # must equal model.net.imu_dims
+    imu_channels: 8             # C: the network's IMU dims follow
     batch_size: 128
     num_workers: 2

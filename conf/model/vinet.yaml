@@ -6,9 +6,11 @@ model:
     modality: both            # both | image | imu
     backbone: efficientnet_b0 # any timm model name
     pretrained: "off"         # "off" | timm | lite0_pypi | path/to/weights.(pth|safetensors)
-    patch_size: 128
-    imu_dims: 8               # 6 = IMU, 8 = IMU + PWM (left, right)
-    window: 60                # D
+    # the data's, one home (the datamodule's preprocessing and channels, conf/data/): null takes
+    # them when training starts; the checkpoint, registry and bundle then carry them in its spec
+    patch_size: null          # the patch side (conf/data: patch.size_px)
+    imu_dims: null            # C (data.init_args.imu_channels: 6 = IMU, 8 = IMU + PWM, 6 + k)
+    window: null              # D (conf/data: window)
     sample_rate: 0.8333333333333334  # f_s = 5/6 of eq. (3)
     shared_dim: 256           # d (paper: 256 and 512)
     attn_dim: 64

@@ -105,4 +105,4 @@ def test_checkpoint_of_another_model_or_modality_is_refused(workdir, capsys):
     junk.write_bytes(b"not a checkpoint")
     with pytest.raises(SystemExit) as info:
         main(["test", "--config", SYNTHETIC, *QUICK, "--ckpt_path", str(junk)])
-    assert "junk.ckpt: cannot read it as a checkpoint" in capsys.readouterr().err
+    assert "junk.ckpt: not a readable PyTorch checkpoint" in capsys.readouterr().err

@@ -48,8 +48,9 @@ def ckpt(tmp_path_factory):
     trainer.save_checkpoint(path)
     from vinet_lightning.data.settings import load_prep_config
 
-    raw = torch.load(path, map_location="cpu", weights_only=False)
+    raw = torch.load(path, map_location="cpu", weights_only=True)
     raw["SyntheticDataModule"]["prep"] = load_prep_config().resolved()
+    raw["vinet"].pop("spec")  # the one fit wrote was of synthetic data: derived from `prep` now
     torch.save(raw, path)
     return path
 
@@ -134,14 +135,18 @@ def test_loop_inputs_equal_the_data_pipeline(tmp_path, ckpt, controllers):
     t_frames = np.array([r["t_frame"] for r in recs]) - START_NS * 1e-9
     assert np.allclose(np.diff(t_frames), 0.2, atol=1e-6)
     assert all(abs(r["t"] - (tf + 0.05)) < 1e-6 for r, tf in zip(recs, t_frames))
-    # network inputs: shapes, [0, 1] image = patch / 255, IMU normalised with the checkpoint's stats
+    # the raw inputs (uint8 patch, IMU window in physical units) through the one inference path
+    # give the eager network's probabilities on CachedBatches' normalisation of the same sample
+    net = pred.module.net.eval()
     for r in recs:
-        assert r["image"].shape == (3, 128, 128) and r["image"].dtype == np.float32
-        assert r["imu"].shape == (60, 8) and r["imu"].dtype == np.float32
-        assert np.allclose(r["image"], r["patch"] / 255.0, atol=1e-7)
-        assert np.allclose(r["imu"], (r["imu_raw"] - np.float32(MEAN)) / np.float32(STD),
-                           atol=1e-5)  # fmt: skip
-    assert abs(np.mean([r["imu"][:, 2].mean() for r in recs])) < 3  # az ≈ g: normalised near 0
+        assert r["patch"].shape == (3, 128, 128) and r["patch"].dtype == np.uint8
+        assert r["imu_raw"].shape == (60, 8) and r["imu_raw"].dtype == np.float32
+        imu = (r["imu_raw"] - np.float32(MEAN)) * (1 / np.float32(STD))
+        with torch.inference_mode():
+            ref = torch.softmax(net(torch.from_numpy(r["patch"][None] / np.float32(255.0)),
+                                    torch.from_numpy(imu[None])), dim=1)[0].numpy()  # fmt: skip
+        assert np.allclose(r["probs"], ref, atol=1e-5)
+    assert abs(np.mean([((r["imu_raw"][:, 2] - MEAN[2]) / STD[2]).mean() for r in recs])) < 3
     # the predictions drive the scheduler (no debounce: every known prediction switches)
     lg = drv.log
     by_t = {round(r["t"], 6): r["class"] for r in recs}

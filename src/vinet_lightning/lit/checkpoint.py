@@ -10,8 +10,16 @@ from typing import Any
 import numpy as np
 
 from vinet_lightning.errors import UserError
+from vinet_lightning.perception.spec import PerceptionSpec, spec_of
 
-__all__ = ["CheckpointRefused", "load_vinet_checkpoint", "read_checkpoint_dict"]
+__all__ = [
+    "CheckpointRefused",
+    "datamodule_state",
+    "load_vinet_checkpoint",
+    "read_checkpoint_dict",
+    "spec_from_checkpoint",
+    "upgrade_checkpoint",
+]
 
 _TRAIN_HINT = (
     "train one with `python -m vinet_lightning fit --config conf/experiment/cls5.yaml --config "
@@ -54,8 +62,10 @@ def read_checkpoint_dict(path: str | Path, option: str = "--ckpt") -> dict[str, 
                 "run. Use a checkpoint written by `python -m vinet_lightning fit`"
             ) from None
         text = str(exc).strip()
-        m = re.search(r"WeightsUnpickler error: ([^\n]+)", text)
+        m = re.search(r"WeightsUnpickler error:\s*([^\n]+)", text)
         first = m.group(1) if m else (text.splitlines()[0] if text else type(exc).__name__)
+        if m:  # not a pickle a checkpoint writer makes (refused before anything was built)
+            first = f"weights-only unpickler: {first.strip()}"
         raise UserError(
             f"{option} {path}: not a readable PyTorch checkpoint ({first[:200]})"
         ) from None
@@ -94,6 +104,7 @@ def load_vinet_checkpoint(path: str | Path, option: str = "--ckpt"):
     except Exception as exc:
         raise UserError(f"{option} {path}: cannot rebuild the VINet from it ({exc})") from None
     module.eval()
+    module.spec = spec_from_checkpoint(raw, f"{option} {path}")
     classes = list(raw[CHECKPOINT_KEY].get("class_names") or module.class_names)
     channels = int(dm.get("imu_channels", module.net_config.imu_dims))
     if module.net_config.uses_imu and channels != module.net_config.imu_dims:
@@ -111,6 +122,90 @@ def load_vinet_checkpoint(path: str | Path, option: str = "--ckpt"):
     return module, classes, mean, std, channels, prep
 
 
+def spec_from_checkpoint(raw: dict[str, Any], where: str) -> PerceptionSpec | None:
+    """The checkpoint's PerceptionSpec (``vinet.spec``, written at ``fit``). A checkpoint from
+    before specs existed gets the same spec derived from its sections (what ``fit`` now does at
+    saving; :func:`upgrade_checkpoint` writes it in); None without preprocessing settings
+    (synthetic data). ConfigError naming the field when the stored spec is malformed."""
+    from vinet_lightning.lit.checks import CHECKPOINT_KEY
+
+    section = raw.get(CHECKPOINT_KEY) or {}
+    if "spec" in section:
+        return PerceptionSpec.from_dict(section["spec"], f"{where}: vinet.spec")
+    dm = datamodule_state(raw)
+    net = section.get("net")
+    if dm is None or not isinstance(net, dict) or not isinstance(dm.get("prep"), dict):
+        return None  # older than the preprocessing settings too: see nav's --prep
+    return spec_of(net, section, dm, where)
+
+
+def upgrade_checkpoint(src: str | Path, dst: str | Path) -> PerceptionSpec:
+    """Write ``src`` (a checkpoint from before PerceptionSpecs) to ``dst`` with its spec in
+    ``vinet.spec``; the one-time upgrade of an older run (`python -m vinet_lightning.lit.
+    checkpoint upgrade OLD NEW`). UserError when it has no preprocessing settings to build one
+    from (retrain it with VINetDataModule)."""
+    import torch
+
+    from vinet_lightning.atomic import atomic_path
+    from vinet_lightning.lit.checks import CHECKPOINT_KEY
+
+    raw = read_checkpoint_dict(src, "checkpoint")
+    if not isinstance(raw.get(CHECKPOINT_KEY), dict):
+        raise UserError(f"checkpoint {src}: not a VINet checkpoint (no {CHECKPOINT_KEY!r} section)")
+    spec = spec_from_checkpoint(raw, f"checkpoint {src}")
+    if spec is None:
+        raise UserError(
+            f"checkpoint {src}: no preprocessing settings (datamodule `prep`) to build its "
+            "PerceptionSpec from; it was trained on data a robot cannot compute (synthetic) or "
+            "before the settings were saved — retrain it with vinet_lightning.data.VINetDataModule"
+        )
+    raw[CHECKPOINT_KEY]["spec"] = spec.to_dict()
+    with atomic_path(Path(dst)) as tmp:
+        torch.save(raw, tmp)
+    return spec
+
+
+#: what a weights-only checkpoint keeps of a full one (no optimizer, scheduler, loop or
+#: callback state: what a registered version needs to predict, not to resume training)
+_WEIGHTS_KEEP = ("state_dict", "hyper_parameters", "datamodule_hyper_parameters",
+                 "pytorch-lightning_version", "epoch", "global_step")  # fmt: skip
+
+
+def weights_only_checkpoint(src: str | Path, dst: str | Path) -> str:
+    """Write the weights-only copy of checkpoint ``src`` to ``dst`` (atomically): the network's
+    weights, hyper-parameters, the VINet section with its PerceptionSpec, the datamodule's
+    normalisation and settings (not its split rows), linked to ``src`` by its sha256
+    (``vinet.source_checkpoint_sha256``); returns that sha256. It loads like any checkpoint
+    (``load_vinet_checkpoint``, Lightning's ``load_from_checkpoint``) but cannot resume a fit."""
+    import torch
+
+    from vinet_lightning.atomic import atomic_path
+    from vinet_lightning.hashing import sha256_file
+    from vinet_lightning.lit.checks import CHECKPOINT_KEY
+
+    raw = read_checkpoint_dict(src, "checkpoint")
+    section = raw.get(CHECKPOINT_KEY)
+    if not isinstance(section, dict):
+        raise UserError(f"checkpoint {src}: not a VINet checkpoint (no {CHECKPOINT_KEY!r} section)")
+    out: dict[str, Any] = {k: raw[k] for k in _WEIGHTS_KEEP if k in raw}
+    for name, value in raw.items():  # the datamodule's state, under its class name
+        if isinstance(value, dict) and value.get("imu_mean") and value.get("imu_std"):
+            out[name] = {k: v for k, v in value.items() if k != "split"}
+    section = dict(section)
+    section["source_checkpoint_sha256"] = section.get("source_checkpoint_sha256") or sha256_file(
+        src
+    )
+    if "spec" not in section:
+        spec = spec_from_checkpoint(raw, f"checkpoint {src}")
+        if spec is not None:
+            section["spec"] = spec.to_dict()
+    out[CHECKPOINT_KEY] = section
+    out["state_dict"] = {k: v.detach().clone().contiguous() for k, v in raw["state_dict"].items()}
+    with atomic_path(Path(dst)) as tmp:
+        torch.save(out, tmp)
+    return section["source_checkpoint_sha256"]
+
+
 def datamodule_state(raw: dict[str, Any]) -> dict[str, Any] | None:
     """The datamodule's saved state in a checkpoint dict (Lightning stores it under the class
     name, VINetDataModule or another): the first section with ``imu_mean`` and ``imu_std``."""
@@ -118,3 +213,37 @@ def datamodule_state(raw: dict[str, Any]) -> dict[str, Any] | None:
     return next(
         (v for v in states if isinstance(v, dict) and v.get("imu_mean") and v.get("imu_std")), None
     )
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m vinet_lightning.lit.checkpoint upgrade OLD.ckpt NEW.ckpt``."""
+    import argparse
+
+    from vinet_lightning.cli import user_errors_exit
+
+    ap = argparse.ArgumentParser(
+        prog="python -m vinet_lightning.lit.checkpoint",
+        description="One-time upgrade of a checkpoint from before PerceptionSpecs: writes a copy "
+        "with its spec (network, preprocessing, channels, classes, normalisation) in vinet.spec, "
+        "read weights only.",
+    )
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    up = sub.add_parser("upgrade", help="write OLD with its PerceptionSpec to NEW")
+    up.add_argument("src", metavar="OLD", help="checkpoint of `python -m vinet_lightning fit`")
+    up.add_argument("dst", metavar="NEW", help="where the upgraded copy goes (may be OLD)")
+    args = ap.parse_args(argv)
+
+    @user_errors_exit
+    def run() -> int:
+        spec = upgrade_checkpoint(args.src, args.dst)
+        print(f"wrote {args.dst}: spec D={spec.window}, C={spec.imu_channels}, patch "
+              f"{spec.patch_px} px, pairing {spec.pairing}, classes {', '.join(spec.class_names)}")  # fmt: skip
+        return 0
+
+    return run()
+
+
+if __name__ == "__main__":
+    import sys
+
+    sys.exit(main())

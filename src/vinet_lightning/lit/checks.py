@@ -15,6 +15,7 @@ __all__ = [
     "check_checkpoint",
     "check_checkpoint_classes",
     "check_datamodule",
+    "data_geometry",
 ]
 
 #: the section every VINet checkpoint carries (format version, class names, network settings)
@@ -72,6 +73,25 @@ def check_datamodule(dm: Any, cfg: VINetConfig, stage: str | None) -> None:
             warnings.warn(msg, stacklevel=2)
 
 
+def data_geometry(dm: Any) -> dict[str, int]:
+    """``patch_size``, ``imu_dims`` and ``window`` of the samples ``dm`` yields: its
+    preprocessing's (``dm.prep``: VINetDataModule) or its own settings (synthetic data)."""
+    prep = getattr(dm, "prep", None)
+    hp = getattr(dm, "hparams", {}) or {}
+    if prep is not None and hasattr(prep, "window"):
+        patch, window = prep.patch.size_px, prep.window
+    else:
+        patch, window = hp.get("patch_size"), hp.get("window")
+    channels = getattr(dm, "imu_channels", None) or hp.get("imu_channels")
+    if None in (patch, window, channels):
+        raise ConfigError(
+            f"data: {type(dm).__name__} does not say its patch size, IMU channels and window "
+            "(prep.patch.size_px, imu_channels, prep.window); give model.net.patch_size, "
+            "imu_dims and window"
+        )
+    return {"patch_size": int(patch), "imu_dims": int(channels), "window": int(window)}
+
+
 def _class_counter(dm: Any) -> Any:
     """``split -> {class name: samples}`` from ``dm.class_counts(split)`` or, for
     VINetDataModule, ``dm.summary()[split]`` (per terrain; train/val terrains are the classes)."""
@@ -119,7 +139,10 @@ def check_checkpoint(checkpoint: dict, cfg: VINetConfig, path: str | None) -> di
     diffs = [
         f.name
         for f in fields(VINetConfig)
-        if f.name not in _IGNORED and f.name in saved and saved[f.name] != mine[f.name]
+        if f.name not in _IGNORED
+        and f.name in saved
+        and mine[f.name] is not None
+        and saved[f.name] != mine[f.name]
     ]
     if diffs:
         detail = "; ".join(f"{k}: checkpoint {saved[k]!r}, config {mine[k]!r}" for k in diffs)

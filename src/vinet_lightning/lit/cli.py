@@ -35,9 +35,22 @@ __all__ = [
 _LOGGER_CLASSES = ("VINetMLFlowLogger", "MLFlowLogger")
 
 
-def run_name_for(net: Any, experiment: str, stage: str) -> str:
+def _imu_dims(cfg: Any) -> Any:
+    """C of a parsed configuration: ``model.net.imu_dims``, else (null: the data's) the data's
+    ``imu_channels``."""
+    net = cfg.get("model", {}).get("net", {})
+    dims = net.get("imu_dims") if hasattr(net, "get") else None
+    if dims is None:
+        data = cfg.get("data", {})
+        init = data.get("init_args", {}) if hasattr(data, "get") else {}
+        dims = init.get("imu_channels") if hasattr(init, "get") else None
+    return dims if dims is not None else "data"
+
+
+def run_name_for(net: Any, experiment: str, stage: str, imu_dims: Any = None) -> str:
     """A name a person can find in the MLflow UI, e.g.
-    ``cls5-both-efficientnet_b0-imu8-d256-fit-20261212-0930``; ablations add ``-no_<switch>``."""
+    ``cls5-both-efficientnet_b0-imu8-d256-fit-20261212-0930``; ablations add ``-no_<switch>``.
+    ``imu_dims``: C when the network leaves it to the data (``model.net.imu_dims: null``)."""
     get = (lambda k, d=None: net.get(k, d)) if hasattr(net, "get") else (lambda k, d=None: d)
     parts = [experiment, str(get("modality", "both"))]
     if get("modality", "both") != "imu":
@@ -45,7 +58,7 @@ def run_name_for(net: Any, experiment: str, stage: str) -> str:
         if get("pretrained", "off") != "off":
             parts.append("pre")
     if get("modality", "both") != "image":
-        parts.append(f"imu{get('imu_dims', 8)}")
+        parts.append(f"imu{get('imu_dims') or imu_dims or 8}")
     parts.append(f"d{get('shared_dim', 256)}")
     if get("denoise", True) is False:
         parts.append("no_denoise")
@@ -120,6 +133,8 @@ class VINetCLI(LightningCLI):
 
             with weights_from_checkpoint():
                 super().instantiate_classes()
+            if hasattr(self.model, "weights_in_checkpoint"):  # a network built at setup too
+                self.model.weights_in_checkpoint = True
         else:
             super().instantiate_classes()
 
@@ -143,12 +158,12 @@ class VINetCLI(LightningCLI):
             experiment = str(init.get("experiment_name", "vinet"))
             stage = self.subcommand or "run"
             if self.model_label:
-                imu = net.get("imu_dims", 8) if hasattr(net, "get") else 8
+                imu = _imu_dims(cfg)
                 init["run_name"] = "-".join(
                     [experiment, self.model_label, f"imu{imu}", time.strftime("%Y%m%d-%H%M%S")]
                 )
             else:
-                init["run_name"] = run_name_for(net, experiment, stage)
+                init["run_name"] = run_name_for(net, experiment, stage, _imu_dims(cfg))
 
 
 #: loaded before any --config, so conf/ holds every default and experiments only what differs

@@ -11,12 +11,15 @@ import lightning.pytorch as pl
 import torch
 
 from vinet_lightning.config import from_dict
+from vinet_lightning.errors import ConfigError
+from vinet_lightning.lit.checkpoint import datamodule_state
 from vinet_lightning.lit.checks import (
     CHECKPOINT_KEY,
     check_batch,
     check_checkpoint,
     check_checkpoint_classes,
     check_datamodule,
+    data_geometry,
 )
 from vinet_lightning.lit.losses import LossConfig, vinet_loss
 from vinet_lightning.lit.metrics import (
@@ -29,6 +32,7 @@ from vinet_lightning.lit.mlflow_logging import log_artifact, publish_test_artifa
 from vinet_lightning.lit.nav_metrics import nav_test_metrics
 from vinet_lightning.models.config import VINetConfig
 from vinet_lightning.models.vinet import VINet
+from vinet_lightning.perception.spec import spec_of
 
 __all__ = ["VINetModule"]
 
@@ -84,7 +88,8 @@ class VINetModule(pl.LightningModule):
         )
         self.net_config = net
         self.loss_config = loss
-        self.net = VINet(net)
+        # None patch size / IMU dims / window (conf/model/vinet.yaml): the data's, known at setup
+        self.net: VINet | None = None if net.derived else VINet(net)
         self.class_names = [f"class_{i}" for i in range(net.num_classes)]
         self.terrain_names = list(self.class_names)
         self.catalog: dict[str, Any] | None = None  # the datamodule's terrain catalog (dict)
@@ -92,6 +97,8 @@ class VINetModule(pl.LightningModule):
         self.val_results: dict[str, Any] = {}
         self._cm: dict[str, torch.Tensor] = {}
         self._batch_checked = False
+        #: set by the CLI for ``--ckpt_path``: a network built at setup skips pretrained weights
+        self.weights_in_checkpoint = False
 
     def _forward_batch(self, batch: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
         if not self._batch_checked:  # once: a wrong patch size fails here, not in a matmul
@@ -105,6 +112,8 @@ class VINetModule(pl.LightningModule):
         dm = getattr(self.trainer, "datamodule", None)
         if dm is None:
             return
+        if self.net is None:
+            self._build_from_data(dm)
         check_datamodule(dm, self.net_config, stage)
         self.class_names = list(dm.class_names)
         self.terrain_names = list(getattr(dm, "terrain_names", self.class_names))
@@ -112,6 +121,28 @@ class VINetModule(pl.LightningModule):
         self.catalog = cat.to_dict() if hasattr(cat, "to_dict") else cat
         table = getattr(dm, "_table", None)  # its label table: eq. (1) evidence for the regret
         self.nav_evidence = dict(getattr(table, "evidence", None) or {})
+
+    def _build_from_data(self, dm: Any) -> None:
+        """Build the network with the datamodule's geometry (its preprocessing's window D and
+        patch size, its IMU channels C): one value, one home; the checkpoint then holds them."""
+        geometry = data_geometry(dm)
+        net = self.net_config
+        for key, have in (("patch_size", net.patch_size), ("imu_dims", net.imu_dims),
+                          ("window", net.window)):  # fmt: skip
+            if have is not None and have != geometry[key]:
+                raise ConfigError(
+                    f"model.net.{key} is {have}, but the data ({type(dm).__name__}) gives "
+                    f"{geometry[key]}; leave model.net.{key} out (null): it is the data's"
+                )
+        self.net_config = net.resolved(**geometry)
+        self.hparams["net"] = asdict(self.net_config)
+        if self.weights_in_checkpoint:  # `--ckpt_path`: its weights replace any pretrained ones
+            from vinet_lightning.models.backbone import weights_from_checkpoint
+
+            with weights_from_checkpoint():
+                self.net = VINet(self.net_config)
+        else:
+            self.net = VINet(self.net_config)
 
     def forward(self, image: torch.Tensor, imu: torch.Tensor) -> torch.Tensor:
         """Class scores (B, n) of the wrapped network."""
@@ -256,7 +287,7 @@ class VINetModule(pl.LightningModule):
     # ---- checkpoints ---------------------------------------------------------------------
     def on_save_checkpoint(self, checkpoint: dict[str, Any]) -> None:
         """Add the VINet section; a reload never fetches pretrained weights again."""
-        checkpoint[CHECKPOINT_KEY] = {
+        section = {
             "format": CHECKPOINT_FORMAT,
             "net": asdict(self.net_config),
             "class_names": self.class_names,
@@ -264,6 +295,12 @@ class VINetModule(pl.LightningModule):
             "catalog": self.catalog,
             "mlflow_run_id": run_id_of(self.logger),
         }
+        # the PerceptionSpec, built once here from the network and the datamodule's state
+        # (already in the checkpoint; synthetic data: a spec flagged synthetic)
+        dm = datamodule_state(checkpoint)
+        if dm is not None:
+            section["spec"] = spec_of(section["net"], section, dm, "checkpoint").to_dict()
+        checkpoint[CHECKPOINT_KEY] = section
         hp = checkpoint.get("hyper_parameters")
         if isinstance(hp, dict) and isinstance(hp.get("net"), dict):
             hp["net"] = asdict(replace(self.net_config, pretrained="off"))

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Literal
@@ -30,6 +31,10 @@ class VINetConfig:
         imu_dims: channels of the IMU window: 6 (IMU), 8 (IMU + 2 track PWM) or 6 + k (IMU +
             k actuation channels, e.g. 10 = wheel velocities + motor currents).
         window: ``D``, the number of IMU time steps.
+
+        ``patch_size``, ``imu_dims`` and ``window`` are the data's: None (conf/model/vinet.yaml)
+        takes them from the datamodule's preprocessing when training starts
+        (:meth:`resolved`), so they have one home; a value given here must equal the data's.
         sample_rate: ``f_s`` of eq. (3); the denoising keeps ``floor(f_s * D)`` time steps.
         shared_dim: ``d``, the dimension of the shared embedding of F_img and F_imu.
         attn_dim: width of the key/query/value projections of eq. (2).
@@ -56,9 +61,9 @@ class VINetConfig:
     modality: Modality = "both"
     backbone: str = "efficientnet_b0"
     pretrained: str = "off"
-    patch_size: int = 128
-    imu_dims: int = 8
-    window: int = 60
+    patch_size: int | None = 128
+    imu_dims: int | None = 8
+    window: int | None = 60
     sample_rate: float = 5 / 6
     shared_dim: int = 256
     attn_dim: int = 64
@@ -83,30 +88,48 @@ class VINetConfig:
             raise ConfigError(
                 f"imu_encoder: {self.imu_encoder!r} is not one of 'attention', 'spectral'"
             )
-        if self.imu_encoder == "spectral" and not 2 <= self.spectral_frame <= self.window:
-            raise ConfigError(
-                f"spectral_frame: must be in [2, window={self.window}], got {self.spectral_frame}"
-            )
-        if self.imu_dims < 6:
+        if not 0.0 <= self.dropout < 1.0:
+            raise ConfigError(f"dropout: must be in [0, 1), got {self.dropout}")
+        if not 0.0 <= self.modality_dropout < 1.0:
+            raise ConfigError(f"modality_dropout: must be in [0, 1), got {self.modality_dropout}")
+        if not 0.0 < self.sample_rate <= 1.0:
+            raise ConfigError(f"sample_rate: f_s must be in (0, 1], got {self.sample_rate}")
+        for name in ("patch_size", "window", "shared_dim", "attn_dim", "imu_hidden", "head_hidden",
+                     "spectral_hop", "spectral_filters", "spectral_blocks"):  # fmt: skip
+            value = getattr(self, name)
+            if value is not None and value < 1:
+                raise ConfigError(f"{name}: must be a positive integer, got {value}")
+        if self.imu_dims is not None and self.imu_dims < 6:
             raise ConfigError(
                 f"imu_dims: must be 6 (IMU) or 6 + k (IMU + k actuation channels, e.g. 8 with "
                 f"2 track PWM), got {self.imu_dims}"
             )
-        if not 0.0 < self.sample_rate <= 1.0:
-            raise ConfigError(f"sample_rate: f_s must be in (0, 1], got {self.sample_rate}")
+        if self.window is None:
+            return  # D is the data's, not known yet: checked again by resolved()
+        if self.imu_encoder == "spectral" and not 2 <= self.spectral_frame <= self.window:
+            raise ConfigError(
+                f"spectral_frame: must be in [2, window={self.window}], got {self.spectral_frame}"
+            )
         if self.kept_steps < 1:
             raise ConfigError(
                 f"sample_rate: floor(f_s * D) = floor({self.sample_rate} * {self.window}) keeps "
                 "no time step; raise sample_rate or window"
             )
-        for name in ("patch_size", "window", "shared_dim", "attn_dim", "imu_hidden", "head_hidden",
-                     "spectral_hop", "spectral_filters", "spectral_blocks"):  # fmt: skip
-            if getattr(self, name) < 1:
-                raise ConfigError(f"{name}: must be a positive integer, got {getattr(self, name)}")
-        if not 0.0 <= self.dropout < 1.0:
-            raise ConfigError(f"dropout: must be in [0, 1), got {self.dropout}")
-        if not 0.0 <= self.modality_dropout < 1.0:
-            raise ConfigError(f"modality_dropout: must be in [0, 1), got {self.modality_dropout}")
+
+    @property
+    def derived(self) -> bool:
+        """Whether a field of the data's geometry (patch size, IMU dims, window) is still None."""
+        return None in (self.patch_size, self.imu_dims, self.window)
+
+    def resolved(self, patch_size: int, imu_dims: int, window: int) -> VINetConfig:
+        """The fields left None filled with the data's values (a given value stays, and must
+        then match: see ``lit.checks.check_datamodule``); every check runs again."""
+        return dataclasses.replace(
+            self,
+            patch_size=self.patch_size if self.patch_size is not None else int(patch_size),
+            imu_dims=self.imu_dims if self.imu_dims is not None else int(imu_dims),
+            window=self.window if self.window is not None else int(window),
+        )
 
     @property
     def kept_steps(self) -> int:

@@ -5,8 +5,10 @@ final up to its time: :meth:`vinet_lightning.sim.live.LiveSensors.ready_s`); if 
 frame's sample from the messages received so far with the training pipeline's own code
 (:func:`vinet_lightning.data.samples.run_time_sample`: patch from odometry v, ω and heading,
 IMU resampled to ``imu_rate_hz`` through the anti-aliasing filter, PWM held, window ``D``,
-``same_time`` pairing: the window ends at the frame's time), normalises the IMU with the
-checkpoint's train-split ``imu_mean``/``imu_std`` and returns the class with the highest score.
+``same_time`` pairing: the window ends at the frame's time) and runs it through the one
+inference path (:class:`vinet_lightning.perception.Perception` on the checkpoint's
+PerceptionSpec, the raw-input model with the train-split normalisation inside, as the robot
+bundle's) and returns the class with the highest score.
 Predictions come at the camera rate (5 Hz in the sim), one control tick after each frame.
 
 The predicted classes must be controllers: a cls5 checkpoint's classes are the known terrains.
@@ -20,6 +22,7 @@ conf/data/default.yaml, with a warning. A ``prep`` that contradicts the checkpoi
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 import types
@@ -31,10 +34,14 @@ from typing import Any
 
 import numpy as np
 
+from vinet_lightning.data.code_digest import code_digest
 from vinet_lightning.errors import UserError
 
 # the loader lives with the LightningModule (lit/), so that registry/ and deploy/ use it too
 from vinet_lightning.lit.checkpoint import load_vinet_checkpoint
+from vinet_lightning.models.raw_input import RawInputVINet
+from vinet_lightning.perception import Perception, PerceptionSpec
+from vinet_lightning.perception.backends import warn_once
 
 __all__ = ["VINetPredictor", "load_vinet_checkpoint"]
 
@@ -43,7 +50,6 @@ IMAGE_TYPE = "sensor_msgs/msg/CompressedImage"
 
 def _resolve_prep(path: Path, trained: dict | None, prep):
     """(PrepConfig to use at run time, where it came from) — see the module docstring."""
-    from vinet_lightning.data.code_digest import code_digest
     from vinet_lightning.data.settings import (
         RUN_TIME_EXEMPT,
         load_prep_config,
@@ -66,14 +72,6 @@ def _resolve_prep(path: Path, trained: dict | None, prep):
         ckpt_prep = prep_config_from_resolved(trained, f"--ckpt {path}: VINetDataModule prep")
     except ConfigError as exc:
         raise UserError(f"{exc} (a checkpoint of another version of vinet_lightning?)") from None
-    code = trained.get("code")
-    if code != code_digest():
-        warnings.warn(
-            f"--ckpt {path}: trained on samples made by other preprocessing code (digest "
-            f"{code or 'unknown'}, this code {code_digest()}); run-time samples may differ from "
-            "the training's",
-            stacklevel=3,
-        )
     if prep is not None:
         diff = settings_diff(trained, prep.resolved(), skip=RUN_TIME_EXEMPT)
         if diff:
@@ -130,9 +128,14 @@ class VINetPredictor:
                 f"--ckpt {self.ckpt}: network window {net.window} / patch {net.patch_size} px, "
                 f"preprocessing window {self.prep.window} / patch {self.prep.patch.size_px} px"
             )
-        # exactly CachedBatches' normalisation: float32 (x - mean) * (1 / std)
-        self.mean = mean.astype(np.float32)
-        self.inv_std = 1.0 / std.astype(np.float32)
+        self.spec = self._spec(mean, std)
+        note = self.spec.code_note(code_digest())
+        if note:
+            warn_once(f"--ckpt {self.ckpt}: {note}")
+        # the one inference path: the raw-input model (normalisation and patch conversion
+        # inside, as in the robot bundle) on the checkpoint's spec
+        raw = RawInputVINet(self.module.net, self.spec.imu_mean, self.spec.imu_std)
+        self.perception = Perception.eager(self.spec, raw)
         self.keep_inputs = keep_inputs
         self.threads = threads
         self._torch = torch
@@ -140,6 +143,23 @@ class VINetPredictor:
         self.records: list[dict[str, Any]] = []
         self.skipped: Counter[str] = Counter()
         self.infer_s: list[float] = []
+
+    def _spec(self, mean: np.ndarray, std: np.ndarray) -> PerceptionSpec:
+        """The checkpoint's PerceptionSpec; for an older checkpoint without one, the same spec
+        built from the preprocessing resolved above (its own, ``--prep`` or the default)."""
+        spec = getattr(self.module, "spec", None)
+        if spec is not None:
+            return spec
+        from vinet_lightning.errors import ConfigError
+        from vinet_lightning.perception.spec import spec_of
+
+        net = dataclasses.asdict(self.module.net_config)
+        dm = {"prep": self.prep.resolved(), "imu_mean": [float(v) for v in mean],
+              "imu_std": [float(v) for v in std], "imu_channels": self.channels}  # fmt: skip
+        try:
+            return spec_of(net, {"class_names": self.class_names}, dm, f"--ckpt {self.ckpt}")
+        except ConfigError as exc:
+            raise UserError(str(exc)) from None
 
     # ---- wiring --------------------------------------------------------------------------
     def attach_sensors(self, live) -> None:
@@ -200,19 +220,8 @@ class VINetPredictor:
         self._pose_at_frame = [float(np.interp(t_f, odom[:, 0], odom[:, k])) for k in (1, 2, 3)]
         return sample
 
-    def network_inputs(self, sample) -> tuple[Any, Any]:
-        """(image (1, 3, P, P) float32 in [0, 1], imu (1, D, C) float32 normalised) tensors."""
-        from vinet_lightning.data.dataset import to_float_images
-
-        torch = self._torch
-        imu = sample.imu[None, :, : self.channels] - self.mean
-        imu *= self.inv_std
-        batch = to_float_images({"image": torch.from_numpy(sample.patch[None].copy())})
-        return batch["image"], torch.from_numpy(np.ascontiguousarray(imu, dtype=np.float32))
-
     def _classify(self, t: float, sample, until_s: float) -> str:
         torch = self._torch
-        image, imu = self.network_inputs(sample)
         t0 = time.perf_counter()
         prev = torch.get_num_threads()
         if self.threads and self.threads != prev:
@@ -220,8 +229,7 @@ class VINetPredictor:
             # (BLAS, solver) threads for the cores; 1 thread measured 100x faster here
             torch.set_num_threads(self.threads)
         try:
-            with torch.inference_mode():
-                probs = torch.softmax(self.module(image, imu), dim=1)[0].numpy()
+            probs = self.perception.predict(sample.patch[None], sample.imu[None])[0]
         finally:
             if torch.get_num_threads() != prev:
                 torch.set_num_threads(prev)
@@ -235,9 +243,8 @@ class VINetPredictor:
         px, py, _ = sample.patch_pose
         rec["centre"] = (x + math.cos(yaw) * px - math.sin(yaw) * py,
                          y + math.sin(yaw) * px + math.cos(yaw) * py)  # fmt: skip
-        if self.keep_inputs:
-            rec.update(patch=sample.patch, imu_raw=sample.imu, image=image[0].numpy(),
-                       imu=imu[0].numpy())  # fmt: skip
+        if self.keep_inputs:  # the raw sample, as the robot's model gets it
+            rec.update(patch=sample.patch, imu_raw=sample.imu[:, : self.channels])
         self.records.append(rec)
         return cls
 

@@ -159,7 +159,8 @@ def read_checkpoint(path: str | Path) -> ModelCard:
         fingerprint=None if dm.get("fingerprint") is None else str(dm["fingerprint"]),
         mlflow_run_id=section.get("mlflow_run_id"),
         net=dict(net),
-        checkpoint_sha256=sha256_file(path),
+        # a weights-only copy (a registered version) names the training's full checkpoint
+        checkpoint_sha256=str(section.get("source_checkpoint_sha256") or sha256_file(path)),
         prep=prep,
         terrain_names=[str(t) for t in section.get("terrain_names") or classes],
     )

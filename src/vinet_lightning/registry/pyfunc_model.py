@@ -4,8 +4,10 @@
 ``image`` uint8 (B, 3, P, P) RGB and ``imu`` (B, D, C) in physical units (the sample's window,
 as ``vinet_lightning.data`` builds it) returns a DataFrame: ``class`` (the predicted class name)
 and ``prob_<class>`` per class. Normalisation happens inside, with the train-split statistics
-of the checkpoint. The model is rebuilt from the version's checkpoint artifact by the project's
-own loader (no pickled module), logged as MLflow "models from code" (``model_code.py``).
+of the checkpoint. The model is rebuilt from the version's weights-only checkpoint artifact by
+the project's own loader (weights only, no pickled module) and run through the one inference
+path (:class:`vinet_lightning.perception.Perception`) on the checkpoint's PerceptionSpec; logged
+as MLflow "models from code" (``model_code.py``).
 """
 
 from __future__ import annotations
@@ -15,6 +17,9 @@ from typing import Any
 
 import mlflow.pyfunc
 import numpy as np
+
+from vinet_lightning.errors import UserError
+from vinet_lightning.perception.spec import PerceptionSpec
 
 __all__ = ["VINetPyfunc", "model_signature"]
 
@@ -47,71 +52,51 @@ class VINetPyfunc(mlflow.pyfunc.PythonModel):
         self.load(context.artifacts["checkpoint"])
 
     def load(self, path: str) -> VINetPyfunc:
-        """Load a checkpoint file directly (what ``load_context`` does); returns self."""
-        import torch
-
+        """Load a checkpoint file directly (what ``load_context`` does; weights only, a crafted
+        file is refused); returns self."""
         from vinet_lightning.lit.checkpoint import load_vinet_checkpoint
         from vinet_lightning.models.raw_input import RawInputVINet
+        from vinet_lightning.perception import Perception
 
-        module, classes, mean, std, channels, _prep = load_vinet_checkpoint(path)
-        self.class_names = list(classes)
-        self.channels = int(channels)
-        self.net = module.net_config
-        # the robot bundle's model: raw uint8 patches and raw IMU windows in, the train-split
-        # normalisation and the patch conversion inside (one code path for pyfunc and robot)
-        self.model = RawInputVINet(module.net, mean, std).eval()
-        self._torch = torch
+        module = load_vinet_checkpoint(path, "checkpoint")[0]
+        spec = module.spec
+        if spec is None:
+            raise UserError(
+                f"checkpoint {path}: no PerceptionSpec and no preprocessing settings to derive "
+                "one from (an older checkpoint); retrain it, or upgrade it with `python -m "
+                "vinet_lightning.lit.checkpoint upgrade OLD NEW` after a fit that saved them"
+            )
+        self.spec = spec
+        self.class_names = list(spec.class_names)
+        # the robot bundle's model and the robot's inference path: raw uint8 patches and raw
+        # IMU windows in, the train-split normalisation and the patch conversion inside
+        raw = RawInputVINet(module.net, spec.imu_mean, spec.imu_std)
+        self.perception = Perception.eager(spec, raw)
         return self
 
     def predict(self, context, model_input, params=None):  # no type hints: MLflow reads them
         """Class names and probabilities of a batch (see the module docstring)."""
         import pandas as pd
 
-        torch = self._torch
-        net = self.net
-        image = _array(model_input, "image")
-        imu = _array(model_input, "imu")
-        p, d, c = net.patch_size, net.window, self.channels
-        n = None
-        if net.modality != "imu":
-            if image is None or image.ndim != 4 or image.shape[1:] != (3, p, p):
-                got = None if image is None else tuple(image.shape)
-                raise ValueError(f"VINet input 'image': uint8 (B, 3, {p}, {p}) RGB, got {got}")
-            if image.dtype != np.uint8:
-                raise ValueError(
-                    f"VINet input 'image': dtype uint8 (raw patches), got {image.dtype}"
-                )
-            n = image.shape[0]
-        if net.uses_imu:
-            if imu is None or imu.ndim != 3 or imu.shape[1] != d or imu.shape[2] < c:
-                got = None if imu is None else tuple(imu.shape)
-                raise ValueError(f"VINet input 'imu': raw windows (B, {d}, {c}), got {got}")
-            if n is not None and imu.shape[0] != n:
-                raise ValueError(f"VINet inputs: {n} patches but {imu.shape[0]} IMU windows")
-            n = imu.shape[0]
-        # a single-branch network ignores the other input: zeros of the right shape stand in
-        img_t = (torch.from_numpy(np.ascontiguousarray(image)) if net.modality != "imu"
-                 else torch.zeros(n, 3, p, p, dtype=torch.uint8))  # fmt: skip
-        imu_t = (torch.from_numpy(np.ascontiguousarray(imu[:, :, :c], dtype=np.float32))
-                 if net.uses_imu else torch.zeros(n, d, c))  # fmt: skip
-        with torch.inference_mode():
-            probs = self.model(img_t, imu_t).numpy()
+        probs = self.perception.predict(_array(model_input, "image"), _array(model_input, "imu"))
         out = pd.DataFrame({f"prob_{k}": probs[:, i] for i, k in enumerate(self.class_names)})
         out.insert(0, "class", [self.class_names[i] for i in probs.argmax(1)])
         return out
 
 
-def model_signature(net: dict, channels: int, class_names: list[str]):
+def model_signature(spec: PerceptionSpec):
     """The MLflow signature: tensor inputs ``image`` uint8 (-1, 3, P, P) and ``imu`` float32
     (-1, D, C) (those the network uses), columns ``class`` and ``prob_<class>`` out."""
     from mlflow.models import ModelSignature
     from mlflow.types import ColSpec, Schema, TensorSpec
 
     inputs = []
-    p, d = int(net.get("patch_size", 128)), int(net.get("window", 60))
-    if net.get("modality", "both") != "imu":
+    p, d, c = spec.patch_px, spec.window, spec.imu_channels
+    if spec.modality != "imu":
         inputs.append(TensorSpec(np.dtype(np.uint8), (-1, 3, p, p), "image"))
-    if net.get("modality", "both") != "image":
-        inputs.append(TensorSpec(np.dtype(np.float32), (-1, d, channels), "imu"))
-    outputs = [ColSpec("string", "class")] + [ColSpec("float", f"prob_{c}") for c in class_names]
+    if spec.modality != "image":
+        inputs.append(TensorSpec(np.dtype(np.float32), (-1, d, c), "imu"))
+    outputs = [ColSpec("string", "class")] + [
+        ColSpec("float", f"prob_{k}") for k in spec.class_names
+    ]
     return ModelSignature(inputs=Schema(inputs), outputs=Schema(outputs))

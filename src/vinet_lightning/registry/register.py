@@ -2,7 +2,9 @@
 controllers.
 
 A version is an MLflow 3 logged model (pyfunc flavour, :mod:`.pyfunc_model`) whose artifacts
-are the checkpoint, the run's resolved config, the model card (terrain catalog, class names,
+are the weights-only copy of the checkpoint (no optimizer state; tag ``checkpoint_sha256`` names
+the run's full checkpoint, ``weights_sha256`` the copy), its PerceptionSpec (``spec.json``), the
+run's resolved config, the model card (terrain catalog, class names,
 navigation-label map, normalisation statistics) and the controller bundle; its tags carry the
 run's metrics, data fingerprint, git commit and, for a sweep trial, study and trial.
 
@@ -27,6 +29,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from vinet_lightning.errors import UserError
+from vinet_lightning.hashing import sha256_file
 from vinet_lightning.registry.bundle_checks import BundleInfo, check_bundle, copy_bundle
 from vinet_lightning.registry.model_card import ModelCard, read_checkpoint
 from vinet_lightning.registry.store import Store, mlflow_errors
@@ -208,14 +211,16 @@ def _pip_requirements() -> list[str]:
             f"mlflow=={mlflow.__version__}", f"numpy=={numpy.__version__}"]  # fmt: skip
 
 
-def _stage(card: ModelCard, ckpt: Path, configs: list[Path], bundle: BundleInfo | None,
+def _stage(card: ModelCard, weights: Path, spec, configs: list[Path], bundle: BundleInfo | None,
            tmp: Path) -> dict[str, str]:  # fmt: skip
-    """Lay out the version's artifacts under ``tmp``: {artifact name: local path}."""
+    """Lay out the version's artifacts under ``tmp``: {artifact name: local path}; the model is
+    the weights-only copy of the checkpoint (:func:`weights_only_checkpoint`) and its spec."""
     from vinet_lightning.atomic import atomic_write_json
 
     s = tmp / "stage"
     (s / "config").mkdir(parents=True)
-    shutil.copy2(ckpt, s / "model.ckpt")
+    shutil.copy2(weights, s / "model.ckpt")
+    atomic_write_json(s / "spec.json", spec.to_dict())
     for c in configs:
         shutil.copy2(c, s / "config" / c.name)
     card_d = card.to_dict()
@@ -233,6 +238,7 @@ def _stage(card: ModelCard, ckpt: Path, configs: list[Path], bundle: BundleInfo 
         "checkpoint": s / "model.ckpt",
         "config": s / "config",
         "model_card": s / "vinet.json",
+        "spec": s / "spec.json",
         "catalog": s / "catalog.json",
         "class_names": s / "class_names.json",
         "label_map": s / "label_map.json",
@@ -243,15 +249,15 @@ def _stage(card: ModelCard, ckpt: Path, configs: list[Path], bundle: BundleInfo 
     return {k: str(v) for k, v in arts.items()}
 
 
-def _smoke_predict(ckpt: Path, card: ModelCard) -> None:
+def _smoke_predict(ckpt: Path, card: ModelCard):
     """Rebuild the network as the pyfunc will and run one batch: a version that cannot
-    predict is never registered."""
+    predict is never registered. Returns the checkpoint's PerceptionSpec."""
     import numpy as np
 
     from vinet_lightning.registry.pyfunc_model import VINetPyfunc
 
     m = VINetPyfunc().load(str(ckpt))
-    p, d = int(card.net.get("patch_size", 128)), int(card.net.get("window", 60))
+    p, d = m.spec.patch_px, m.spec.window
     batch = {"image": np.zeros((2, 3, p, p), np.uint8),
              "imu": np.tile(np.asarray(card.imu_mean, np.float32), (2, d, 1))}  # fmt: skip
     try:
@@ -261,6 +267,7 @@ def _smoke_predict(ckpt: Path, card: ModelCard) -> None:
         raise UserError(f"checkpoint {ckpt}: the model does not predict ({msg})") from None
     if not set(out["class"]) <= set(card.class_names):
         raise UserError(f"checkpoint {ckpt}: predictions outside its classes")
+    return m.spec
 
 
 def register(
@@ -307,16 +314,23 @@ def register(
         if controllers is not None:
             _say(progress, f"checking the controllers in {controllers}")
             bundle = check_bundle(controllers, card)
+        from vinet_lightning.lit.checkpoint import weights_only_checkpoint
+
+        _say(progress, "writing its weights-only copy (no optimizer state)")
+        weights = tmp / "weights" / "model.ckpt"
+        weights_only_checkpoint(ckpt_path, weights)
         _say(progress, "checking that the model predicts")
-        _smoke_predict(ckpt_path, card)
+        spec = _smoke_predict(weights, card)
         configs = []
         if run is not None:
             with mlflow_errors(f"run {run.info.run_id}: config artifacts", store.uri):
                 configs = _run_configs(store, run.info.run_id, tmp / "cfg")
         if not configs:
             configs = [_config_from_checkpoint(ckpt_path, tmp)]
-        arts = _stage(card, ckpt_path, configs, bundle, tmp)
+        arts = _stage(card, weights, spec, configs, bundle, tmp)
         tags = _tags(card, run, bundle, extra_tags or {})
+        tags["weights_sha256"] = sha256_file(weights)
+        tags["pairing"] = spec.pairing
         with _register_lock(store, name):
             dup = _versions_with(store, name, card.checkpoint_sha256)
             if dup:
@@ -325,12 +339,13 @@ def register(
                     f"{dup[0]} of {name!r}; promote that version, or train anew"
                 )
             _say(progress, f"uploading the version's artifacts to {store.uri}")
-            made = _create(store, name, card, run, bundle, arts, tags)
+            made = _create(store, name, card, run, bundle, arts, tags, spec)
     made.seconds = time.perf_counter() - t0
     return made
 
 
-def _create(store: Store, name: str, card: ModelCard, run, bundle, arts, tags) -> Registered:
+def _create(store: Store, name: str, card: ModelCard, run, bundle, arts, tags, spec
+            ) -> Registered:  # fmt: skip
     """The store writes: logged model + artifacts, then the version; undone on any failure."""
     import mlflow
     from mlflow.entities import LoggedModelStatus
@@ -359,7 +374,7 @@ def _create(store: Store, name: str, card: ModelCard, run, bundle, arts, tags) -
                     name=name,
                     python_model=model_code.__file__,
                     artifacts=arts,
-                    signature=model_signature(card.net, card.imu_channels, card.class_names),
+                    signature=model_signature(spec),
                     pip_requirements=_pip_requirements(),
                     model_id=model_id,
                 )

@@ -1,0 +1,94 @@
+"""PerceptionSpec: one typed contract; the 10-channel BorealTC layout is written correctly; a
+bad field is one error naming it; a network that disagrees with its preprocessing is refused."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from vinet_lightning.data.settings import load_prep_config
+from vinet_lightning.errors import ConfigError
+from vinet_lightning.models.config import VINetConfig
+from vinet_lightning.perception.spec import PerceptionSpec, spec_of
+
+
+def _spec(prep_path=None, channels=8, **net):
+    prep = load_prep_config(prep_path).resolved()
+    cfg = VINetConfig(num_classes=2, imu_dims=channels, window=prep["window"],
+                      patch_size=prep["patch"]["size_px"], **net)  # fmt: skip
+    dm = {"prep": prep, "imu_mean": [0.1] * channels, "imu_std": [2.0] * channels,
+          "imu_channels": channels, "class_names": ["a", "b"], "label_map": {"x": "a"}}  # fmt: skip
+    return spec_of(dataclasses.asdict(cfg), {"class_names": ["a", "b"]}, dm, "test")
+
+
+def test_borealtc_ten_channel_layout():
+    from vinet_lightning.config import conf_path
+
+    spec = _spec(conf_path("data", "borealtc.yaml"), channels=10, modality="imu",
+                 imu_encoder="spectral")  # fmt: skip
+    names = [c.name for c in spec.channels]
+    assert names == ["ax", "ay", "az", "wx", "wy", "wz", "/wheels.velocity[0]",
+                     "/wheels.velocity[1]", "/wheels.effort[0]", "/wheels.effort[1]"]  # fmt: skip
+    assert [c.unit for c in spec.channels[:6]] == ["m/s^2"] * 3 + ["rad/s"] * 3
+    imu = spec.input_layout()["imu"]
+    assert imu["shape"] == [-1, 170, 10]  # D of conf/data/borealtc.yaml, C = 10
+    assert imu["layout"].endswith("/wheels.effort[0] (as logged (held)), /wheels.effort[1] "
+                                  "(as logged (held))")  # fmt: skip
+    assert "pwm_left" not in imu["layout"]  # the old fixed 8-channel layout
+    assert imu["rate_hz"] == 100.0
+    # the BorealTC IMU is not rotated: its channels say so
+    assert "IMU frame" in spec.channels[0].source
+
+
+def test_default_eight_channels_and_round_trip():
+    spec = _spec()
+    assert [c.name for c in spec.channels][6:] == ["/cmd_pwm.left", "/cmd_pwm.right"]
+    assert "base_link" in spec.channels[0].source
+    assert (spec.window, spec.imu_channels, spec.patch_px) == (60, 8, 128)
+    assert spec.pairing == "nearest" and spec.skew_note() is not None
+    d = spec.to_dict()
+    assert PerceptionSpec.from_dict(d, "x") == spec
+    assert spec.net["pretrained"] == "off"
+    same = _spec()
+    assert same == spec
+
+
+def test_bad_fields_name_themselves():
+    d = _spec().to_dict()
+    bad = {**d, "imu_std": [1.0] * 7}
+    with pytest.raises(ConfigError, match=r"^manifest\.imu_mean/imu_std: 8/7 values for 8"):
+        PerceptionSpec.from_dict(bad, "manifest")
+    with pytest.raises(
+        ConfigError, match=r"manifest\.channels\[2\]: missing required field 'unit'"
+    ):
+        PerceptionSpec.from_dict({**d, "channels": [*d["channels"][:2], {"name": "az",
+                                  "source": "/imu"}, *d["channels"][3:]]}, "manifest")  # fmt: skip
+    with pytest.raises(ConfigError, match=r"manifest: unknown field\(s\) colour"):
+        PerceptionSpec.from_dict({**d, "colour": 1}, "manifest")
+
+
+def test_a_network_that_disagrees_with_its_preprocessing_is_refused():
+    d = _spec().to_dict()
+    d["net"]["window"] = 50  # D written twice, differently
+    with pytest.raises(ConfigError, match=r"net\.window: 50, but the preprocessing gives 60"):
+        PerceptionSpec.from_dict(d, "ckpt")
+
+
+def test_network_geometry_comes_from_the_data():
+    """conf/model/vinet.yaml leaves D, C and the patch size to the data (null): they resolve to
+    the data's, and the IMU branch's shapes follow D."""
+    from vinet_lightning.config import conf_path, load_yaml
+    from vinet_lightning.config import from_dict as typed
+    from vinet_lightning.models.vinet import VINet
+
+    net = typed(VINetConfig, load_yaml(conf_path("model", "vinet.yaml"))["model"]["net"], "net")
+    assert net.derived and (net.window, net.imu_dims, net.patch_size) == (None, None, None)
+    a = net.resolved(patch_size=32, imu_dims=8, window=60)
+    b = net.resolved(patch_size=32, imu_dims=8, window=40)
+    assert (a.kept_steps, b.kept_steps) == (50, 33)
+    shapes = [{k: tuple(v.shape) for k, v in VINet(dataclasses.replace(
+        c, backbone="test_efficientnet")).state_dict().items()} for c in (a, b)]  # fmt: skip
+    assert shapes[0] != shapes[1]
+    assert np.all([shapes[0][k] == shapes[1][k] for k in shapes[0] if "imu" not in k])
