@@ -52,7 +52,7 @@ def test_cls5_fit_and_test_on_mcap_logs(logs, workdir, mlflow_client):
     (run,) = mlflow_client.search_runs([mlflow_client.get_experiment_by_name("cls5").experiment_id])
     m = run.data.metrics
     assert {"val/acc", "val/balanced_acc", "test/acc_unknown", "test/acc_terrain/asphalt"} <= set(m)
-    assert len(run.data.tags["data_fingerprint"]) >= 8 and run.data.tags["label_table"] == "paper"
+    assert len(run.data.tags["data_fingerprint"]) >= 8 and run.data.tags["label_table"] == "sim_eq1"
     res = json.loads((workdir / "runs/cls5/figures/test_results.json").read_text())
     assert set(res["per_terrain"]) == {"asphalt"}  # cls5 test = the unknown terrain only
     assert res["class_names"] == ["black_carpet", "concrete", "grass", "soil", "mulch"]
