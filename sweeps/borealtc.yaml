@@ -7,8 +7,12 @@
 #   by_log:   whole runs held out (grouped, stratified 5-fold): the accuracy on a new run
 # at two preprocessing settings: the protocol's (IMU 100 Hz, 1.7 s = D 170, stride 0.1 s) and the
 # VINet default (30 Hz, D = 60). Normalisation statistics always come from the training folds.
-# Import first (make borealtc does it all, and writes sweeps/results/borealtc/ with
-# bench/bench_borealtc.py, which runs the same cells without MLflow, resumably):
+# The hyper-parameters here are the experiment's, fixed: this grid does NOT choose them. The honest
+# protocol (hyper-parameters chosen on inner folds of each training split only, 3 seeds per fold,
+# mean ± std over seeds x folds) is `make borealtc` (bench/bench_borealtc.py nested, into
+# sweeps/results/borealtc-nested/). Seeds vary the initialisation only: the folds stay fixed
+# (data.init_args.seed: 0), so each row is 5 folds x 3 seeds of one split.
+# Import first (make borealtc does it), then:
 #   make sweep SWEEP=borealtc [WORKERS=2]
 description: BorealTC - IMU branch (6/8/10 channels) and SVM-PCA, 5 folds, published protocol and whole runs held out.
 base:
@@ -31,13 +35,14 @@ choices:
     vinet: {set: {data.init_args.prep_config: conf/data/borealtc_vinet.yaml, model.net.window: 60,
                   model.net.spectral_frame: 12, model.net.spectral_hop: 6}}
 fixed:
+  data.init_args.seed: 0                # the fold assignment, the same for every seed
   trainer.enable_model_summary: false
   trainer.num_sanity_val_steps: 0
   trainer.logger.init_args.log_model: false
 grid:
   - {model: [spectral, imu, svm], channels: ["6", "8", "10"], protocol: [protocol, by_log],
      setting: [protocol, vinet], data.init_args.fold: [0, 1, 2, 3, 4]}
-seeds: [0]
+seeds: [0, 1, 2]
 objective: {metric: val/acc, direction: maximize}
 intermediate: val/acc
 pruner: none
