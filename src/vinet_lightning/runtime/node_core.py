@@ -140,7 +140,8 @@ class NodeCore:
         self.pose: np.ndarray | None = None
         self.self_pwm = "pwm" not in self.types and bool(tmap.pwm) and rb.pwm_fields > 0
         self._pwm_get = [_getter(f) for f in tmap.pwm_fields]
-        self._perception = perception
+        # the model is loaded (and warmed up) now, not when the first messages are waiting
+        self._perception = perception or RuntimeLoop(rb, settings, None).perception
         self._imu_buf: deque = deque(maxlen=_IMU_KEEP)
         self._odom_buf: deque = deque(maxlen=_ODOM_KEEP)
         self._first: dict[str, float] = {}  # stream -> arrival of its first message

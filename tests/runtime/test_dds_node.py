@@ -1,0 +1,151 @@
+"""ROS 2 on the wire, on the loopback interface: a replayer participant publishes a recorded log
+at real rate, the DDS node (a separate process) runs the bundle, and a third participant checks
+/cmd_pwm, /terrain/prediction and /runtime/events: the same predictions as ``runtime --replay``
+of the same log, and a camera blackout mid-replay giving the safe stop (zero PWM) on the wire."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import numpy as np
+import pytest
+import yaml
+
+from vinet_lightning.config import conf_path
+from vinet_lightning.runtime.replay import replay
+from vinet_lightning.runtime.settings import load_runtime_settings
+
+DURATION = 9.0  # s of the log published
+BLACKOUT = (3.5, 6.5)  # camera silent, s from the log's start
+SETTINGS = {"sensor_timeout_s": 0.5, "fallback_after_s": 0.8, "stop_after_s": 1.5}
+
+
+@pytest.fixture(scope="module")
+def wire(robot_bundle, bundle, log, tmp_path_factory):
+    """Run replayer → node → probe once; (probe samples, publish result, node summary, paths)."""
+    from vinet_lightning.runtime.dds_bus import DdsBus
+    from vinet_lightning.runtime.dds_replay import publish_log
+
+    tmp = tmp_path_factory.mktemp("dds")
+    tmap = yaml.safe_load(conf_path("data", "topics", "default.yaml").read_text())
+    tmap.update(name="dds_test", pwm="/recorded/cmd_pwm")  # the log's PWM, not the node's own
+    (tmp / "topics.yaml").write_text(yaml.safe_dump(tmap))
+    (tmp / "runtime.yaml").write_text(yaml.safe_dump(SETTINGS))
+    domain = 100 + os.getpid() % 100
+    summary = tmp / "node.json"
+    env = dict(os.environ, OMP_NUM_THREADS="1", PYTHONWARNINGS="ignore")
+    env.pop("CYCLONEDDS_URI", None)
+    node = subprocess.Popen(
+        [sys.executable, "-m", "vinet_lightning.runtime.dds_node", "--bundle", str(bundle),
+         "--topics", str(tmp / "topics.yaml"), "--settings", str(tmp / "runtime.yaml"),
+         "--domain", str(domain), "--json", str(summary)],
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env,
+    )  # fmt: skip
+    probe = DdsBus(domain)
+    probe.reader("pwm", "/cmd_pwm", "vinet_msgs/msg/TrackPwm")
+    probe.reader("pred", "/terrain/prediction", "vinet_msgs/msg/TerrainPrediction")
+    probe.reader("events", "/runtime/events", "std_msgs/msg/String")
+    # a publisher of another type on the IMU topic: DDS never matches it with the node's reader
+    stray = DdsBus(domain)
+    stray.writer("s", "/imu/data", "std_msgs/msg/String", "sensor")
+    got = {"pwm": [], "pred": [], "events": []}
+    res: dict = {}
+
+    def publish():
+        res["r"] = publish_log(log, "default", tmp / "topics.yaml", domain_id=domain, say=None,
+                               blackout={"camera": BLACKOUT}, wait_s=120, duration_s=DURATION)  # fmt: skip
+
+    th = threading.Thread(target=publish)
+    th.start()
+    from vinet_lightning.runtime.dds_types import make_message
+
+    t_stop = None
+    try:
+        while True:
+            probe.wait(0.05)
+            for k in got:
+                for m in probe.take(k):
+                    got[k].append((time.time(), m))
+            stray.writers["s"].write(make_message("std_msgs/msg/String", {"data": "not an imu"}))
+            if not th.is_alive() and t_stop is None:
+                t_stop = time.time() + 2.5  # the replayer has left: watch the node stop
+            if t_stop is not None and time.time() > t_stop:
+                break
+            if node.poll() is not None:
+                break
+    finally:
+        th.join()
+        node.send_signal(signal.SIGTERM)
+        try:
+            out, _ = node.communicate(timeout=60)
+        except subprocess.TimeoutExpired:
+            node.kill()
+            out, _ = node.communicate()
+        probe.close()
+        stray.close()
+    assert node.returncode == 0, out
+    return got, res["r"], json.loads(summary.read_text()), out, tmp
+
+
+def _t(m) -> float:
+    return int(m.header.stamp.sec) + int(m.header.stamp.nanosec) * 1e-9
+
+
+def test_node_predicts_on_the_wire_what_replay_predicts(wire, robot_bundle, log, tmp_path):
+    got, pub, summary, out, tmp = wire
+    assert "dds node on domain" in out
+    settings = load_runtime_settings(tmp / "runtime.yaml")
+    ref = replay(robot_bundle, log, settings, say=None, blackout={"camera": BLACKOUT})
+    t0 = ref.steps[0].t
+    want = {round(s.prediction.t - pub.t_log0, 2): s.prediction for s in ref.steps
+            if s.prediction and s.prediction.t - pub.t_log0 <= DURATION - 1}  # fmt: skip
+    have = {round((_t(m) - pub.t_wall0) * pub.rate, 2): m for _, m in got["pred"]}
+    common = set(want) & set(have)
+    # a real-time node on a loaded machine may skip or expire a frame that replay (which waits
+    # for nothing) perceives; every frame it does perceive gives replay's numbers
+    assert len(want) >= 8 and len(common) >= 0.5 * len(want), (sorted(want), sorted(have), summary)
+    late = summary["counts"].get("frames_expired", 0) + summary["counts"].get("frames_skipped", 0)
+    assert len(common) + late + 2 >= len(want), (sorted(want), sorted(have), summary["counts"])
+    for k in common:  # the same frame: the same class and probabilities
+        assert have[k].terrain == want[k].terrain
+        np.testing.assert_allclose(have[k].probabilities, want[k].probabilities, atol=1e-5)
+        assert list(have[k].class_names) == robot_bundle.class_names
+    assert t0 >= pub.t_log0  # (the replay starts at its first odometry and IMU)
+    # a command per tick at the control rate, ROS 2 TrackPwm on /cmd_pwm
+    ts = np.array([_t(m) for _, m in got["pwm"]])
+    assert len(ts) > 10 * DURATION and np.median(np.diff(ts)) == pytest.approx(0.05, abs=0.01)
+
+
+def test_camera_blackout_gives_the_safe_stop_on_the_wire(wire):
+    got, pub, _, _, _ = wire
+    kinds = [json.loads(m.data)["kind"] for _, m in got["events"]]
+    for k in ("camera_stale", "mode_hold", "mode_fallback", "mode_stop", "camera_recovered"):
+        assert k in kinds, (k, kinds)
+    rel = [((_t(m) - pub.t_wall0) * pub.rate, (m.left, m.right)) for _, m in got["pwm"]]
+    a, b = BLACKOUT
+    stop_from = a + SETTINGS["stop_after_s"] + 0.8  # stopped, and decelerated within Δu
+    stopped = [p for t, p in rel if stop_from <= t < b]
+    assert stopped and all(p == (0.0, 0.0) for p in stopped[-5:])
+    assert any(p != (0.0, 0.0) for t, p in rel if b + 1.0 < t < DURATION)  # driving again
+    assert any(p != (0.0, 0.0) for t, p in rel if 1.0 < t < a)
+
+
+def test_publisher_leaving_is_an_event_and_the_node_stops_safely(wire):
+    got, _, summary, _, _ = wire
+    ev = [json.loads(m.data) for _, m in got["events"]]
+    left = [e for e in ev if e["kind"] == "publisher_left"]
+    assert {e["detail"].split(":")[0] for e in left} >= {"/imu/data", "/odom"}
+    t_left = min(e["t"] for e in left)
+    after = [m for _, m in got["pwm"] if _t(m) > t_left + 1.0]
+    assert after and all((m.left, m.right) == (0.0, 0.0) for m in after)
+    # the stray String publisher on the IMU topic never reached the node: no crash, no fault
+    assert summary["counts"].get("bad_message", 0) == 0
+    assert summary["counts"].get("wrong_type", 0) == 0
+    for k in ("wire", "take", "publish"):
+        assert summary["dds"][k]["n"] > 0
