@@ -3,7 +3,7 @@
 # (make demo's steps 3-4, out/demo_e, 2026-12-17); rerun those to refresh it.
 # Navigation labels derived by eq. (1) (written by `python -m vinet_lightning.nav label`; do not edit by hand).
 # evidence: RMSE (m) of each known controller, pooled over all runs on that terrain.
-name: sim_eq1
+name: sim_eq1_material
 source: 'eq. (1) over simulator tracking runs (3 references x 1 seeds: circle, lane_change,
   figure_eight; controllers out/demo_e/controllers)'
 catalog: paper_material
