@@ -222,3 +222,23 @@ def test_authored_reproduces_todays_logs_byte_for_byte(tmp_path):
         _record_one(spec, str(tmp_path))
         digest = hashlib.sha256((tmp_path / spec.rel_path).read_bytes()).hexdigest()
         assert digest == TODAY[spec.rel_path], spec.rel_path
+
+
+def test_cli_refuses_bad_coupling_and_bad_catalog_in_one_line(tmp_path, capsys):
+    from vinet_lightning.sim.__main__ import main
+
+    out = tmp_path / "ds"
+    for argv, needle in (
+        (["--coupling", "material", "--rho", "2"], "rho: must be in [0, 1], got 2.0"),
+        (["--coupling", "material"], "coupling: `material` needs material terrains"),
+        (["--catalog", "no_such_catalog"], "terrain catalog 'no_such_catalog'"),
+    ):
+        with pytest.raises(SystemExit) as e:
+            main(["dataset", "--profile", "test", "--out", str(out), *argv])
+        err = capsys.readouterr().err.strip()
+        assert e.value.code == 2 and needle in err and err.count("\n") == 0, err
+        assert not out.exists()
+    with pytest.raises(SystemExit) as e:
+        main(["catalog", "--seed", "1", "--known", "20", "--conf", str(tmp_path / "c")])
+    assert e.value.code == 2 and "--known: need 2..8" in capsys.readouterr().err
+    assert not (tmp_path / "c").exists()
