@@ -27,6 +27,10 @@ EPILOG = """examples:
       --blackout camera:5:9          # drill: no camera from 5 s to 9 s after the start
   python -m vinet_lightning.runtime --bundle dist/vinet-v1 --sim mulch_soil_artificial_grass \\
       --reference straight --out out/course_runtime.mcap     # closed loop in the simulator
+  python -m vinet_lightning.runtime --bundle dist/vinet-v1 --replay logs/run3.mcap --live
+                                     # watch it in Foxglove: ws://127.0.0.1:8765, real rate
+  python -m vinet_lightning.runtime --bundle dist/vinet-v1 --replay logs/run3.mcap --publish \
+      --domain 0                     # play the log into a ROS 2 graph (Cyclone DDS, loopback)
 """
 
 
@@ -54,6 +58,14 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument("--threads", type=int, help="torch threads for perception (default: settings)")
     ap.add_argument("--json", metavar="FILE", help="also write counts and latency as JSON")
     ap.add_argument("--quiet", action="store_true", help="only the summary")
+    ap.add_argument("--live", nargs="?", const=8765, type=int, metavar="PORT",
+                    help="serve a live Foxglove view on 127.0.0.1:PORT (default 8765; 0: any "
+                         "free port); a replay then runs at real rate")  # fmt: skip
+    ap.add_argument("--publish", action="store_true",
+                    help="with --replay: publish the log's topics as ROS 2 topics on Cyclone DDS "
+                         "at real rate (stamps moved to now) instead of running the loop")  # fmt: skip
+    ap.add_argument("--domain", type=int, default=0, help="--publish: DDS domain (ROS_DOMAIN_ID)")
+    ap.add_argument("--rate", type=float, default=1.0, help="--publish: times real time")
     return ap
 
 
@@ -69,7 +81,24 @@ def _blackouts(specs: list[str]) -> dict[str, tuple[float, float]]:
     return out
 
 
-def _sim(rb, settings, args, say):
+def _publish(args) -> int:
+    """--replay LOG --publish: the log's topics on DDS at real rate (runtime/dds_replay.py)."""
+    from vinet_lightning.runtime.dds_replay import publish_log
+
+    if not args.replay:
+        raise UserError("--publish plays a log: use it with --replay LOG")
+    topics = args.topics
+    if topics is None:
+        from vinet_lightning.runtime.robot_bundle import open_bundle
+
+        topics = open_bundle(args.bundle).prep.topics
+    res = publish_log(args.replay, topics, domain_id=args.domain, rate=args.rate,
+                      blackout=_blackouts(args.blackout) or None, wait_for=("imu",))  # fmt: skip
+    print("published " + ", ".join(f"{k} {v}" for k, v in res.counts.items()))
+    return 0
+
+
+def _sim(rb, settings, args, say, live=None):
     """--sim COURSE: the loop drives the simulated robot along one of the course's references."""
     import numpy as np
 
@@ -81,6 +110,8 @@ def _sim(rb, settings, args, say):
     world, ref, name, settle = course_reference(args.sim, args.reference)
     sink = McapSink(args.out, rb.class_names).__enter__() if args.out else None
     drv = RuntimeDriver(rb, settings, ref, sink=sink, say=say)
+    if live is not None:
+        live.attach_driver(drv)
     ok = False
     try:
         ro = Simulator(world, seed=args.seed).run(drv, ref.duration + settle,
@@ -111,6 +142,8 @@ def main(argv: list[str] | None = None) -> int:
     from vinet_lightning.runtime.settings import load_runtime_settings
 
     args = _parser().parse_args(argv)
+    if args.publish:
+        return _publish(args)
     settings = load_runtime_settings(args.settings)
     if args.threads:
         settings = dataclasses.replace(settings, threads=args.threads)
@@ -123,13 +156,19 @@ def main(argv: list[str] | None = None) -> int:
     for n in rb.notes:
         print(f"note: {n}")
     say = None if args.quiet else print
+    live = None
+    if args.live is not None:
+        from vinet_lightning.runtime.live import LiveView
+
+        live = LiveView(rb, port=args.live, realtime=True)
     if args.sim:
         if black:
             raise UserError("--blackout is a replay drill; not with --sim")
-        loop, out_path, what = _sim(rb, settings, args, say)
+        loop, out_path, what = _sim(rb, settings, args, say, live)
     else:
         res = replay(rb, args.replay, settings, topics=args.topics, out=args.out, say=say,
-                     blackout=black, keep_steps=False)  # fmt: skip
+                     blackout=black, keep_steps=False,
+                     prepare=live.attach if live is not None else None)  # fmt: skip
         loop, out_path, what = res.loop, res.out, args.replay
     print(f"\n{what}: {loop.latency.summary().get('step', {}).get('n', 0)} steps, "
           f"{loop.events.counts.get('predictions', 0)} predictions, "
@@ -144,6 +183,8 @@ def main(argv: list[str] | None = None) -> int:
         atomic_write_json(args.json, {"counts": dict(loop.events.counts),
                                       "latency": loop.latency.summary(),
                                       "switches": loop.scheduler.history})  # fmt: skip
+    if live is not None:
+        live.close()
     return 0
 
 

@@ -105,6 +105,18 @@ class LiveView:
         loop.on_frame, loop.step = frame, stepped
         return loop
 
+    def attach_driver(self, driver: Any) -> Any:
+        """A ``runtime.sim_driver.RuntimeDriver``: each run's new loop is attached at reset."""
+        reset = driver.reset
+
+        def attached_reset(state):
+            reset(state)
+            self.path.clear()
+            self.attach(driver.loop)
+
+        driver.reset = attached_reset
+        return driver
+
     def node_step(self, core: Any) -> Callable[[Any, list], None]:
         """A ``DdsNode`` ``on_step`` callback: the node core's loop, attached once it exists."""
         state = {"loop": None}
