@@ -201,6 +201,15 @@ def _parser() -> argparse.ArgumentParser:
         help="with --ckpt: preprocessing YAML the checkpoint was trained with; only for a "
         "checkpoint that does not carry its own (older ones; default conf/data/default.yaml)",
     )
+    n.add_argument(
+        "--live",
+        nargs="?",
+        const=8765,
+        type=int,
+        metavar="PORT",
+        help="with --bundle: a live Foxglove view of the runtime's runs on 127.0.0.1:PORT "
+        "(default 8765; runtime/live.py)",
+    )
     n.add_argument("--out-dir", default="out/nav", help="where <course>.png and <course>.json go")
     n.add_argument("--force", action="store_true", help="overwrite existing outputs")
     n.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -455,6 +464,8 @@ def _navigate(args) -> None:
             return VINetPredictor(args.ckpt, list(ctls), prep, checkpoint=loaded)
 
     modes = default_modes(course, ctls, labels, sched, baselines, vinet=vinet)
+    if args.live is not None and not args.bundle:
+        raise ConfigError("--live shows the runtime's loop: give the robot bundle with --bundle")
     if args.bundle:  # the robot's own loop (runtime/) from a deploy bundle, in the simulator
         from vinet_lightning.nav.course import Mode
         from vinet_lightning.runtime.robot_bundle import open_bundle
@@ -463,9 +474,15 @@ def _navigate(args) -> None:
 
         rb = open_bundle(args.bundle)
         rt = load_runtime_settings()
+        live = None
+        if args.live is not None:
+            from vinet_lightning.runtime.live import LiveView
+
+            live = LiveView(rb, port=args.live, realtime=True)
 
         def runtime_driver(ref, seed: int) -> RuntimeDriver:
-            return RuntimeDriver(open_bundle(args.bundle), rt, ref)
+            drv = RuntimeDriver(open_bundle(args.bundle), rt, ref)
+            return live.attach_driver(drv) if live is not None else drv
 
         at = 2 + (vinet is not None)
         modes.insert(at, Mode(f"adaptive (runtime, {rb.bundle.root.name})", driver=runtime_driver))
