@@ -57,3 +57,53 @@ def test_unknown_measure_reference_is_one_clear_error_before_fitting(tmp_path, c
     assert exc.value.code == 2
     assert "--measure zigzag: not in conf/control/references.yaml" in capsys.readouterr().err
     assert not (tmp_path / "c").exists()  # nothing fitted, nothing written
+
+
+def test_measured_from_held_out_tracking_logs_like_the_simulator(bundles, controllers, tmp_path):
+    """A real robot's way: tracking logs of each controller on its own terrain (here recorded in
+    the simulator with the same controllers) give the same RMSE as the simulator's own runs."""
+    import shutil
+
+    import pytest
+
+    from vinet_lightning.control.reference import ReferenceSpec, make_reference
+    from vinet_lightning.nav.driver import TrackingDriver
+    from vinet_lightning.nav.label import measure_from_logs, own_terrain_tracking
+    from vinet_lightning.sim import record
+
+    spec = {"lane": ReferenceSpec("lane_change", length=3.0, offset=0.4)}
+    ref = make_reference(spec["lane"], "lane")
+    runs = [("black_carpet", "black_carpet"), ("mulch", "black_carpet")]  # (controller, field)
+    logs = []
+    for ctl, field in runs:
+        drv = TrackingDriver(controllers, ref, fixed=ctl)
+        logs.append(record(f"field_{field}", tmp_path / f"{ctl}_on_{field}.mcap",
+                           ref.duration + 1.0, seed=0, driver=drv, camera=False, imu=False,
+                           start_pose=ref.start_pose()).path)  # fmt: skip
+    out = tmp_path / "ctl"
+    shutil.copytree(bundles, out)
+    found = measure_from_logs(out, list(controllers), logs)
+    assert set(found) == {"black_carpet"}  # mulch drove only on black carpet: not its own terrain
+    index = json.loads((out / "controllers.json").read_text())
+    assert set(index["tracking_rmse"]) == {"black_carpet"}
+    how = index["tracking_measured"]["black_carpet"]
+    assert how["source"] == "logs" and how["logs"] == [str(p) for p in logs]
+    sim = own_terrain_tracking({"black_carpet": controllers["black_carpet"]}, spec)
+    assert found["black_carpet"].overall == pytest.approx(
+        sim.evidence["black_carpet"]["black_carpet"].overall, rel=0.3, abs=0.004
+    )
+    # the CLI: nav fit --tracking-logs measures from the logs, not the simulator
+    cli_out = tmp_path / "cli"
+    main(
+        [
+            *FIT,
+            "--terrains",
+            "black_carpet",
+            "--out",
+            str(cli_out),
+            "--tracking-logs",
+            *map(str, logs),
+        ]
+    )
+    index = json.loads((cli_out / "controllers.json").read_text())
+    assert index["tracking_measured"]["black_carpet"]["source"] == "logs"

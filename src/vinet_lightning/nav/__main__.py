@@ -107,6 +107,13 @@ def _parser() -> argparse.ArgumentParser:
         "(a registry policy's tracking_rmse_max_m); none given: not measured",
     )
     f.add_argument("--measure-seeds", nargs="+", type=int, default=[0], help="seeds of --measure")
+    f.add_argument(
+        "--tracking-logs",
+        nargs="+",
+        default=None,
+        help="held-out tracking logs (a real robot: /plan, /odom, the controller named): measure "
+        "each controller's RMSE on its own terrain from them instead of the simulator",
+    )
     f.add_argument("--out", default="out/controllers", help="folder of controller bundles")
     f.add_argument("--force", action="store_true", help="replace existing bundles")
     f.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -303,8 +310,27 @@ def _fit(args) -> None:
     if dropped:
         print(f"{len(dropped)} warning(s): messages dropped from the logs (see above)")
     print(f"fitted {len(ctls)} controllers from {src} (catalog {catalog.name}) -> {out}")
-    if specs:
+    if args.tracking_logs:
+        _measure_logs(args, ctls, catalog, out)
+    elif specs:
         _measure(args, ctls, catalog, out, specs)
+
+
+def _measure_logs(args, ctls, catalog, out: Path) -> None:
+    """Each controller's tracking RMSE on its own terrain from held-out tracking logs."""
+    from vinet_lightning.data import find_logs
+    from vinet_lightning.nav.label import measure_from_logs
+
+    logs = find_logs(args.tracking_logs)
+    found = measure_from_logs(out, list(ctls), logs, None, catalog, args.topics, args.sidecar)
+    for t, e in found.items():
+        print(f"{t:<13} tracking RMSE on {t}: {1e3 * e.overall:.1f} mm (lateral "
+              f"{1e3 * e.lateral:.1f}) from {e.runs} tracking log(s)")  # fmt: skip
+    missing = [t for t in ctls if t not in found]
+    if missing:
+        print(f"tracking RMSE not measured for {', '.join(missing)}: no tracking log of it on its "
+              "own terrain among the --tracking-logs")  # fmt: skip
+    print(f"measured from {len(logs)} tracking logs -> {out / 'controllers.json'} (tracking_rmse)")
 
 
 def _measure_specs(names: list[str]) -> dict:

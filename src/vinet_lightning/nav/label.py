@@ -37,6 +37,7 @@ __all__ = [
     "label_from_logs",
     "label_terrains",
     "measure_controllers",
+    "measure_from_logs",
     "own_terrain_tracking",
     "track_once",
     "write_label_table",
@@ -177,6 +178,37 @@ def measure_controllers(
         }  # fmt: skip
     write_tracking(bundles, rmse, how)
     return res
+
+
+def measure_from_logs(
+    bundles: str | os.PathLike[str],
+    controllers: Sequence[str],
+    paths: Sequence[str | os.PathLike[str]],
+    progress: Callable[[str], None] | None = None,
+    catalog: TerrainCatalog | None = None,
+    topics=None,
+    sidecar: str | os.PathLike[str] | None = None,
+) -> dict[str, TrackingError]:
+    """Each controller's tracking RMSE on its own terrain from held-out tracking logs (a real
+    robot: /plan against /odom, as ``label_from_logs``), written into ``bundles/controllers.json``;
+    controllers without a log of their own terrain are left out (returned: those measured)."""
+    from vinet_lightning.nav.fit import write_tracking
+    from vinet_lightning.provenance import provenance
+
+    res = label_from_logs(paths, progress, catalog, topics, sidecar)
+    found = {t: res.evidence[t][t] for t in controllers if t in res.evidence.get(t, {})}
+    prov = provenance()
+    stamp = {k: prov[k] for k in ("commit", "dirty", "time_utc")}
+    how = {
+        t: {"source": "logs", "logs": [str(p) for p in paths],
+            "method": "/odom against /plan of the tracking logs this controller drove on its own "
+                      "terrain; RMSE in the plan's path frame, pooled over all their samples",
+            **e.as_dict(), "samples": e.samples, **stamp}
+        for t, e in found.items()
+    }  # fmt: skip
+    if found:
+        write_tracking(bundles, {t: e.overall for t, e in found.items()}, how)
+    return found
 
 
 def _references(
