@@ -118,3 +118,19 @@ def test_a_taken_port_is_one_clear_error(robot_bundle):
             LiveView(robot_bundle, port=live.port, say=None)
     finally:
         live.close()
+
+
+def test_the_shipped_layout_shows_the_advertised_channels():
+    import re
+    from pathlib import Path
+
+    text = (Path(__file__).parents[2] / "docs" / "foxglove_layout.json").read_text()
+    layout = json.loads(text)
+    used = set(re.findall(r'"(/live/[a-z_]+)', text))
+    assert used == set(CHANNELS)  # every panel on a served channel, every channel on a panel
+    panels = set(layout["configById"])
+
+    def leaves(node):
+        return {node} if isinstance(node, str) else leaves(node["first"]) | leaves(node["second"])
+
+    assert leaves(layout["layout"]) == panels
