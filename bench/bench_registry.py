@@ -52,7 +52,7 @@ def _checkpoint(out: Path, backbone: str) -> Path:
     dm.imu_std = [0.3, 0.2, 0.08, 0.05, 0.05, 0.12, 0.15, 0.16]
     path = out / "bench.ckpt"
     trainer.save_checkpoint(path)
-    raw = torch.load(path, map_location="cpu", weights_only=False)
+    raw = torch.load(path, map_location="cpu", weights_only=True)
     raw["SyntheticDataModule"].update(catalog=cat.to_dict(), label_map={}, imu_channels=8)
     torch.save(raw, path)
     return path
@@ -83,7 +83,7 @@ def main(argv: list[str] | None = None) -> int:
     import numpy as np
     import torch
 
-    from vinet_lightning.atomic import atomic_write_json
+    from vinet_lightning.provenance import write_result
     from vinet_lightning.registry.model_card import read_checkpoint
     from vinet_lightning.registry.policy import default_policy_path  # noqa: F401
     from vinet_lightning.registry.register import register
@@ -117,21 +117,31 @@ def main(argv: list[str] | None = None) -> int:
     mlflow.set_tracking_uri(uri)
     mlflow.set_registry_uri(uri)
     load_s, pred_s = [], []
-    p, d = int(card.net.get("patch_size", 128)), int(card.net.get("window", 60))
+    spec = batch = None
     rng = np.random.default_rng(0)
-    batch = {"image": rng.integers(0, 256, (8, 3, p, p), dtype=np.uint8),
-             "imu": rng.normal(size=(8, d, card.imu_channels)).astype(np.float32)}  # fmt: skip
     torch.set_num_threads(1)
     for _ in range(args.repeats):
         t = time.perf_counter()
         model = mlflow.pyfunc.load_model("models:/vinet@champion")
         load_s.append(time.perf_counter() - t)
+        if spec is None:  # the version's own PerceptionSpec gives the input shapes
+            spec = model.unwrap_python_model().spec
+            p, d, c = spec.patch_px, spec.window, spec.imu_channels
+            batch = {"image": rng.integers(0, 256, (8, 3, p, p), dtype=np.uint8),
+                     "imu": rng.normal(size=(8, d, c)).astype(np.float32)}  # fmt: skip
         t = time.perf_counter()
         model.predict(batch)
         pred_s.append(time.perf_counter() - t)
-    size = sum(f.stat().st_size for f in (tmp / "registry" / "artifacts").rglob("*") if f.is_file())
+    arts = [f for f in (tmp / "registry" / "artifacts").rglob("*") if f.is_file()]
+    size = sum(f.stat().st_size for f in arts)
+    # the model file of each version (weights only) against the checkpoint it was made from
+    model_mb = [f.stat().st_size / 1e6 for f in arts if f.name == "model.ckpt"]
+    ctl_mb = sum(f.stat().st_size for f in arts if "controllers" in f.parts) / 1e6
     res = {
         "checkpoint_mb": ckpt.stat().st_size / 1e6,
+        "version_model_mb": statistics.median(model_mb),
+        "version_model_over_checkpoint": statistics.median(model_mb) / (ckpt.stat().st_size / 1e6),
+        "version_controllers_mb": ctl_mb / (args.repeats + 1),
         "controllers": len(card.controllers_needed),
         "register_s_median": statistics.median(reg_s),
         "register_s": reg_s,
@@ -148,7 +158,10 @@ def main(argv: list[str] | None = None) -> int:
     print(f"load models:/vinet@champion: {res['load_champion_s_median']:.2f} s; first batch-8 "
           f"predict {res['first_predict_batch8_s_median'] * 1e3:.0f} ms; "
           f"{res['store_artifacts_mb_per_version']:.1f} MB of artifacts per version")  # fmt: skip
-    atomic_write_json(args.out, res)
+    print(f"model file of a version: {res['version_model_mb']:.1f} MB (weights only) from a "
+          f"{res['checkpoint_mb']:.1f} MB checkpoint ({res['version_model_over_checkpoint']:.2f}x); "
+          f"controllers {res['version_controllers_mb']:.1f} MB per version")  # fmt: skip
+    write_result(args.out, res, args=args, data=[str(ckpt)])
     print(f"wrote {args.out}")
     return 0
 

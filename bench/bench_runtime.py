@@ -1,40 +1,58 @@
-"""The on-robot control step over a replayed log: p50/p99 of the whole step and each stage's share,
-and batch-1 perception alone, on this CPU at one intra-op thread (as on a shared robot CPU).
+"""The on-robot control step over a replayed log, per perception backend: p50/p99 of the whole
+step (and of the steps that ran perception), each stage's share (perception, NMPC, patch), and
+batch-1 perception alone, on this CPU at one intra-op thread (as on a shared robot CPU).
 
 The loop is the real one (``vinet_lightning.runtime``): patch, IMU window from the ring buffer,
-TorchScript perception, scheduler, NMPC (casadi), GP, PWM. ``--backbone efficientnet_b0`` swaps
-the bundle's perception model for a TorchScript VINet with that backbone (random weights: the
-latency does not depend on their values), so a test-sized bundle times the paper's model.
+perception (:class:`vinet_lightning.perception.Perception` on each backend: ``torchscript``,
+``onnxruntime``, ``pt2``), scheduler, NMPC (casadi), GP, PWM; every backend replays the same log
+in one run. ``--backbone efficientnet_b0`` swaps the bundle's perception model for a VINet with
+that backbone (random weights: latency does not depend on their values; the bundle's spec with
+the backbone changed), exported to each backend's format here, so a test-sized bundle times the
+paper's model. ``--aoti`` also compiles an AOTInductor package for ``pt2`` (needs a C++
+compiler; minutes).
 
     python bench/bench_runtime.py --bundle dist/vinet-v1 --log logs/run.mcap \\
-        [--backbone efficientnet_b0] [--repeats 3]
+        [--backbone efficientnet_b0] [--backends torchscript onnxruntime pt2] [--repeats 3]
 
-Prints the figures and writes bench/results/runtime.json.
+Prints a table per backend and writes bench/results/runtime.json (with provenance).
 """
 
 from __future__ import annotations
 
 import argparse
-import json
+import dataclasses
 import sys
 import tempfile
 import time
 from pathlib import Path
 
 
-def _swap_model(rb, backbone: str, out: Path) -> Path:
+def _export(spec, backbone: str, formats: list[str], out: Path, aoti: bool):
+    """(spec with the backbone, {format: file}) of a random-weight VINet on the bundle's spec."""
+    import numpy as np
     import torch
 
+    from vinet_lightning.config import from_dict
+    from vinet_lightning.deploy import export as ex
     from vinet_lightning.models.config import VINetConfig
     from vinet_lightning.models.raw_input import RawInputVINet
     from vinet_lightning.models.vinet import VINet
 
     torch.manual_seed(0)
-    cfg = VINetConfig(num_classes=len(rb.class_names), backbone=backbone,
-                      window=rb.prep.window, imu_dims=rb.imu_channels)  # fmt: skip
-    model = RawInputVINet(VINet(cfg), [0.0] * rb.imu_channels, [1.0] * rb.imu_channels).eval()
-    torch.jit.script(model).save(str(out))
-    return out
+    net = from_dict(VINetConfig, {**spec.net, "backbone": backbone}, "bundle spec net")
+    spec = dataclasses.replace(spec, net=dataclasses.asdict(net))
+    model = RawInputVINet(VINet(net), spec.imu_mean, spec.imu_std).eval()
+    image = torch.zeros(2, 3, spec.patch_px, spec.patch_px, dtype=torch.uint8)
+    imu = torch.from_numpy(np.tile(np.float32(spec.imu_mean), (2, spec.window, 1)))
+    files = {"torchscript": ex.export_torchscript(model, out / "model.ts")}
+    if "pt2" in formats:
+        files["pt2"] = ex.export_pt2(model, image, imu, out / "model.pt2")
+        if aoti:
+            ep = torch.export.load(str(files["pt2"]))
+            torch._inductor.aoti_compile_and_package(ep, package_path=str(out / "model.aoti.pt2"))
+    if "onnx" in formats:
+        files["onnx"] = ex.export_onnx(model, image, imu, out / "model.onnx")
+    return spec, files, model
 
 
 def main() -> int:
@@ -43,61 +61,92 @@ def main() -> int:
     ap.add_argument("--bundle", required=True)
     ap.add_argument("--log", required=True, help="a log of the bundle's robot")
     ap.add_argument("--backbone", help="time a perception model with this backbone instead")
-    ap.add_argument("--repeats", type=int, default=3, help="replays of the log")
+    ap.add_argument("--backends", nargs="+", default=["torchscript", "onnxruntime", "pt2"],
+                    choices=["torchscript", "onnxruntime", "pt2"])  # fmt: skip
+    ap.add_argument("--aoti", action="store_true", help="pt2: compile an AOTInductor package")
+    ap.add_argument("--repeats", type=int, default=3, help="replays of the log per backend")
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--perception-calls", type=int, default=200)
+    ap.add_argument("--seed", type=int, default=0, help="weights of the --backbone model")
     ap.add_argument("--out", default="bench/results/runtime.json")
     args = ap.parse_args()
 
     import numpy as np
     import torch
 
+    from vinet_lightning.perception import Perception
+    from vinet_lightning.perception.backends import FORMAT_OF
+    from vinet_lightning.provenance import write_result
     from vinet_lightning.runtime.latency import Latency
-    from vinet_lightning.runtime.perception import Perception
+    from vinet_lightning.runtime.perception import bundle_spec
     from vinet_lightning.runtime.replay import replay
     from vinet_lightning.runtime.robot_bundle import open_bundle
     from vinet_lightning.runtime.settings import load_runtime_settings
 
     torch.set_num_threads(args.threads)
     rb = open_bundle(args.bundle)
-    settings = load_runtime_settings()
+    settings = dataclasses.replace(load_runtime_settings(), threads=args.threads)
+    spec = bundle_spec(rb.manifest, rb.bundle.root)
+    results: dict[str, dict] = {}
     with tempfile.TemporaryDirectory() as td:
-        path = rb.model_path
+        wanted = [FORMAT_OF[b] for b in args.backends]
         if args.backbone:
-            path = _swap_model(rb, args.backbone, Path(td) / "model.ts")
-        per = Perception(path, rb.class_names, args.threads)
-        per.warm_up(rb.prep.patch.size_px, rb.prep.window, rb.imu_channels, calls=5)
-        lat = Latency()
-        samples = []
-        for k in range(args.repeats):
-            res = replay(rb, args.log, settings, say=None, perception=per, keep_steps=False,
-                         keep_samples=(k == 0))  # fmt: skip
-            for st, xs in res.loop.latency.samples.items():
-                lat.samples[st].extend(xs)
-            samples = samples or res.loop.samples
-        # batch-1 perception alone, on the log's real samples
-        ts = []
-        for i in range(args.perception_calls):
-            s = samples[i % len(samples)]
             t0 = time.perf_counter()
-            per(s.t, s.patch, s.imu)
-            ts.append(time.perf_counter() - t0)
-    ts = np.asarray(ts) * 1e3
-    summ = lat.summary()
-    print(f"bundle {rb.bundle.root} model {args.backbone or 'bundle'} threads {args.threads}, "
-          f"log {args.log} x{args.repeats}")  # fmt: skip
-    print(lat.table())
-    print(f"\nperception batch 1 alone: p50 {np.percentile(ts, 50):.2f} ms, p99 "
-          f"{np.percentile(ts, 99):.2f} ms, max {ts.max():.2f} ms ({len(ts)} calls)")  # fmt: skip
+            spec, files, _ = _export(spec, args.backbone, wanted, Path(td), args.aoti)
+            print(f"exported {args.backbone} to {', '.join(files)} in "
+                  f"{time.perf_counter() - t0:.0f} s")  # fmt: skip
+        else:
+            files = {k: rb.bundle.path(v) for k, v in rb.manifest["formats"].items()}
+            aoti = Path(td) / "model.aoti.pt2"
+            if args.aoti and "pt2" in files:
+                ep = torch.export.load(str(files["pt2"]))
+                torch._inductor.aoti_compile_and_package(ep, package_path=str(aoti))
+                files["pt2"] = Path(td) / "model.pt2"
+                files["pt2"].write_bytes(rb.bundle.path(rb.manifest["formats"]["pt2"]).read_bytes())
+        samples = None
+        for backend in args.backends:
+            per = Perception.from_files(spec, files, backend, args.threads)
+            per.warm_up(calls=5)
+            lat = Latency()
+            for k in range(args.repeats):
+                res = replay(rb, args.log, settings, say=None, perception=per, keep_steps=False,
+                             keep_samples=samples is None and k == 0)  # fmt: skip
+                for st, xs in res.loop.latency.samples.items():
+                    lat.samples[st].extend(xs)
+                samples = samples or res.loop.samples
+            ts = []  # batch-1 perception alone, on the log's real samples
+            for i in range(args.perception_calls):
+                s = samples[i % len(samples)]
+                t0 = time.perf_counter()
+                per(s.t, s.patch, s.imu)
+                ts.append(time.perf_counter() - t0)
+            ts = np.asarray(ts) * 1e3
+            summ = lat.summary()
+            results[backend] = {
+                "stages": summ,
+                "perception_batch1_ms": {"p50": float(np.percentile(ts, 50)),
+                                         "p99": float(np.percentile(ts, 99)),
+                                         "max": float(ts.max()), "n": len(ts)},
+                "aoti": backend == "pt2" and (Path(td) / "model.aoti.pt2").is_file(),
+            }  # fmt: skip
+            print(f"\n== {backend} ({args.backbone or 'bundle model'}, {args.threads} thread(s), "
+                  f"{args.log} x{args.repeats})")  # fmt: skip
+            print(lat.table())
+            print(f"perception batch 1 alone: p50 {np.percentile(ts, 50):.2f} ms, p99 "
+                  f"{np.percentile(ts, 99):.2f} ms ({len(ts)} calls)")  # fmt: skip
+    print(f"\n{'backend':<12} {'step p50':>9} {'step p99':>9} {'frame p99':>10} {'perc p50':>9} "
+          f"{'perc p99':>9} {'perc %':>7} {'nmpc %':>7} {'patch %':>8}")  # fmt: skip
+    for backend, r in results.items():
+        st = r["stages"]
+        share = {k: st.get(k, {}).get("share", 0.0) * 100 for k in ("perception", "nmpc", "patch")}
+        print(f"{backend:<12} {st['step']['p50_ms']:>9.2f} {st['step']['p99_ms']:>9.2f} "
+              f"{st.get('step_frame', st['step'])['p99_ms']:>10.2f} "
+              f"{r['perception_batch1_ms']['p50']:>9.2f} {r['perception_batch1_ms']['p99']:>9.2f} "
+              f"{share['perception']:>7.1f} {share['nmpc']:>7.1f} {share['patch']:>8.1f}")  # fmt: skip
     out = {"bundle": str(rb.bundle.root), "log": str(args.log), "threads": args.threads,
            "backbone": args.backbone or "bundle", "repeats": args.repeats,
-           "control_hz": rb.control_hz, "stages": summ,
-           "perception_batch1_ms": {"p50": float(np.percentile(ts, 50)),
-                                    "p99": float(np.percentile(ts, 99)),
-                                    "max": float(ts.max()), "n": len(ts)},
-           "torch": torch.__version__}  # fmt: skip
-    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-    Path(args.out).write_text(json.dumps(out, indent=2) + "\n")
+           "control_hz": rb.control_hz, "backends": results}  # fmt: skip
+    write_result(args.out, out, args=args, seed=args.seed, data=[args.log])
     print(f"wrote {args.out}")
     return 0
 

@@ -7,3 +7,4 @@ fallback_speed: 0.5          # reduced speed: the reference is followed at this 
 stop_after_s: 3.0            # stale this long: safe stop (decelerate to zero within the NMPC's du bounds)
 step_budget_s: null          # a control step longer than this is an overrun (null: the control period)
 threads: 1                   # torch intra-op threads for perception (the robot's batch-1 case)
+backend: torchscript         # perception: torchscript | onnxruntime (fastest on this CPU) | pt2 (torch.export)

@@ -59,7 +59,24 @@ def test_register_makes_a_complete_version(champion, capsys):
 
     got = fetch_version("vinet/1", tracking_uri=champion.uri)
     arts = got.root / "artifacts"
-    assert got.checkpoint.read_bytes() == champion.ckpt.read_bytes()
+    # weights only: the network's weights and spec, no optimizer state, linked to the run's
+    # full checkpoint by its sha256
+    import torch
+
+    from vinet_lightning.hashing import sha256_file
+
+    full = torch.load(champion.ckpt, map_location="cpu", weights_only=True)
+    mine = torch.load(got.checkpoint, map_location="cpu", weights_only=True)
+    assert "optimizer_states" in full and "optimizer_states" not in mine
+    assert "lr_schedulers" not in mine and "loops" not in mine and "callbacks" not in mine
+    assert full["state_dict"].keys() == mine["state_dict"].keys()
+    assert all(torch.equal(full["state_dict"][k], v) for k, v in mine["state_dict"].items())
+    full_sha = sha256_file(champion.ckpt)
+    assert mine["vinet"]["source_checkpoint_sha256"] == full_sha == tags["checkpoint_sha256"]
+    assert tags["weights_sha256"] == sha256_file(got.checkpoint)
+    assert got.checkpoint.stat().st_size < 0.5 * champion.ckpt.stat().st_size
+    assert json.loads((arts / "spec.json").read_text()) == mine["vinet"]["spec"]
+    assert mine["vinet"]["spec"] == full["vinet"]["spec"]
     assert (arts / "config" / "config_fit.yaml").is_file()
     assert json.loads((arts / "catalog.json").read_text())["known"] == KNOWN
     assert json.loads((arts / "class_names.json").read_text()) == KNOWN

@@ -101,15 +101,16 @@ def _nan_after(model_path, tmp_path, n_good: int):
 
 
 def test_nan_from_the_model_is_a_missing_prediction(robot_bundle, log, settings, tmp_path):
-    from vinet_lightning.runtime.perception import Perception
+    from vinet_lightning.runtime.perception import Perception, bundle_spec
 
     good = replay(robot_bundle, log, settings, say=None)
     switched = good.loop.scheduler.history
     assert switched, "the real model switches away from the fallback on this log"
     t_switch = switched[0][0]
     n_good = sum(1 for s in good.steps if s.prediction and s.t <= t_switch + 0.5)
-    per = Perception(_nan_after(robot_bundle.model_path, tmp_path, n_good + 3),
-                     robot_bundle.class_names)  # fmt: skip
+    spec = bundle_spec(robot_bundle.manifest, robot_bundle.bundle.root)
+    nan_model = _nan_after(robot_bundle.model_path, tmp_path, n_good + 3)
+    per = Perception.from_files(spec, {"torchscript": nan_model})
     res = replay(robot_bundle, log, settings, say=None, perception=per)
     ev, sched = res.loop.events, res.loop.scheduler
     n_pred = ev.counts["predictions"]

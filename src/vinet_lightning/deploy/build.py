@@ -372,8 +372,9 @@ def build_bundle(opt: BuildOptions, say: Callable[[str], None] = print) -> Path:
         say(f"model {name}: classes {', '.join(card.class_names)} (catalog "
             f"{card.catalog.get('name')})")  # fmt: skip
         _need_controllers(card, src.controllers)  # before any slow work
-        module, _classes, mean, std, channels, prep = load_vinet_checkpoint(src.ckpt)
-        model = RawInputVINet(module.net, mean, std).eval().to(opt.device)
+        module = load_vinet_checkpoint(src.ckpt, "checkpoint")[0]
+        spec = _perception_spec(module, src.ckpt, say)
+        model = RawInputVINet(module.net, spec.imu_mean, spec.imu_std).eval().to(opt.device)
         if opt.half:
             model = model.half()
         image, imu, where = parity_samples(card, src, opt, tmp)
@@ -393,21 +394,17 @@ def build_bundle(opt: BuildOptions, say: Callable[[str], None] = print) -> Path:
                 "class_names": list(card.class_names),
                 "label_map": card.label_map,
                 "navigation": {c: card.navigation_class(c) for c in card.class_names},
-                "topics": (prep or {}).get("topics"),
-                "rates": {"imu_hz": (prep or {}).get("imu_rate_hz"),
+                "topics": spec.preprocessing.get("topics"),
+                "rates": {"imu_hz": spec.imu_rate_hz,
                           "control_hz": round(1.0 / _first_ts(b / "controllers"), 6)},
-                "preprocessing": prep,
-                "inputs": {
-                    "image": {"dtype": "uint8", "shape": [-1, 3, net.get("patch_size", 128),
-                                                          net.get("patch_size", 128)],
-                              "layout": "RGB, 0..255 (converted and normalised inside)"},
-                    "imu": {"dtype": "float32", "shape": [-1, net.get("window", 60), channels],
-                            "layout": "ax, ay, az (m/s^2), wx, wy, wz (rad/s) in base_link"
-                                      + (", pwm_left, pwm_right" if channels == 8 else "")},
-                },
+                "preprocessing": spec.preprocessing,
+                "perception": spec.to_dict(),
+                "pairing": {"trained": spec.pairing, "run_time": "same_time",
+                            "note": spec.skew_note("same_time")},
+                "inputs": spec.input_layout(),
                 "output": "class probabilities (B, n), float32, in class_names order",
-                "normalization": {"imu_mean": card.imu_mean, "imu_std": card.imu_std,
-                                  "imu_channels": channels, "inside_model": True},
+                "normalization": {"imu_mean": list(spec.imu_mean), "imu_std": list(spec.imu_std),
+                                  "imu_channels": spec.imu_channels, "inside_model": True},
                 "scheduler": _scheduler(card, opt),
                 "controllers": {t: f"controllers/{t}" for t in card.controllers_needed},
                 "controller_checks": ctl_figures,
@@ -417,7 +414,7 @@ def build_bundle(opt: BuildOptions, say: Callable[[str], None] = print) -> Path:
                 "parity": {**exported["parity"], "inputs": where},
                 "producer": _producer(),
                 "min_torch": MIN_TORCH,
-                "notes": opt.notes,
+                "notes": list(opt.notes) + [n for n in [spec.skew_note("same_time")] if n],
             }  # fmt: skip
             manifest["files"] = hash_tree(b)
             (b / MANIFEST).write_text(json.dumps(manifest, indent=2) + "\n", "utf-8")
@@ -431,6 +428,22 @@ def build_bundle(opt: BuildOptions, say: Callable[[str], None] = print) -> Path:
     for n in opt.notes:
         say(f"note: {n}")
     return out
+
+
+def _perception_spec(module, ckpt: Path, say: Callable[[str], None]):
+    """The checkpoint's PerceptionSpec (a bundle needs one); says when the training's pairing
+    is not the robot's (``same_time``)."""
+    spec = getattr(module, "spec", None)
+    if spec is None or spec.synthetic:
+        raise UserError(
+            f"checkpoint {ckpt}: no PerceptionSpec and no preprocessing settings to derive one "
+            "(trained on synthetic data or by an older version); a robot bundle needs the "
+            "preprocessing it was trained with: retrain it with vinet_lightning.data.VINetDataModule"
+        )
+    note = spec.skew_note("same_time")
+    if note:
+        say(f"note: {note}")
+    return spec
 
 
 def _first_ts(ctl_root: Path) -> float:

@@ -58,7 +58,7 @@ def run_name_for(net: Any, experiment: str, stage: str, imu_dims: Any = None) ->
         if get("pretrained", "off") != "off":
             parts.append("pre")
     if get("modality", "both") != "image":
-        parts.append(f"imu{get('imu_dims') or imu_dims or 8}")
+        parts.append(f"imu{get('imu_dims') or imu_dims}")
     parts.append(f"d{get('shared_dim', 256)}")
     if get("denoise", True) is False:
         parts.append("no_denoise")

@@ -56,6 +56,8 @@ def _parser() -> argparse.ArgumentParser:
                     help="fault drill (repeatable): silence camera or imu from START to END s "
                          "after the log's start; nmpc: every solve then is too late")  # fmt: skip
     ap.add_argument("--threads", type=int, help="torch threads for perception (default: settings)")
+    ap.add_argument("--backend", choices=["torchscript", "onnxruntime", "pt2"], help="perception "
+                    "backend (default: settings' torchscript; onnxruntime is the fastest here)")  # fmt: skip
     ap.add_argument("--json", metavar="FILE", help="also write counts and latency as JSON")
     ap.add_argument("--quiet", action="store_true", help="only the summary")
     ap.add_argument("--live", nargs="?", const=8765, type=int, metavar="PORT",
@@ -147,6 +149,8 @@ def main(argv: list[str] | None = None) -> int:
     settings = load_runtime_settings(args.settings)
     if args.threads:
         settings = dataclasses.replace(settings, threads=args.threads)
+    if args.backend:
+        settings = dataclasses.replace(settings, backend=args.backend)
     black = _blackouts(args.blackout)
     rb = open_bundle(args.bundle)
     m = rb.manifest["model"]

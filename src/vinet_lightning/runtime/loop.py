@@ -3,7 +3,8 @@
 Per control step (the bundle's rate, 20 Hz for T_s = 0.05 s): the newest camera frame whose
 odometry and IMU have arrived past its time → its patch along the expected trajectory and the IMU
 (+PWM) window ending at it (the training pipeline's own functions, ``same_time`` pairing) →
-perception (TorchScript, batch 1) → navigation class → scheduler (debounced, fallback) → that
+perception (the bundle's spec on the chosen backend: TorchScript by default,
+ONNX Runtime or torch.export; batch 1) → navigation class → scheduler (debounced, fallback) → that
 terrain's NMPC (eq. (4)) → u → its GP → PWM.
 
 Faults never raise (each is an event, counted and logged):
@@ -33,7 +34,7 @@ from vinet_lightning.data.samples import frame_patch, frame_pose
 from vinet_lightning.runtime.events import EventLog
 from vinet_lightning.runtime.imu_window import ImuWindows
 from vinet_lightning.runtime.latency import Latency
-from vinet_lightning.runtime.perception import Perception, Prediction
+from vinet_lightning.runtime.perception import Perception, Prediction, bundle_perception
 from vinet_lightning.runtime.ring import Ring
 from vinet_lightning.runtime.robot_bundle import RobotBundle
 from vinet_lightning.runtime.settings import RuntimeSettings
@@ -92,9 +93,8 @@ class RuntimeLoop:
     ) -> None:  # fmt: skip
         self.rb, self.settings = rb, settings
         self.cfg = rb.prep
-        if perception is None:
-            perception = Perception(rb.model_path, rb.class_names, settings.threads)
-            perception.warm_up(rb.prep.patch.size_px, rb.prep.window, rb.imu_channels)
+        if perception is None:  # the manifest's spec on settings.backend, warmed up
+            perception = bundle_perception(rb, settings.backend, settings.threads)
         self.perception = perception
         # a frame waits at most sensor_timeout_s: the IMU ring keeps a window plus that lag
         self.imu = ImuWindows(rb.prep, r_bi, rb.pwm_fields, lag_s=settings.sensor_timeout_s + 0.5)

@@ -1,50 +1,38 @@
-"""The bundle's TorchScript perception model at batch 1: raw patch + raw IMU window → class."""
+"""The bundle's perception for the runtime: its manifest's PerceptionSpec and the chosen backend
+(:class:`vinet_lightning.perception.Perception`; TorchScript by default) at batch 1."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
-import numpy as np
-import torch
+from vinet_lightning.deploy.bundle import BundleError
+from vinet_lightning.perception import BACKENDS, Perception, PerceptionSpec, Prediction
 
-__all__ = ["Perception", "Prediction"]
-
-
-@dataclass(frozen=True)
-class Prediction:
-    """One model output: probabilities in ``class_names`` order; ``None`` class when not finite."""
-
-    t: float
-    probabilities: np.ndarray  # (n,) float32
-    terrain: str | None  # the most probable class; None when the output is NaN/inf
-    confidence: float
+__all__ = ["BACKENDS", "Perception", "Prediction", "bundle_perception", "bundle_spec"]
 
 
-class Perception:
-    """``model.ts`` of a bundle (uint8 (1,3,P,P), float32 (1,D,C)) → :class:`Prediction`."""
+def bundle_spec(manifest: dict[str, Any], root: Path) -> PerceptionSpec:
+    """The manifest's PerceptionSpec; BundleError naming the field when missing or malformed."""
+    where = f"{root / 'manifest.json'}: perception"
+    if not isinstance(manifest.get("perception"), dict):
+        raise BundleError(
+            f"{where}: missing (a bundle from before PerceptionSpecs); rebuild it with "
+            "`python -m vinet_lightning.deploy --model NAME@ALIAS`"
+        )
+    from vinet_lightning.errors import ConfigError
 
-    def __init__(self, path: Path, class_names: list[str], threads: int | None = 1) -> None:
-        if threads:
-            torch.set_num_threads(threads)
-        self.model = torch.jit.load(str(path), map_location="cpu").eval()
-        self.class_names = list(class_names)
+    try:
+        return PerceptionSpec.from_dict(manifest["perception"], where)
+    except ConfigError as exc:
+        raise BundleError(str(exc)) from None
 
-    def warm_up(self, patch_px: int, window: int, channels: int, calls: int = 3) -> None:
-        """A few calls on zeros: TorchScript's profiling executor optimises the graph during the
-        first calls, which would otherwise be the first steps' (≈20x slower) latency."""
-        patch = np.zeros((3, patch_px, patch_px), dtype=np.uint8)
-        imu = np.zeros((window, channels), dtype=np.float32)
-        for _ in range(calls):
-            self(0.0, patch, imu)
 
-    @torch.no_grad()
-    def __call__(self, t: float, patch: np.ndarray, imu: np.ndarray) -> Prediction:
-        """Predict from one patch (3, P, P) uint8 and one IMU window (D, C) float32."""
-        img = torch.from_numpy(np.ascontiguousarray(patch))[None]
-        win = torch.from_numpy(np.ascontiguousarray(imu, dtype=np.float32))[None]
-        p = self.model(img, win)[0].numpy()
-        if not np.isfinite(p).all():
-            return Prediction(t, p, None, float("nan"))
-        k = int(np.argmax(p))
-        return Prediction(t, p, self.class_names[k], float(p[k]))
+def bundle_perception(rb: Any, backend: str = "torchscript", threads: int | None = 1) -> Perception:
+    """The perception of an opened :class:`~vinet_lightning.runtime.robot_bundle.RobotBundle`
+    on ``backend`` (warmed up)."""
+    spec = rb.spec
+    formats = {k: rb.bundle.path(v) for k, v in (rb.manifest.get("formats") or {}).items()}
+    perception = Perception.from_files(spec, formats, backend, threads)
+    perception.warm_up()
+    return perception

@@ -14,6 +14,9 @@ from vinet_lightning.control.scheduler import SchedulerSettings
 from vinet_lightning.data.settings import PrepConfig, prep_config_from_resolved
 from vinet_lightning.deploy.bundle import Bundle, BundleError, load_bundle
 from vinet_lightning.errors import UserError
+from vinet_lightning.perception.backends import warn_once
+from vinet_lightning.perception.spec import PerceptionSpec
+from vinet_lightning.runtime.perception import bundle_spec
 
 __all__ = ["RobotBundle", "open_bundle"]
 
@@ -31,6 +34,7 @@ class RobotBundle:
     control_hz: float
     imu_channels: int
     notes: list[str]
+    spec: PerceptionSpec  # the manifest's ``perception``: what the model expects
 
     @property
     def manifest(self) -> dict[str, Any]:
@@ -74,12 +78,14 @@ def open_bundle(path: str | os.PathLike[str]) -> RobotBundle:
     prep = dataclasses.replace(prep, pairing=dataclasses.replace(prep.pairing, mode="same_time"))
     from vinet_lightning.data.code_digest import code_digest
 
-    code = prep_d.get("code")
-    if code and code != code_digest():
-        notes.append(
-            f"the model's samples were made by other preprocessing code (digest {code}, this "
-            f"code {code_digest()}); run-time inputs may differ from the training's"
-        )
+    spec = bundle_spec(man, root)  # the one contract: channels, window, pairing, code digest
+    skew = spec.skew_note("same_time")
+    if skew:  # the robot computes only same_time: said at start (notes) and warned once
+        notes.append(skew)
+        warn_once(f"{root}: {skew}")
+    code_note = spec.code_note(code_digest())
+    if code_note:
+        notes.append(code_note)
     if ((man.get("model") or {}).get("net") or {}).get("modality") == "imu":
         notes.append("an IMU-only model: the loop still predicts at camera frames (a frame "
                      "triggers each prediction), so the robot needs its camera running")  # fmt: skip
@@ -103,5 +109,5 @@ def open_bundle(path: str | os.PathLike[str]) -> RobotBundle:
     rates = man.get("rates") or {}
     ts = next(iter(controllers.values())).nmpc.settings.ts
     control_hz = float(rates.get("control_hz") or 1.0 / ts)
-    channels = int((man.get("normalization") or {}).get("imu_channels") or 8)
-    return RobotBundle(b, prep, classes, nav, controllers, scheduler, control_hz, channels, notes)
+    return RobotBundle(b, prep, classes, nav, controllers, scheduler, control_hz,
+                       spec.imu_channels, notes, spec)  # fmt: skip

@@ -26,7 +26,9 @@ class RuntimeSettings:
     step_budget_s: float | None = None
     """A control step longer than this counts as an overrun (None: the control period)."""
     threads: int = 1
-    """torch intra-op threads for perception."""
+    """torch intra-op threads for perception (ONNX Runtime's intra-op threads too)."""
+    backend: str = "torchscript"
+    """perception backend: ``torchscript`` (the default), ``onnxruntime`` or ``pt2``."""
 
     def __post_init__(self) -> None:
         if not 0 < self.sensor_timeout_s <= self.fallback_after_s <= self.stop_after_s:
@@ -37,6 +39,11 @@ class RuntimeSettings:
             raise ConfigError(f"runtime.fallback_speed: {self.fallback_speed} not in (0, 1]")
         if self.threads < 1:
             raise ConfigError("runtime.threads: need >= 1")
+        if self.backend not in ("torchscript", "onnxruntime", "pt2"):
+            raise ConfigError(
+                f"runtime.backend: {self.backend!r} is not one of 'torchscript', 'onnxruntime', "
+                "'pt2'"
+            )
 
 
 def load_runtime_settings(path: str | Path | None = None) -> RuntimeSettings:
