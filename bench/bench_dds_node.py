@@ -1,0 +1,194 @@
+"""What the DDS node adds to the in-process loop: input arrival → PWM published, p50/p99.
+
+Two measurements on this CPU, on the loopback interface:
+
+1. **the node under a replay** (end to end): the DDS node (``runtime.dds_node``, its own
+   process) runs the bundle while this process publishes ``--log`` at real rate; the node
+   reports per sample the wire time (writer's source timestamp → taken by the node), per wake
+   the take + CDR decode + node-core time, and per tick the message building + CDR writes; the
+   same log replayed in-process gives the loop's own step for comparison;
+2. **the transport alone** (no model, no real-time pacing): one IMU-sized sample written and
+   taken between two participants of this process, and the node core's ingest of a DDS IMU
+   message against the loop's own ``on_imu``; the tick's output messages built and written.
+
+The added latency of a command is the input's wire + ingest time plus the output's build +
+write time: the sum of the p99s is reported as its bound (the tick itself waits for the
+control period in both the node and the in-process loop).
+
+    python bench/bench_dds_node.py --bundle dist/vinet-v1 --log logs/run.mcap [--duration 15]
+
+Prints the figures and writes bench/results/dds_node.json (with provenance).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+
+def _pct(x) -> dict:
+    a = np.asarray(x, dtype=float) * 1e3
+    return {"n": len(a), "p50_ms": float(np.percentile(a, 50)), "p99_ms": float(np.percentile(a, 99)),
+            "max_ms": float(a.max())}  # fmt: skip
+
+
+def _node_run(args, tmp: Path) -> dict:
+    from vinet_lightning.runtime.dds_replay import publish_log
+
+    summary = tmp / "node.json"
+    env = dict(os.environ, OMP_NUM_THREADS="1")
+    env.pop("CYCLONEDDS_URI", None)
+    node = subprocess.Popen(
+        [sys.executable, "-m", "vinet_lightning.runtime.dds_node", "--bundle", args.bundle,
+         "--domain", str(args.domain), "--json", str(summary), "--quiet"]
+        + (["--topics", args.topics] if args.topics else []),
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env,
+    )  # fmt: skip
+    try:
+        res = publish_log(args.log, args.log_topics, args.topics, domain_id=args.domain,
+                          say=print, wait_s=180, duration_s=args.duration)  # fmt: skip
+        time.sleep(1.0)
+    finally:
+        node.terminate()
+        out, _ = node.communicate(timeout=120)
+    if node.returncode != 0:
+        raise SystemExit(f"node failed:\n{out}")
+    s = json.loads(summary.read_text())
+    s["published"] = res.counts
+    return s
+
+
+def _transport(n: int) -> dict:
+    """Wire time of IMU samples between two participants of this process; ingest and output."""
+    from vinet_lightning.runtime.dds_bus import DdsBus
+    from vinet_lightning.runtime.dds_types import make_message
+
+    dom = 200 + os.getpid() % 30
+    a, b = DdsBus(dom), DdsBus(dom)
+    w = a.writer("imu", "/bench/imu", "sensor_msgs/msg/Imu", "sensor")
+    b.reader("imu", "/bench/imu", "sensor_msgs/msg/Imu", "sensor_in")
+    t_end = time.monotonic() + 10
+    while b.matched("imu") == 0 and time.monotonic() < t_end:
+        time.sleep(0.01)
+    msg = make_message("sensor_msgs/msg/Imu", {"header": {"frame_id": "imu_link"},
+                                               "linear_acceleration": {"z": 9.81}})  # fmt: skip
+    wire = []
+    for _ in range(n):
+        t0 = time.perf_counter()
+        w.write(msg)
+        got = []
+        while not got:
+            b.wait(0.1)
+            got = b.take("imu")
+        wire.append(time.perf_counter() - t0)
+        time.sleep(0.002)
+    a.close()
+    b.close()
+    return {"write_to_take": _pct(wire)}
+
+
+def _core_costs(rb, settings, tmap, n: int) -> dict:
+    """The node core's IMU ingest vs the loop's own, and the output messages' build + write."""
+    from vinet_lightning.runtime import messages as M
+    from vinet_lightning.runtime.dds_bus import DdsBus
+    from vinet_lightning.runtime.dds_types import make_message
+    from vinet_lightning.runtime.loop import RuntimeLoop
+    from vinet_lightning.runtime.node_core import OUTPUTS, NodeCore
+
+    core = NodeCore(rb, settings, tmap, log=lambda s: None)
+    core.loop = RuntimeLoop(rb, settings, np.eye(3), perception=core._perception)
+    loop = RuntimeLoop(rb, settings, np.eye(3), perception=core._perception)
+    imu_t = make_message("sensor_msgs/msg/Imu", {"header": {"frame_id": "imu_link"}})
+    core_s, loop_s = [], []
+    for k in range(n):
+        t = 1.0 + k * 0.005
+        imu_t.header.stamp.sec, imu_t.header.stamp.nanosec = int(t), round((t % 1) * 1e9)
+        imu_t.linear_acceleration.z = 9.81 + 0.01 * np.sin(k)
+        t0 = time.perf_counter()
+        core.on_message("imu", imu_t, t)
+        t1 = time.perf_counter()
+        loop.on_imu(np.array([t + 1e-4]), M.imu_sample(imu_t)[None])
+        t2 = time.perf_counter()
+        core_s.append(t1 - t0)
+        loop_s.append(t2 - t1)
+    bus = DdsBus(230 + os.getpid() % 2)
+    for key, (topic, typ) in OUTPUTS.items():
+        bus.writer(key, topic, typ)
+    plan = np.zeros((20, 3))
+    out_s = []
+    for k in range(n // 10):
+        t0 = time.perf_counter()
+        msgs = [("cmd_pwm", M.track_pwm_message(k, (0.1, 0.2))), ("cmd_vel", M.twist_message((0.3, 0.0))),
+                ("active", {"data": "grass"}), ("plan", M.path_message(k, plan, "odom"))]  # fmt: skip
+        for key, d in msgs:
+            bus.writers[key].write(make_message(OUTPUTS[key][1], d))
+        out_s.append(time.perf_counter() - t0)
+    bus.close()
+    added = np.asarray(core_s) - np.asarray(loop_s)
+    return {"core_on_imu": _pct(core_s), "loop_on_imu": _pct(loop_s),
+            "ingest_added": _pct(added), "output_build_write": _pct(out_s)}  # fmt: skip
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+    ap.add_argument("--bundle", required=True, help="robot bundle folder")
+    ap.add_argument("--log", required=True, help="a recorded log (.mcap) of the bundle's robot")
+    ap.add_argument("--topics", help="the node's topic map (default: the bundle's)")
+    ap.add_argument("--log-topics", default="default", help="the log's topic map")
+    ap.add_argument("--duration", type=float, default=15.0, help="s of the log to publish")
+    ap.add_argument("--domain", type=int, default=150, help="DDS domain of the run")
+    ap.add_argument("--samples", type=int, default=2000, help="transport/ingest samples")
+    ap.add_argument("--seed", type=int, default=0, help="(recorded; nothing is random here)")
+    ap.add_argument("--out", default="bench/results/dds_node.json")
+    args = ap.parse_args()
+
+    from vinet_lightning.data.topics import load_topic_map
+    from vinet_lightning.provenance import write_result
+    from vinet_lightning.runtime.replay import replay
+    from vinet_lightning.runtime.robot_bundle import open_bundle
+    from vinet_lightning.runtime.settings import load_runtime_settings
+
+    rb = open_bundle(args.bundle)
+    settings = load_runtime_settings()
+    tmap = load_topic_map(args.topics) if args.topics else load_topic_map(rb.prep.topics)
+    base = replay(rb, args.log, settings, say=None, keep_steps=False).loop.latency.summary()
+    print(f"in-process loop (replay of {args.log}): step p50 {base['step']['p50_ms']:.2f} ms, "
+          f"p99 {base['step']['p99_ms']:.2f} ms")  # fmt: skip
+    with tempfile.TemporaryDirectory() as tmp:
+        node = _node_run(args, Path(tmp))
+    d = node["dds"]
+    for k in ("wire", "take", "publish"):
+        print(
+            f"node {k:<8} n {d[k]['n']:>6}  p50 {d[k]['p50_ms']:7.3f} ms  p99 {d[k]['p99_ms']:7.3f} ms"
+        )
+    print(f"node loop step p50 {node['latency']['step']['p50_ms']:.2f} ms, "
+          f"p99 {node['latency']['step']['p99_ms']:.2f} ms; ticks {node['ticks']}")  # fmt: skip
+    tr = _transport(args.samples)
+    costs = _core_costs(rb, settings, tmap, args.samples)
+    for k, v in {**tr, **costs}.items():
+        print(f"{k:<20} p50 {v['p50_ms']:7.3f} ms  p99 {v['p99_ms']:7.3f} ms")
+    bound_run = d["wire"]["p99_ms"] + d["take"]["p99_ms"] + d["publish"]["p99_ms"]
+    bound_quiet = (tr["write_to_take"]["p99_ms"] + costs["ingest_added"]["p99_ms"]
+                   + costs["output_build_write"]["p99_ms"])  # fmt: skip
+    print(f"\nadded latency bound (sum of p99s): {bound_quiet:.2f} ms transport alone, "
+          f"{bound_run:.2f} ms in the node under a real-rate replay (aim <= 2 ms)")  # fmt: skip
+    os.makedirs(Path(args.out).parent, exist_ok=True)
+    write_result(args.out, {"in_process": base, "node": node, "transport": tr, "core": costs,
+                            "added_p99_bound_ms": {"transport_alone": bound_quiet,
+                                                   "node_under_replay": bound_run}},
+                 args=args, seed=args.seed, data=[args.log, args.bundle])  # fmt: skip
+    print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
