@@ -1,5 +1,7 @@
 """NMPC solve time per step over closed-loop runs: sqpmethod (qpOASES, the default) against
-sqpmethod+qrqp and ipopt on exactly the same problems (same x0, references, u_prev, warm start).
+sqpmethod+qrqp, ipopt and the compiled solver (casadi-generated C of sqpmethod + DAQP, what a
+bundle ships and the runtime prefers) on exactly the same problems (same x0, references, u_prev,
+warm start).
 
     python bench/bench_control_nmpc.py                          # controllers from out/controllers
     python bench/bench_control_nmpc.py --controllers out/demo/controllers --terrain mulch
@@ -53,11 +55,16 @@ class Recorder:
         return self._step(x0, x_ref, u_ref)
 
 
-def replay(problems, settings, name: str) -> tuple[list[float], list[float], list, int]:
-    """Solve the recorded problems with another solver from the same warm start."""
+def replay(
+    problems, settings, name: str, compiled=None
+) -> tuple[list[float], list[float], list, int]:
+    """Solve the recorded problems with another solver (or the ``compiled`` one) from the same
+    warm start."""
     from vinet_lightning.control.nmpc import NMPC
 
     nmpc = NMPC(settings, name=name).setup()
+    if compiled is not None:
+        nmpc.use_compiled(compiled)
     times, cpu, firsts, fails = [], [], [], 0
     for x0, x_ref, u_ref, plan, age, u_prev in problems:
         nmpc._plan, nmpc._plan_age, nmpc._u_prev = plan, age, u_prev
@@ -78,14 +85,16 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--terrain", default="mulch", help="controller and field terrain")
     ap.add_argument("--references", nargs="+", default=["circle", "figure_eight", "lane_change"])
     ap.add_argument("--out", default=str(RESULTS))
+    ap.add_argument("--no-compiled", action="store_true", help="skip the compiled solver")
+    ap.add_argument("--cc", help="C compiler for the compiled solver (default $CC, else cc)")
     args = ap.parse_args(argv)
 
-    from vinet_lightning.atomic import atomic_write_json
     from vinet_lightning.control.reference import make_reference
     from vinet_lightning.control.settings import load_reference_specs
     from vinet_lightning.errors import UserError
     from vinet_lightning.nav.driver import TrackingDriver
     from vinet_lightning.nav.fit import load_controllers
+    from vinet_lightning.provenance import write_result
     from vinet_lightning.sim import rollout
 
     load0 = list(os.getloadavg())
@@ -140,9 +149,22 @@ def main(argv: list[str] | None = None) -> int:
             base, solver="ipopt", max_iter=100, time_budget_s=10.0
         ),
     }
+    compiled = None
+    if not args.no_compiled:
+        import tempfile
+
+        from vinet_lightning.control.nmpc_compiled import compile_solver, load_compiled
+
+        t0 = time.perf_counter()
+        cs = compile_solver(base, Path(tempfile.mkdtemp(prefix="bench_nmpc_cc_")), args.cc)
+        out["compiled"] = {**cs.describe(), "build_s": round(time.perf_counter() - t0, 2)}
+        compiled = load_compiled(cs.library)
+        variants["compiled sqpmethod+daqp (replay)"] = variants["sqpmethod+qpoases (replay)"]
     firsts = {}
     for label, s in variants.items():
-        times, cpu, us, fails = replay(rec.problems, s, label)
+        times, cpu, us, fails = replay(
+            rec.problems, s, label, compiled if label.startswith("compiled") else None
+        )
         c = _stats(cpu)
         results[label] = {
             **_stats(times),
@@ -155,13 +177,15 @@ def main(argv: list[str] | None = None) -> int:
     for label, us in firsts.items():
         results[label]["max_du_vs_qpoases"] = round(float(np.abs(us - ref_u).max()), 6)
     q = results["sqpmethod+qpoases (replay)"]
-    for label in ("sqpmethod+qrqp (replay)", "ipopt (replay)"):
+    for label in results:
+        if label.startswith("sqpmethod+qpoases"):
+            continue
         r = results[label]
         r["ratio_median_vs_qpoases"] = round(r["median_ms"] / q["median_ms"], 2)
         r["ratio_p99_vs_qpoases"] = round(r["p99_ms"] / q["p99_ms"], 2)
     out["results"] = results
     out["loadavg_after"] = [round(x, 2) for x in os.getloadavg()]
-    out["aim"] = {"median_ms": 1.0, "p99_ms": 5.0}
+    out["aim"] = {"compiled median_ms": 0.1, "compiled p99_ms": 0.5}
     print(
         f"NMPC per-step solve time, N={base.horizon}, T_s={base.ts} s, {args.terrain}, "
         f"{len(rec.problems)} steps (load {out['loadavg_before']} -> {out['loadavg_after']})"
@@ -183,7 +207,7 @@ def main(argv: list[str] | None = None) -> int:
         "wall = perf_counter around the solver call (what the loop sees; inflated by other "
         "processes on a shared CPU); cpu = thread CPU time of the whole step() call"
     )
-    atomic_write_json(args.out, out)
+    write_result(args.out, out, args=args, seed=0, data=source)
     print(f"wrote {args.out}")
     return 0
 

@@ -13,7 +13,6 @@ Prints the figures and writes bench/results/deploy.json.
 from __future__ import annotations
 
 import argparse
-import json
 import statistics
 import sys
 import tempfile
@@ -96,9 +95,9 @@ def main() -> int:
             res["latency_ms"][f"batch{b}"] = {k: round(v, 2) for k, v in row.items()}
     if args.bundle:
         p = Path(args.bundle)
-        res["bundle_mb"] = round(
-            sum(f.stat().st_size for f in p.rglob("*") if f.is_file()) / 1e6, 1
-        )
+        files = {f.relative_to(p).as_posix(): f.stat().st_size for f in p.rglob("*") if f.is_file()}
+        res["bundle_mb"] = round(sum(files.values()) / 1e6, 1)
+        res["bundle_files_kb"] = {k: round(v / 1e3, 1) for k, v in sorted(files.items())}
         tar = p.with_name(p.name + ".tar.gz")
         if tar.is_file():
             res["tarball_mb"] = round(tar.stat().st_size / 1e6, 1)
@@ -112,9 +111,13 @@ def main() -> int:
         print(f"{b}: " + ", ".join(f"{k} {v:.2f} ms" for k, v in row.items()) + ratios)
     print("sizes (MB): " + ", ".join(f"{k} {v}" for k, v in res["size_mb"].items())
           + (f"; bundle {res['bundle_mb']} MB" if "bundle_mb" in res else ""))  # fmt: skip
-    out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(res, indent=2) + "\n")
+    if args.bundle:
+        print("bundle files (kB, largest first):")
+        for k, v in sorted(res["bundle_files_kb"].items(), key=lambda kv: -kv[1]):
+            print(f"  {v:>10.1f}  {k}")
+    from vinet_lightning.provenance import write_result
+
+    out = write_result(args.out, res, args=args, seed=0, data=args.bundle)
     print(f"wrote {out}")
     return 0
 

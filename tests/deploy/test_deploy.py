@@ -14,6 +14,17 @@ from vinet_lightning.deploy.bundle import MANIFEST, SCHEMA, BundleError, load_bu
 from vinet_lightning.deploy.verify import verify_bundle
 
 
+def _reseal(root, **changes) -> None:
+    """Edit manifest fields and make the checksums anew (a second build would)."""
+    from vinet_lightning.deploy.bundle import hash_tree
+    from vinet_lightning.deploy.integrity import write_manifest, write_sums
+
+    man = {**json.loads((root / MANIFEST).read_text()), **changes}
+    man["files"] = hash_tree(root)
+    write_manifest(root, man)
+    write_sums(root)
+
+
 def test_bundle_holds_every_format_and_setting(bundle):
     m = json.loads((bundle / MANIFEST).read_text())
     assert m["schema"] == SCHEMA and m["class_names"] == ["black_carpet", "concrete", "grass",
@@ -28,12 +39,20 @@ def test_bundle_holds_every_format_and_setting(bundle):
         assert m["parity"][fmt]["max_abs_diff"] <= 1e-5, fmt
     assert m["parity"]["inputs"].startswith("32 validation samples")
     for t, figs in m["controller_checks"].items():
-        assert figs["gp_max_abs_diff"] <= 1e-6 and figs["nmpc_u_max_abs_diff"] <= 1e-6, t
+        gp = figs["gp_export"]  # float32 mean only (the controller's), within its tolerance
+        assert gp["variance"] == "none" and gp["mean_max_abs_diff"] <= gp["mean_tolerance"], t
+        assert figs["gp_max_abs_diff"] <= gp["mean_tolerance"], t
+        assert figs["nmpc_u_max_abs_diff"] <= 1e-6, t
+        assert max(figs["compiled_u_max_abs_diff"], figs["compiled_plan_max_abs_diff"]) <= 1e-6
+    assert m["nmpc_compiled"]["library"] == "nmpc/nmpc_compiled.so"
+    assert set(m["nmpc_compiled"]["controllers"]) == set(m["controllers"])
     assert (bundle.parent / "best.tar.gz").is_file()
     # every file but the manifest is listed with its sha256; no pickle file
     listed = set(m["files"])
     on_disk = {p.relative_to(bundle).as_posix() for p in bundle.rglob("*") if p.is_file()}
-    assert on_disk - listed == {MANIFEST}
+    assert on_disk - listed == {MANIFEST, "SHA256SUMS"}
+    for p in bundle.glob("controllers/*/gp.pt"):
+        assert p.stat().st_size < 200_000, p  # the mean only, not two n x n factors
     assert not [p for p in on_disk if p.endswith((".pkl", ".pickle", ".ckpt"))]
 
 
@@ -100,8 +119,7 @@ def test_missing_file_unknown_schema_and_pickles_are_refused(bundle, tmp_path, c
     with pytest.raises(BundleError, match=r"weights.zip: a zip with pickled data"):
         load_bundle(copy)
     (copy / "weights.zip").unlink()
-    man = json.loads((copy / MANIFEST).read_text())
-    (copy / MANIFEST).write_text(json.dumps({**man, "schema": "vinet_bundle/99"}))
+    _reseal(copy, schema="vinet_bundle/99")  # checksums made anew: the schema is what fails
     with pytest.raises(SystemExit) as info:
         main(["verify", str(copy)])
     assert info.value.code == 2
@@ -112,8 +130,7 @@ def test_missing_file_unknown_schema_and_pickles_are_refused(bundle, tmp_path, c
 def test_a_newer_torch_requirement_is_said_plainly(bundle, tmp_path):
     copy = tmp_path / "b"
     shutil.copytree(bundle, copy)
-    man = json.loads((copy / MANIFEST).read_text())
-    (copy / MANIFEST).write_text(json.dumps({**man, "min_torch": "99.0"}))
+    _reseal(copy, min_torch="99.0")
     with pytest.raises(BundleError, match=r"needs torch >= 99.0 .* this machine has 2\."):
         verify_bundle(copy, say=lambda _: None)
 

@@ -60,9 +60,17 @@ class TerrainController:
             return (0.0, 0.0), res  # at rest: zero duty, not the GP's value at u = 0
         return self.gp.pwm(res.u), res
 
-    def save(self, directory: str | os.PathLike[str], torchscript: bool = True) -> Path:
-        """Write the bundle: gp.json + gp.npz (+ gp.pt TorchScript, gp_casadi.casadi),
-        nmpc.json (settings) and nmpc.casadi (``Function.save`` of the solver), manifest.json."""
+    def save(
+        self,
+        directory: str | os.PathLike[str],
+        torchscript: bool = True,
+        gp_variance: str = "none",
+        gp_rank: int = 128,
+    ) -> Path:
+        """Write the bundle: gp.json + gp.npz (+ gp.pt TorchScript: float32 mean, and the
+        variance if asked, see :func:`~vinet_lightning.control.gp_export.export_torchscript`),
+        gp_casadi.casadi, nmpc.json (settings) and nmpc.casadi (``Function.save`` of the
+        solver), manifest.json (files, sha256, the GP export's parity figures)."""
         from vinet_lightning.control.gp_export import casadi_gp_function, export_torchscript
 
         directory = Path(directory)
@@ -71,8 +79,9 @@ class TerrainController:
             self.gp.save(tmp)
             files = ["gp.json", "gp.npz", "gp_casadi.casadi", "nmpc.json", "nmpc.casadi"]
             casadi_gp_function(self.gp).save(str(tmp / "gp_casadi.casadi"))
+            gp_figs = None
             if torchscript:
-                export_torchscript(self.gp, tmp / "gp.pt")
+                gp_figs = export_torchscript(self.gp, tmp / "gp.pt", gp_variance, gp_rank)
                 files.append("gp.pt")
             (tmp / "nmpc.json").write_text(
                 json.dumps(dataclasses.asdict(self.nmpc.settings), indent=2) + "\n", "utf-8"
@@ -84,6 +93,8 @@ class TerrainController:
                 "files": sorted(files),
                 "sha256": {f: sha256_file(tmp / f) for f in sorted(files)},
             }
+            if gp_figs is not None:
+                manifest["gp_export"] = gp_figs
             (tmp / "manifest.json").write_text(json.dumps(manifest, indent=2) + "\n", "utf-8")
         return directory
 

@@ -126,8 +126,9 @@ def build_nlp(s: NMPCSettings):
     return ca.Function("nmpc_nlp", [ca.vec(uu), p], [cost, ca.vertcat(*g)], ["x", "p"], ["f", "g"])
 
 
-def make_solver(nlp, s: NMPCSettings):
-    """An nlpsol around the eq. (4) Function ``nlp`` with the solver options of ``s``.
+def make_solver(nlp, s: NMPCSettings, qpsol: str | None = None):
+    """An nlpsol around the eq. (4) Function ``nlp`` with the solver options of ``s`` (its QP
+    solver replaced by ``qpsol`` when given: ``daqp`` is the one compiled to C for bundles).
 
     The solver is built from the (saved) problem rather than saved itself: casadi 3.8's
     ``Function.load`` of a qpOASES-based solver drops its print options and floods stdout.
@@ -136,14 +137,15 @@ def make_solver(nlp, s: NMPCSettings):
 
     quiet = {"print_time": False, "error_on_fail": False}
     if s.solver == "sqpmethod":
+        qpsol = qpsol or s.qpsol
         qp_opts = {"error_on_fail": False}
-        if s.qpsol == "qrqp":
+        if qpsol == "qrqp":
             qp_opts.update(print_iter=False, print_header=False)
-        elif s.qpsol == "qpoases":
+        elif qpsol == "qpoases":
             qp_opts.update(printLevel="none", sparse=False)
         opts = {
             **quiet,
-            "qpsol": s.qpsol,
+            "qpsol": qpsol,
             "qpsol_options": qp_opts,
             "max_iter": s.max_iter,
             "print_header": False,
@@ -194,6 +196,7 @@ class NMPC:
         self.solve_times: list[float] = []
         self._solver = None
         self._nlp = None
+        self._compiled = None  # a casadi-generated, compiled solver (use_compiled)
         self._plan: np.ndarray | None = None  # (N, 2) last good plan, shifted on each use
         self._plan_age = 0
         self._u_prev = np.zeros(2)
@@ -236,6 +239,21 @@ class NMPC:
             ubg=self._dub,
         )
         return self
+
+    def use_compiled(self, solver) -> NMPC:
+        """Solve with ``solver`` (the same eq. (4) problem as casadi-generated C, loaded with
+        ``casadi.external``; see :mod:`~vinet_lightning.control.nmpc_compiled`) instead of the
+        interpreted one; ``None`` goes back. A compiled solve reports no convergence flag: it
+        counts as failed when it errors or its plan leaves the bounds."""
+        self._require_setup("use_compiled")
+        self._compiled = solver
+        self._zeros = np.zeros(2 * self.settings.horizon)
+        return self
+
+    @property
+    def compiled(self) -> bool:
+        """Whether step() uses a compiled solver."""
+        return self._compiled is not None
 
     def reset(self, u_prev: np.ndarray | None = None) -> None:
         """Forget the warm start and the fault counters (a new run)."""
@@ -300,10 +318,18 @@ class NMPC:
         p = np.concatenate([x0, self._u_prev, x_ref.ravel(), u_ref.ravel(), self._weights])
         t0 = time.perf_counter()
         try:
-            sol = self._solver(
-                x0=guess.ravel(), p=p, lbx=self._lbx, ubx=self._ubx, lbg=-self._dub, ubg=self._dub
-            )
-            ok = bool(self._solver.stats().get("success", False))
+            if self._compiled is not None:
+                z = self._zeros
+                res = self._compiled.call([guess.ravel(), p, self._lbx, self._ubx, -self._dub,
+                                           self._dub, z, z])  # fmt: skip
+                sol = {"x": res[0]}
+                ok = self._feasible(np.asarray(res[0]).ravel())
+            else:
+                sol = self._solver(
+                    x0=guess.ravel(), p=p, lbx=self._lbx, ubx=self._ubx, lbg=-self._dub,
+                    ubg=self._dub,
+                )  # fmt: skip
+                ok = bool(self._solver.stats().get("success", False))
         except RuntimeError:
             sol, ok = None, False
         dt = time.perf_counter() - t0
@@ -321,6 +347,14 @@ class NMPC:
         self._plan, self._plan_age = plan, 0
         self._u_prev = plan[0].copy()
         return StepResult(plan[0].copy(), "ok", dt, None, plan)
+
+    def _feasible(self, x: np.ndarray, tol: float = 1e-6) -> bool:
+        """Plan within the input bounds and the Δu bounds (from u_prev)."""
+        if not np.isfinite(x).all():
+            return False
+        du = np.diff(np.concatenate([self._u_prev, x]).reshape(-1, 2), axis=0).ravel()
+        return bool(np.all(x >= self._lbx - tol) and np.all(x <= self._ubx + tol)
+                    and np.all(np.abs(du) <= self._dub + tol))  # fmt: skip
 
     def _shifted_plan(self) -> np.ndarray:
         assert self._plan is not None

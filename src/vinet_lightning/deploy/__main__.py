@@ -1,11 +1,13 @@
-"""``python -m vinet_lightning.deploy [build] --model vinet@champion`` / ``verify BUNDLE``.
+"""``python -m vinet_lightning.deploy [build] --model vinet@champion`` / ``verify BUNDLE`` / ``keygen``.
 
 Builds the robot bundle for the Jetson Orin from the model picked in the registry: the perception
 model on raw inputs (uint8 patches + IMU windows in physical units) in TorchScript, with
 torch.export (.pt2) and ONNX beside it, each checked against eager PyTorch on real validation
 samples; the controller of every navigation class (GP TorchScript + safe-format parameters, NMPC
-``Function.save`` + settings), each checked; a manifest with every setting the robot needs and
-the sha256 of every file; a tar.gz of it all. ``verify`` re-checks a bundle on the target.
+``Function.save`` + settings, and the solver compiled to a shared library), each checked; a
+manifest with every setting the robot needs; SHA256SUMS over the canonical manifest and every
+file, optionally signed (Ed25519, ``--sign KEY``); a tar.gz of it all. ``verify`` re-checks a
+bundle on the target (a tarball in a fresh temporary folder); ``keygen`` makes a signing key.
 """
 
 from __future__ import annotations
@@ -23,13 +25,16 @@ EPILOG = """examples:
   python -m vinet_lightning.deploy --ckpt runs/cls5/checkpoints/best.ckpt \\
       --controllers out/controllers --data out/sim_default --config config_fit.yaml
   python -m vinet_lightning.deploy verify dist/vinet-v1                   # on the robot
+  python -m vinet_lightning.deploy keygen keys/deploy.key                 # + keys/deploy.key.pub
+  python -m vinet_lightning.deploy --model vinet@champion --sign keys/deploy.key
+  python -m vinet_lightning.deploy verify dist/vinet-v1.tar.gz --key keys/deploy.key.pub
 """
 
 
 def _parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="python -m vinet_lightning.deploy", description=__doc__,
                                  epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
-    sub = ap.add_subparsers(dest="cmd", metavar="{build,verify}")
+    sub = ap.add_subparsers(dest="cmd", metavar="{build,verify,keygen}")
     b = sub.add_parser("build", help="build the robot bundle (the default command)",
                        formatter_class=argparse.ArgumentDefaultsHelpFormatter)  # fmt: skip
     src = b.add_argument_group("which model")
@@ -45,8 +50,9 @@ def _parser() -> argparse.ArgumentParser:
     b.add_argument("--device", default="cpu", help="cpu or cuda: where the exported model runs")
     b.add_argument("--half", action="store_true", help="fp16 weights (parity is reported)")
     b.add_argument("--formats", nargs="+", default=["torchscript", "pt2", "onnx"],
-                   choices=["torchscript", "pt2", "onnx"],
-                   help="formats to build (TorchScript always)")  # fmt: skip
+                   choices=["torchscript", "pt2", "onnx", "tensorrt"],
+                   help="formats to build (TorchScript always; tensorrt: an FP16 engine from "
+                   "the ONNX, where CUDA and the tensorrt package are present)")  # fmt: skip
     b.add_argument("--data", nargs="+", help="logs for the parity samples (default: the "
                    "training run's data.init_args.sources)")  # fmt: skip
     b.add_argument("--config", help="the run's resolved config (config_fit.yaml) if the "
@@ -55,8 +61,29 @@ def _parser() -> argparse.ArgumentParser:
     b.add_argument("--fallback", help="the scheduler's conservative controller (default "
                    "conf/control/scheduler.yaml's when the model has it)")  # fmt: skip
     b.add_argument("--force", action="store_true", help="replace an existing bundle")
-    v = sub.add_parser("verify", help="check a bundle: hashes, schema, torch, parity")
-    v.add_argument("bundle", help="bundle folder or .tar.gz")
+    b.add_argument("--sign", metavar="KEY", help="Ed25519 private key (deploy keygen): sign "
+                   "SHA256SUMS into SHA256SUMS.sig")  # fmt: skip
+    ctl = b.add_argument_group("controllers")
+    ctl.add_argument("--gp-variance", default="none", choices=["none", "float32", "lowrank"],
+                     help="what gp.pt holds besides the float32 mean: nothing (the controller "
+                     "uses the mean), the exact variance in float32 (n x n per side), or a "
+                     "low-rank one (--gp-rank); its tolerance goes into the manifest")  # fmt: skip
+    ctl.add_argument("--gp-rank", type=int, default=128, help="rank of --gp-variance lowrank")
+    ctl.add_argument("--no-compile-nmpc", dest="compile_nmpc", action="store_false",
+                     help="ship only the portable NMPC (Function.save), no compiled solver")  # fmt: skip
+    ctl.add_argument("--cc", help="the target's C compiler for the NMPC solver (default $CC, "
+                     "else cc); e.g. aarch64-linux-gnu-gcc for the Orin")  # fmt: skip
+    v = sub.add_parser("verify", help="check a bundle: checksums, signature, schema, pickle, "
+                       "torch, parity of every format and controller")  # fmt: skip
+    v.add_argument("bundle", help="bundle folder or .tar.gz (unpacked into a fresh temp folder)")
+    v.add_argument("--key", metavar="PUB", help="require a valid signature by this Ed25519 "
+                   "public key (deploy keygen's KEY.pub)")  # fmt: skip
+    v.add_argument("--allow-unchecked", nargs="+", default=[], metavar="FORMAT",
+                   help="accept these formats although they cannot be run here (e.g. tensorrt "
+                   "on a machine without a GPU); otherwise such a format fails")  # fmt: skip
+    k = sub.add_parser("keygen", help="write an Ed25519 signing key pair (KEY, KEY.pub)")
+    k.add_argument("key", help="private key file to write (mode 0600); KEY.pub beside it")
+    k.add_argument("--force", action="store_true", help="replace existing key files")
     return ap
 
 
@@ -70,7 +97,14 @@ def main(argv: list[str] | None = None) -> int:
     if args.cmd == "verify":
         from vinet_lightning.deploy.verify import verify_bundle
 
-        verify_bundle(args.bundle)
+        verify_bundle(args.bundle, public_key=args.key, allow_unchecked=args.allow_unchecked)
+        return 0
+    if args.cmd == "keygen":
+        from vinet_lightning.deploy.signing import check_private_key, generate_keypair
+
+        priv, pub = generate_keypair(args.key, force=args.force)
+        print(f"wrote {priv} (private, keep it off the robot) and {pub} (key "
+              f"{check_private_key(priv)})")  # fmt: skip
         return 0
     from vinet_lightning.deploy.build import BuildOptions, build_bundle
 
@@ -79,6 +113,8 @@ def main(argv: list[str] | None = None) -> int:
         controllers=args.controllers, out=args.out, device=args.device, half=args.half,
         formats=tuple(args.formats), data=args.data, config=args.config, samples=args.samples,
         fallback=args.fallback, tracking_uri=args.tracking_uri, force=args.force,
+        sign=args.sign, gp_variance=args.gp_variance, gp_rank=args.gp_rank,
+        compile_nmpc=args.compile_nmpc, cc=args.cc,
     )  # fmt: skip
     build_bundle(opt)
     return 0

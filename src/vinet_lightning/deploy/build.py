@@ -23,7 +23,8 @@ from typing import Any
 
 import numpy as np
 
-from vinet_lightning.deploy.bundle import MANIFEST, SCHEMA, BundleError, hash_tree, make_tarball
+from vinet_lightning.deploy.bundle import SCHEMA, BundleError, hash_tree, make_tarball
+from vinet_lightning.deploy.integrity import write_manifest, write_sums
 from vinet_lightning.errors import UserError
 
 __all__ = ["FP32_TOL", "BuildOptions", "build_bundle", "controller_checks", "parity_samples"]
@@ -55,6 +56,11 @@ class BuildOptions:
     fallback: str | None = None  # the scheduler's conservative controller
     tracking_uri: str | None = None
     force: bool = False
+    sign: str | None = None  # Ed25519 private key (deploy keygen): writes SHA256SUMS.sig
+    gp_variance: str = "none"  # none | float32 | lowrank (the controller uses the mean only)
+    gp_rank: int = 128  # rank of the low-rank variance
+    compile_nmpc: bool = True  # casadi-generated C solver as a shared library beside the portable
+    cc: str | None = None  # C compiler of the target (default $CC, else cc)
     notes: list[str] = field(default_factory=list)
 
 
@@ -201,6 +207,8 @@ def _export_perception(model, image, imu, pdir: Path, opt: BuildOptions, say) ->
     d1 = ex.max_abs_diff(ex.run_torchscript(pdir / "model.ts", image[:1], imu[:1], opt.device),
                          ref[:1])  # fmt: skip
     parity["torchscript"]["batch1"] = d1
+    if not opt.half and not d1 <= tol:  # the robot's batch size, held to batch 8's tolerance
+        raise BundleError(f"torchscript at batch 1 differs from eager by {d1:.3e} (> {tol:g})")
     if "pt2" in opt.formats:
         say("perception: torch.export (.pt2)")
         ex.export_pt2(model, ti, tu, pdir / "model.pt2")
@@ -221,6 +229,39 @@ def _export_perception(model, image, imu, pdir: Path, opt: BuildOptions, say) ->
     return {"parity": parity, "formats": files}
 
 
+def _export_tensorrt(pdir: Path, exported: dict[str, Any], opt: BuildOptions, say) -> None:
+    """``--formats tensorrt``: an FP16 engine from the ONNX file, checked against eager; a note
+    (and no engine) where CUDA, TensorRT or the ONNX file is missing."""
+    if "tensorrt" not in opt.formats:
+        return
+    from vinet_lightning.deploy import export as ex
+
+    why = ex.tensorrt_unavailable()
+    if why is None and "onnx" not in exported["formats"]:
+        why = "it is built from the ONNX file, which was not built (--formats ... onnx)"
+    if why is not None:
+        exported["parity"]["tensorrt"] = f"not built ({why})"
+        opt.notes.append(f"tensorrt: not built: {why}")
+        say(f"perception: TensorRT skipped: {why}")
+        return
+    say("perception: TensorRT FP16 engine from the ONNX")
+    ex.export_tensorrt(pdir / "model.onnx", pdir / "model.engine")
+    with np.load(pdir / "parity.npz", allow_pickle=False) as z:
+        image, imu, ref = z["image"], z["imu"], z["probabilities"]
+    d = ex.max_abs_diff(ex.run_tensorrt(pdir / "model.engine", image, imu), ref)
+    d1 = ex.max_abs_diff(ex.run_tensorrt(pdir / "model.engine", image[:1], imu[:1]), ref[:1])
+    say(f"  tensorrt     max |Δp| vs eager = {d:.2e} (batch 1: {d1:.2e}; fp16)")
+    if not max(d, d1) <= ex.TRT_FP16_TOL:
+        raise BundleError(f"the TensorRT FP16 engine differs from eager PyTorch by "
+                          f"{max(d, d1):.3e} (> {ex.TRT_FP16_TOL:g}); not building it")  # fmt: skip
+    import tensorrt
+
+    exported["formats"]["tensorrt"] = "perception/model.engine"
+    exported["parity"]["tensorrt"] = {"max_abs_diff": d, "batch1": d1, "dtype": "float16",
+                                      "tolerance": ex.TRT_FP16_TOL,
+                                      "tensorrt": tensorrt.__version__}  # fmt: skip
+
+
 def _nmpc_problem(ctl) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """A stored tracking problem: start off a gently curving reference at moderate speed."""
     s = ctl.nmpc.settings
@@ -234,16 +275,21 @@ def _nmpc_problem(ctl) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return np.array([0.02, -0.03, 0.05]), x_ref, u_ref
 
 
-def controller_checks(ctl_dir: Path, check_file: Path | None = None) -> dict[str, float]:
-    """Check one controller directory: GP TorchScript against the fitted GP on a grid of u, the
-    NMPC (from its ``Function.save``) on a stored problem. Without ``check_file``'s answers the
-    loaded controller answers first (build); with them, the answers must be reproduced (verify).
-    Returns the differences; BundleError when beyond tolerance."""
+def controller_checks(
+    ctl_dir: Path, check_file: Path | None = None, compiled=None
+) -> dict[str, float]:
+    """Check one controller directory: GP TorchScript against the fitted GP on a grid of u (to
+    the tolerance its export recorded), the NMPC (from its ``Function.save``) on a stored
+    problem, and the ``compiled`` solver (a loaded library) on the same problem. Without
+    ``check_file``'s answers the loaded controller answers first (build); with them, the answers
+    must be reproduced (verify). Returns the differences; BundleError when beyond tolerance."""
     import torch
 
     from vinet_lightning.control.controller import TerrainController
 
     ctl = TerrainController.load(ctl_dir)  # checks the files against their manifest's sha256
+    gp_meta = json.loads((ctl_dir / "manifest.json").read_text("utf-8")).get("gp_export") or {}
+    gp_tol = float(gp_meta.get("mean_tolerance", GP_TOL))
     s = ctl.nmpc.settings
     vv, ww = np.meshgrid(np.linspace(s.u_min[0], s.u_max[0], 7),
                          np.linspace(s.u_min[1], s.u_max[1], 7))  # fmt: skip
@@ -253,9 +299,9 @@ def controller_checks(ctl_dir: Path, check_file: Path | None = None) -> dict[str
     with torch.no_grad():
         ts_mean = gp_ts(torch.from_numpy(u))[0].numpy()
     d_gp = float(np.abs(ts_mean - fitted).max())
-    if not d_gp <= GP_TOL:
+    if not d_gp <= gp_tol:
         raise BundleError(f"{ctl_dir}: gp.pt differs from the fitted GP by {d_gp:.3e} PWM "
-                          f"(> {GP_TOL:g}) on a 7x7 grid of u")  # fmt: skip
+                          f"(> {gp_tol:g}) on a 7x7 grid of u")  # fmt: skip
     x0, x_ref, u_ref = _nmpc_problem(ctl)
     # this checks the answer, not the speed of the machine that builds or verifies the bundle: a
     # loaded host must not turn a slow solve into the time-budget fallback (the runtime keeps it)
@@ -273,15 +319,31 @@ def controller_checks(ctl_dir: Path, check_file: Path | None = None) -> dict[str
     d_u = float(np.abs(res.u - want_u).max())
     d_plan = float(np.abs(res.plan - want_plan).max()) if res.plan is not None else 0.0
     d_gp_stored = float(np.abs(ts_mean - want_gp).max())
+    figs = {}
+    if compiled is not None:  # the same problem through the compiled solver, same warm start
+        ctl.nmpc.reset()
+        ctl.nmpc.use_compiled(compiled)
+        rc = ctl.nmpc.step(x0, x_ref, u_ref)
+        if rc.status != "ok":
+            raise BundleError(f"{ctl_dir}: the compiled NMPC did not solve the stored problem "
+                              f"({rc.fault})")  # fmt: skip
+        figs = {"compiled_u_max_abs_diff": float(np.abs(rc.u - want_u).max()),
+                "compiled_plan_max_abs_diff": float(np.abs(rc.plan - want_plan).max())}  # fmt: skip
+        if not max(figs.values()) <= NMPC_TOL:
+            raise BundleError(
+                f"{ctl_dir}: the compiled NMPC answers the stored problem differently from the "
+                f"portable one (|Δu| {figs['compiled_u_max_abs_diff']:.3e}, |Δplan| "
+                f"{figs['compiled_plan_max_abs_diff']:.3e} > {NMPC_TOL:g})"
+            )
     if not max(d_u, d_plan) <= NMPC_TOL:
         raise BundleError(
             f"{ctl_dir}: the reloaded NMPC answers the stored problem differently (|Δu| "
             f"{d_u:.3e}, |Δplan| {d_plan:.3e} > {NMPC_TOL:g})"
         )
-    if not d_gp_stored <= GP_TOL:
+    if not d_gp_stored <= gp_tol:
         raise BundleError(f"{ctl_dir}: gp.pt differs from the stored GP answers by "
                           f"{d_gp_stored:.3e}")  # fmt: skip
-    return {**out, "nmpc_u_max_abs_diff": d_u, "nmpc_plan_max_abs_diff": d_plan}
+    return {**out, "nmpc_u_max_abs_diff": d_u, "nmpc_plan_max_abs_diff": d_plan, **figs}
 
 
 def _need_controllers(card, src_dir: Path | None) -> list[str]:
@@ -303,22 +365,89 @@ def _need_controllers(card, src_dir: Path | None) -> list[str]:
     return need
 
 
-def _copy_controllers(card, src_dir: Path | None, dst: Path, say) -> dict[str, dict]:
-    """Copy each navigation class's controller (its manifest's files), then check it there."""
+_GP_VARIANCE = {"none": "none", "float32": "exact", "lowrank": "lowrank"}  # CLI -> gp_export
+
+
+def _lean_gp(ctl_dir: Path, opt: BuildOptions) -> dict[str, Any]:
+    """Re-export the controller's gp.pt from its safe-format GP (float32 mean; the variance as
+    ``opt.gp_variance`` asks) and rewrite its manifest's files, sha256 and ``gp_export``."""
+    from vinet_lightning.control.gp_export import export_torchscript
+    from vinet_lightning.control.terrain_gp import TerrainGP
+    from vinet_lightning.hashing import sha256_file
+
+    man_path = ctl_dir / "manifest.json"
+    man = json.loads(man_path.read_text("utf-8"))
+    gp = TerrainGP.load(ctl_dir)
+    figs = export_torchscript(gp, ctl_dir / "gp.pt", _GP_VARIANCE[opt.gp_variance], opt.gp_rank)
+    files = sorted({*man.get("files", []), "gp.pt"})
+    man.update(files=files, sha256={f: sha256_file(ctl_dir / f) for f in files}, gp_export=figs)
+    man_path.write_text(json.dumps(man, indent=2) + "\n", "utf-8")
+    return figs
+
+
+def _compile_nmpc(dst: Path, need: list[str], opt: BuildOptions, say):
+    """The controllers' NMPC compiled once (they share one problem structure) into
+    ``<bundle>/nmpc/``; (its manifest entry, the loaded solver) or (None, None) with a note."""
+    if not opt.compile_nmpc:
+        return None, None
+    from vinet_lightning.config import from_dict
+    from vinet_lightning.control.nmpc import NMPCSettings
+    from vinet_lightning.control.nmpc_compiled import (
+        compile_solver,
+        find_compiler,
+        host_target,
+        load_compiled,
+    )
+
+    settings = {t: from_dict(NMPCSettings, json.loads((dst / t / "nmpc.json").read_text("utf-8")),
+                             str(dst / t / "nmpc.json")) for t in need}  # fmt: skip
+    keys = {s.structure_key() for s in settings.values()}
+    why = None
+    if len(keys) != 1:
+        why = f"the controllers differ in problem structure ({sorted(map(str, keys))})"
+    elif settings[need[0]].solver != "sqpmethod":
+        why = f"solver {settings[need[0]].solver} (only sqpmethod is generated)"
+    elif find_compiler(opt.cc) is None:
+        why = f"no C compiler {opt.cc or 'cc'!r} here (--cc)"
+    if why:
+        opt.notes.append(f"NMPC not compiled: {why}; the robot uses the portable solver")
+        say(f"NMPC: not compiled ({why})")
+        return None, None
+    t0 = time.perf_counter()
+    cs = compile_solver(settings[need[0]], dst.parent / "nmpc", opt.cc)
+    say(f"NMPC: solver generated and compiled ({cs.compiler}, {cs.target}) in "
+        f"{time.perf_counter() - t0:.1f} s")  # fmt: skip
+    entry = {**cs.describe(), "library": "nmpc/" + cs.library.name,
+             "source": "nmpc/" + cs.source.name, "structure": list(next(iter(keys))),
+             "controllers": list(need)}  # fmt: skip
+    if not cs.target.startswith(host_target()):
+        opt.notes.append(f"the compiled NMPC is for {cs.target}, this machine is "
+                         f"{host_target()}: checked on the target by `deploy verify`")  # fmt: skip
+        return entry, None
+    return entry, load_compiled(cs.library)
+
+
+def _copy_controllers(card, src_dir: Path | None, dst: Path, opt: BuildOptions, say):
+    """Copy each navigation class's controller (its manifest's files; gp.pt re-exported lean),
+    compile the NMPC, then check everything there. (figures per class, compiled-NMPC entry)."""
     need = _need_controllers(card, src_dir)
     figures = {}
     for t in need:
         man = json.loads((src_dir / t / "manifest.json").read_text("utf-8"))
         (dst / t).mkdir(parents=True)
         for f in [*man.get("files", []), "manifest.json"]:
-            shutil.copy2(src_dir / t / f, dst / t / f)
+            if f != "gp.pt":  # rebuilt from gp.json + gp.npz by _lean_gp
+                shutil.copy2(src_dir / t / f, dst / t / f)
+        figures[t] = {"gp_export": _lean_gp(dst / t, opt)}
+    compiled_entry, compiled = _compile_nmpc(dst, need, opt, say)
+    for t in need:
         say(f"controller {t}: GP TorchScript and NMPC checks")
         res = controller_checks(dst / t)
         np.savez(dst / t / "check.npz", x0=res.pop("_x0"), x_ref=res.pop("_x_ref"),
                  u_ref=res.pop("_u_ref"), u=res.pop("_u"), plan=res.pop("_plan"),
                  grid=res.pop("_grid"), gp_pwm=res.pop("_gp"))  # fmt: skip
-        figures[t] = res | controller_checks(dst / t, dst / t / "check.npz")
-    return figures
+        figures[t] |= res | controller_checks(dst / t, dst / t / "check.npz", compiled)
+    return figures, compiled_entry
 
 
 def _scheduler(card, opt: BuildOptions) -> dict[str, Any]:
@@ -372,6 +501,10 @@ def build_bundle(opt: BuildOptions, say: Callable[[str], None] = print) -> Path:
         say(f"model {name}: classes {', '.join(card.class_names)} (catalog "
             f"{card.catalog.get('name')})")  # fmt: skip
         _need_controllers(card, src.controllers)  # before any slow work
+        if opt.sign:
+            from vinet_lightning.deploy.signing import check_private_key
+
+            check_private_key(opt.sign)
         module = load_vinet_checkpoint(src.ckpt, "checkpoint")[0]
         spec = _perception_spec(module, src.ckpt, say)
         model = RawInputVINet(module.net, spec.imu_mean, spec.imu_std).eval().to(opt.device)
@@ -382,7 +515,9 @@ def build_bundle(opt: BuildOptions, say: Callable[[str], None] = print) -> Path:
         with atomic_path(out) as b:
             (b / "perception").mkdir(parents=True)
             exported = _export_perception(model, image, imu, b / "perception", opt, say)
-            ctl_figures = _copy_controllers(card, src.controllers, b / "controllers", say)
+            _export_tensorrt(b / "perception", exported, opt, say)
+            ctl_figures, nmpc_compiled = _copy_controllers(card, src.controllers,
+                                                           b / "controllers", opt, say)  # fmt: skip
             net = card.net
             manifest = {
                 "schema": SCHEMA,
@@ -408,6 +543,7 @@ def build_bundle(opt: BuildOptions, say: Callable[[str], None] = print) -> Path:
                 "scheduler": _scheduler(card, opt),
                 "controllers": {t: f"controllers/{t}" for t in card.controllers_needed},
                 "controller_checks": ctl_figures,
+                "nmpc_compiled": nmpc_compiled,
                 "device": opt.device,
                 "dtype": "float16" if opt.half else "float32",
                 "formats": exported["formats"],
@@ -417,7 +553,12 @@ def build_bundle(opt: BuildOptions, say: Callable[[str], None] = print) -> Path:
                 "notes": list(opt.notes) + [n for n in [spec.skew_note("same_time")] if n],
             }  # fmt: skip
             manifest["files"] = hash_tree(b)
-            (b / MANIFEST).write_text(json.dumps(manifest, indent=2) + "\n", "utf-8")
+            write_manifest(b, manifest)  # canonical: any later edit of a field changes its hash
+            write_sums(b)
+            if opt.sign:
+                from vinet_lightning.deploy.signing import sign_bundle
+
+                say(f"signed SHA256SUMS with key {sign_bundle(b, opt.sign)}")
             from vinet_lightning.deploy.bundle import load_bundle
 
             load_bundle(b)  # the bundle as the robot will read it, before it is published

@@ -14,28 +14,35 @@ Layout (``SCHEMA`` = ``vinet_bundle/1``)::
                                   nmpc.json (settings), manifest.json, check.npz (a stored NMPC
                                   problem and GP inputs with their answers)
 
-No pickle anywhere: every array file is ``.npz`` read with ``allow_pickle=False``; a file with a
-pickle stream, a pickle-bearing zip that is not TorchScript, or any file the manifest does not
-list is refused. This module needs only the standard library and numpy, so the robot's runtime
+    SHA256SUMS                    sha256 of the canonical manifest and every other file
+    SHA256SUMS.sig                optional Ed25519 signature of SHA256SUMS (``--sign KEY``)
+
+Integrity (:mod:`.integrity`): any changed byte or manifest field, a removed or an added file is
+refused naming the file; a signature is checked when a public key is given (:mod:`.signing`).
+No pickle anywhere (:mod:`.pickle_check`): every array file is ``.npz`` read with
+``allow_pickle=False``; every pickle stream of every zip is walked with ``pickletools`` and only
+TorchScript's own globals pass. This module needs only the standard library and numpy, so the robot's runtime
 reads bundles without the training stack.
 """
 
 from __future__ import annotations
 
-import json
 import os
 import tarfile
-import zipfile
-from dataclasses import dataclass
+import tempfile
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from vinet_lightning.errors import UserError
+from vinet_lightning.deploy.integrity import MANIFEST, SIGNATURE, SUMS, BundleError, check_tree
+from vinet_lightning.deploy.pickle_check import check_no_pickle
 from vinet_lightning.hashing import sha256_file
 
 __all__ = [
     "MANIFEST",
     "SCHEMA",
+    "SIGNATURE",
+    "SUMS",
     "Bundle",
     "BundleError",
     "check_no_pickle",
@@ -47,20 +54,16 @@ __all__ = [
 ]
 
 SCHEMA = "vinet_bundle/1"
-MANIFEST = "manifest.json"
-_PICKLE_EXT = {".pkl", ".pickle", ".joblib", ".pck", ".dill"}
-
-
-class BundleError(UserError):
-    """A bundle that is damaged, incomplete, of an unknown schema, or unsafe (names the file)."""
 
 
 def hash_tree(root: Path) -> dict[str, str]:
-    """``relative path -> sha256`` of every file under ``root`` except the manifest."""
+    """``relative path -> sha256`` of every file under ``root`` except the manifest and the
+    checksum and signature files."""
     out = {}
     for p in sorted(root.rglob("*")):
-        if p.is_file() and p.relative_to(root).as_posix() != MANIFEST:
-            out[p.relative_to(root).as_posix()] = sha256_file(p)
+        rel = p.relative_to(root).as_posix()
+        if p.is_file() and rel not in (MANIFEST, SUMS, SIGNATURE):
+            out[rel] = sha256_file(p)
     return out
 
 
@@ -75,50 +78,15 @@ def version_tuple(v: str) -> tuple[int, ...]:
     return tuple(parts)
 
 
-def _is_pickle_stream(head: bytes) -> bool:
-    return len(head) >= 2 and head[0] == 0x80 and 2 <= head[1] <= 5
-
-
-def check_no_pickle(path: Path, rel: str) -> None:
-    """Refuse a pickle: by extension, by a pickle stream at the start, inside a zip that is not
-    a TorchScript or torch.export archive, or as object arrays in an ``.npz``."""
-    if path.suffix.lower() in _PICKLE_EXT:
-        raise BundleError(f"{rel}: a pickle file ({path.suffix}); bundles hold no pickle")
-    with path.open("rb") as fh:
-        head = fh.read(4)
-    if _is_pickle_stream(head):
-        raise BundleError(f"{rel}: a pickle stream; bundles hold no pickle")
-    if path.suffix == ".npz":
-        import numpy as np
-
-        try:
-            with np.load(path, allow_pickle=False) as z:
-                for k in z.files:
-                    z[k]
-        except ValueError as exc:
-            raise BundleError(f"{rel}: holds pickled (object) arrays ({exc})") from None
-        return
-    if head[:2] == b"PK":
-        # TorchScript archives hold their constants in torch's restricted pickle format
-        # (code/ + constants.pkl); a torch.export .pt2 holds none; anything else is torch.save
-        names = zipfile.ZipFile(path).namelist()
-        torchscript = any("/code/" in n for n in names) and any(
-            n.endswith("/constants.pkl") for n in names
-        )
-        pickles = [n for n in names if n.endswith(".pkl")]
-        if pickles and not torchscript:
-            raise BundleError(
-                f"{rel}: a zip with pickled data ({pickles[0]}) that is not a TorchScript "
-                "archive (torch.save output?); bundles hold no pickle"
-            )
-
-
 @dataclass(frozen=True)
 class Bundle:
     """A bundle whose hashes, schema and safety were checked (see :func:`load_bundle`)."""
 
     root: Path
     manifest: dict[str, Any]
+    signed_by: str | None = None  # the key id whose signature was checked
+    # the temporary folder a tarball was unpacked into (removed with this object, or close())
+    _unpacked: Any = field(default=None, repr=False, compare=False)
 
     def path(self, rel: str) -> Path:
         """The file ``rel`` of the bundle (as listed in the manifest)."""
@@ -134,22 +102,53 @@ class Bundle:
         """Navigation class -> its controller directory."""
         return {t: self.root / d for t, d in self.manifest["controllers"].items()}
 
+    def close(self) -> None:
+        """Remove the temporary folder of an unpacked tarball (nothing for a folder)."""
+        if self._unpacked is not None:
+            self._unpacked.cleanup()
 
-def load_bundle(path: str | os.PathLike[str], check_hashes: bool = True) -> Bundle:
-    """Open a bundle directory (or ``.tar.gz``, unpacked beside it) and check it: known schema,
-    every listed file present with its sha256, no unlisted file, no pickle. One BundleError
-    naming the file and what is wrong."""
+
+def load_bundle(
+    path: str | os.PathLike[str],
+    check_hashes: bool = True,
+    public_key: str | os.PathLike[str] | None = None,
+) -> Bundle:
+    """Open a bundle directory (or ``.tar.gz``, always unpacked into a fresh temporary folder)
+    and check it: every file against ``SHA256SUMS`` (the canonical manifest included), no file
+    missing or added, the signature when ``public_key`` is given, known schema, no pickle. One
+    BundleError naming the file and what is wrong. ``check_hashes`` is kept for callers that
+    only read settings; it does not skip the signature."""
     root = Path(path)
+    unpacked = None
     if root.is_file() and root.name.endswith((".tar.gz", ".tgz")):
-        root = _unpack(root)
+        unpacked, root = _unpack(root)
+    try:
+        return _load(root, check_hashes, public_key, unpacked)
+    except BaseException:
+        if unpacked is not None:
+            unpacked.cleanup()
+        raise
+
+
+def _load(root: Path, check_hashes: bool, public_key, unpacked) -> Bundle:
+    import json
+
     man = root / MANIFEST
     if not man.is_file():
         raise BundleError(f"{root}: not a robot bundle (no {MANIFEST}); build one with "
                           "`python -m vinet_lightning.deploy --model NAME@ALIAS`")  # fmt: skip
-    try:
-        manifest = json.loads(man.read_text("utf-8"))
-    except ValueError as exc:
-        raise BundleError(f"{man}: not valid JSON ({exc})") from None
+    if check_hashes:
+        manifest = check_tree(root, on_extra=check_no_pickle)
+    else:
+        try:
+            manifest = json.loads(man.read_text("utf-8"))
+        except ValueError as exc:
+            raise BundleError(f"{man}: not valid JSON ({exc})") from None
+    signed_by = None
+    if public_key is not None:
+        from vinet_lightning.deploy.signing import verify_signature
+
+        signed_by = verify_signature(root, public_key)
     schema = manifest.get("schema") if isinstance(manifest, dict) else None
     if schema != SCHEMA:
         raise BundleError(
@@ -159,37 +158,42 @@ def load_bundle(path: str | os.PathLike[str], check_hashes: bool = True) -> Bund
     files = manifest.get("files")
     if not isinstance(files, dict) or not files:
         raise BundleError(f"{man}: no `files` with their sha256")
-    for rel, want in files.items():
-        p = root / rel
-        if not p.is_file():
-            raise BundleError(f"{root}: {rel} is missing (listed in {MANIFEST})")
-        if check_hashes and sha256_file(p) != want:
-            raise BundleError(
-                f"{root}: {rel}: sha256 differs from {MANIFEST} (changed or damaged after the "
-                "build); rebuild or copy the bundle again"
-            )
-    for p in sorted(root.rglob("*")):
-        rel = p.relative_to(root).as_posix()
-        if p.is_file() and rel != MANIFEST and rel not in files:
-            check_no_pickle(p, f"{root}: {rel}")
-            raise BundleError(f"{root}: {rel} is not listed in {MANIFEST}; remove it")
     for rel in files:
         check_no_pickle(root / rel, f"{root}: {rel}")
-    return Bundle(root, manifest)
+    return Bundle(root, manifest, signed_by, unpacked)
 
 
-def _unpack(tarball: Path) -> Path:
-    """Unpack ``X.tar.gz`` to ``X/`` beside it (once; the archive's single top folder)."""
-    dest = tarball.with_name(tarball.name.rsplit(".tar.gz", 1)[0].rsplit(".tgz", 1)[0])
-    if (dest / MANIFEST).is_file():
-        return dest
-    with tarfile.open(tarball, "r:gz") as tf:
-        members = tf.getmembers()
-        tops = {m.name.split("/")[0] for m in members}
-        if len(tops) != 1:
-            raise BundleError(f"{tarball}: expected one top folder, found {sorted(tops)}")
-        tf.extractall(dest.parent, filter="data")
-    return dest.parent / tops.pop()
+def _safe_members(tarball: Path, tf: tarfile.TarFile) -> str:
+    """The archive's one top folder, after refusing links, devices, absolute or ``..`` paths."""
+    tops = set()
+    for m in tf.getmembers():
+        parts = m.name.split("/")
+        if m.name.startswith("/") or ".." in parts or not (m.isfile() or m.isdir()):
+            raise BundleError(f"{tarball}: member {m.name!r} is a link, a device or outside the "
+                              "bundle folder; refusing the archive")  # fmt: skip
+        tops.add(parts[0])
+    if len(tops) != 1:
+        raise BundleError(f"{tarball}: expected one top folder, found {sorted(tops)}")
+    return tops.pop()
+
+
+def _unpack(tarball: Path) -> tuple[tempfile.TemporaryDirectory, Path]:
+    """Unpack ``X.tar.gz`` into a fresh temporary folder (never a folder found beside it)."""
+    tmp = tempfile.TemporaryDirectory(prefix="vinet-bundle-")
+    try:
+        with tarfile.open(tarball, "r:gz") as tf:
+            top = _safe_members(tarball, tf)
+            if hasattr(tarfile, "data_filter"):
+                tf.extractall(tmp.name, filter="data")
+            else:  # Python < 3.10.12: the members were checked above
+                tf.extractall(tmp.name)
+    except (tarfile.TarError, OSError, EOFError) as exc:
+        tmp.cleanup()
+        raise BundleError(f"{tarball}: not a readable .tar.gz ({exc}); copy it again") from None
+    except BaseException:
+        tmp.cleanup()
+        raise
+    return tmp, Path(tmp.name) / top
 
 
 def make_tarball(root: Path, out: Path) -> Path:

@@ -11,11 +11,14 @@ import torch
 
 from vinet_lightning.deploy.bundle import BundleError
 
-__all__ = ["ONNX_OPSET", "export_onnx", "export_pt2", "export_torchscript", "max_abs_diff",
-           "onnx_available", "run_onnx", "run_pt2", "run_torchscript"]  # fmt: skip
+__all__ = ["ONNX_OPSET", "TRT_FP16_TOL", "export_onnx", "export_pt2", "export_tensorrt",
+           "export_torchscript", "max_abs_diff", "onnx_available", "run_onnx", "run_pt2",
+           "run_tensorrt", "run_torchscript", "tensorrt_unavailable"]  # fmt: skip
 
 #: TensorRT 10 parses ONNX opsets up to 20; 18 is the first with the current reduce ops
 ONNX_OPSET = 18
+#: max |probability difference| of the FP16 TensorRT engine against eager fp32
+TRT_FP16_TOL = 1e-2
 
 
 def max_abs_diff(a: np.ndarray, b: np.ndarray) -> float:
@@ -101,3 +104,77 @@ def run_onnx(path: Path, image: np.ndarray, imu: np.ndarray) -> np.ndarray | Non
     opts.intra_op_num_threads = 1
     sess = ort.InferenceSession(str(path), opts, providers=["CPUExecutionProvider"])
     return sess.run(None, {"image": image, "imu": imu})[0]
+
+
+def tensorrt_unavailable() -> str | None:
+    """Why a TensorRT engine cannot be built or run here (None when it can)."""
+    if not torch.cuda.is_available():
+        return "no CUDA device here (TensorRT engines are built on the GPU they run on)"
+    try:
+        import tensorrt  # noqa: F401
+    except ImportError:
+        return "the `tensorrt` package is not installed (pip install tensorrt, or JetPack's)"
+    return None
+
+
+def export_tensorrt(onnx_path: Path, path: Path, max_batch: int = 32) -> Path:
+    """An FP16 TensorRT engine from the ONNX file (batch 1..``max_batch``, optimised for 1).
+
+    The engine is specific to the GPU and TensorRT version that build it: on the Orin, build it
+    there (``trtexec``, see the README) or with ``deploy build --device cuda`` on the robot.
+    """
+    import tensorrt as trt
+
+    logger = trt.Logger(trt.Logger.ERROR)
+    builder = trt.Builder(logger)
+    network = builder.create_network(0)  # TensorRT 10: explicit batch is the only mode
+    parser = trt.OnnxParser(network, logger)
+    if not parser.parse(Path(onnx_path).read_bytes()):
+        errs = "; ".join(str(parser.get_error(i)) for i in range(parser.num_errors))
+        raise BundleError(f"{onnx_path}: TensorRT cannot parse the ONNX model ({errs})")
+    config = builder.create_builder_config()
+    config.set_flag(trt.BuilderFlag.FP16)
+    profile = builder.create_optimization_profile()
+    for i in range(network.num_inputs):
+        inp = network.get_input(i)
+        rest = tuple(inp.shape)[1:]
+        profile.set_shape(inp.name, (1, *rest), (1, *rest), (max_batch, *rest))
+    config.add_optimization_profile(profile)
+    engine = builder.build_serialized_network(network, config)
+    if engine is None:
+        raise BundleError(f"{onnx_path}: TensorRT could not build an FP16 engine")
+    Path(path).write_bytes(bytes(engine))
+    return Path(path)
+
+
+def run_tensorrt(path: Path, image: np.ndarray, imu: np.ndarray) -> np.ndarray | None:
+    """Probabilities of the TensorRT engine (inputs copied to the GPU), or None when TensorRT or
+    CUDA is missing here."""
+    if tensorrt_unavailable() is not None:
+        return None
+    import tensorrt as trt
+
+    runtime = trt.Runtime(trt.Logger(trt.Logger.ERROR))
+    engine = runtime.deserialize_cuda_engine(Path(path).read_bytes())
+    if engine is None:
+        raise BundleError(f"{path}: not a TensorRT engine for this GPU / TensorRT version; "
+                          "rebuild it on this machine")  # fmt: skip
+    ctx = engine.create_execution_context()
+    feeds = {"image": torch.from_numpy(image).cuda(), "imu": torch.from_numpy(imu).cuda()}
+    out = None
+    for i in range(engine.num_io_tensors):
+        name = engine.get_tensor_name(i)
+        if engine.get_tensor_mode(name) == trt.TensorIOMode.INPUT:
+            ctx.set_input_shape(name, tuple(feeds[name].shape))
+            ctx.set_tensor_address(name, feeds[name].data_ptr())
+    for i in range(engine.num_io_tensors):
+        name = engine.get_tensor_name(i)
+        if engine.get_tensor_mode(name) == trt.TensorIOMode.OUTPUT:
+            out = torch.empty(tuple(ctx.get_tensor_shape(name)), dtype=torch.float32,
+                              device="cuda")  # fmt: skip
+            ctx.set_tensor_address(name, out.data_ptr())
+    stream = torch.cuda.current_stream()
+    if not ctx.execute_async_v3(stream.cuda_stream):
+        raise BundleError(f"{path}: TensorRT execution failed")
+    stream.synchronize()
+    return out.float().cpu().numpy()

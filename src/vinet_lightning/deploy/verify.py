@@ -1,9 +1,12 @@
-"""Verify a robot bundle where it will run: hashes, schema, no pickle, the local torch against
-the bundle's minimum, and parity of every format and controller against the stored answers."""
+"""Verify a robot bundle where it will run: checksums (and signature), schema, no pickle, the local
+torch against the bundle's minimum, and parity of every format (batch 8 and batch 1, one
+tolerance) and controller against the stored answers. A format that cannot be run here fails
+unless it is named in ``allow_unchecked``."""
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import os
+from collections.abc import Callable, Iterable
 from pathlib import Path
 
 import numpy as np
@@ -13,17 +16,31 @@ from vinet_lightning.deploy.bundle import BundleError, load_bundle, version_tupl
 __all__ = ["verify_bundle"]
 
 
-def verify_bundle(path: str | Path, say: Callable[[str], None] = print) -> dict:
-    """Check the bundle at ``path``; a BundleError naming the file and the problem, else the
+def verify_bundle(
+    path: str | Path,
+    say: Callable[[str], None] = print,
+    public_key: str | os.PathLike[str] | None = None,
+    allow_unchecked: Iterable[str] = (),
+) -> dict:
+    """Check the bundle at ``path`` (a folder, or a tarball unpacked into a fresh temporary
+    folder that is removed afterwards); a BundleError naming the file and the problem, else the
     figures (max abs differences per format and controller)."""
+    b = load_bundle(path, public_key=public_key)
+    try:
+        return _verify(b, say, set(allow_unchecked))
+    finally:
+        b.close()
+
+
+def _verify(b, say, allow_unchecked: set[str]) -> dict:
     import torch
 
     from vinet_lightning.deploy import export as ex
     from vinet_lightning.deploy.build import FP32_TOL, controller_checks
 
-    b = load_bundle(path)
     m = b.manifest
-    say(f"{b.root}: schema {m['schema']}, {len(m['files'])} files, sha256 all match")
+    signed = f", signed by {b.signed_by}" if b.signed_by else ""
+    say(f"{b.root}: schema {m['schema']}, {len(m['files'])} files, SHA256SUMS all match{signed}")
     need = m.get("min_torch", "0")
     if version_tuple(torch.__version__) < version_tuple(need):
         raise BundleError(
@@ -31,32 +48,74 @@ def verify_bundle(path: str | Path, say: Callable[[str], None] = print) -> dict:
             f"{torch.__version__}; install a newer torch (JetPack: NVIDIA's wheel for your "
             "JetPack) or rebuild the bundle with the robot's torch"
         )
+    unknown = sorted(set(allow_unchecked) - set(m["formats"]))
+    if unknown:
+        raise BundleError(f"--allow-unchecked {', '.join(unknown)}: not a format of this bundle "
+                          f"({', '.join(m['formats'])})")  # fmt: skip
     with np.load(b.path("perception/parity.npz"), allow_pickle=False) as z:
         image, imu, want = z["image"], z["imu"], z["probabilities"]
-    tol = 1e-2 if m.get("dtype") == "float16" else FP32_TOL
+    half = m.get("dtype") == "float16"
+    tol = 1e-2 if half else FP32_TOL
     device = "cuda" if m.get("device", "cpu").startswith("cuda") and torch.cuda.is_available() \
         else "cpu"  # fmt: skip
     runners = {
-        "torchscript": lambda p: ex.run_torchscript(p, image, imu, device),
-        "pt2": lambda p: ex.run_pt2(p, image, imu, device),
-        "onnx": lambda p: ex.run_onnx(p, image, imu),
+        "torchscript": lambda p, i, u: ex.run_torchscript(p, i, u, device),
+        "pt2": lambda p, i, u: ex.run_pt2(p, i, u, device),
+        "onnx": ex.run_onnx,
+        "tensorrt": ex.run_tensorrt,
     }
-    out: dict = {"formats": {}, "controllers": {}}
+    out: dict = {"formats": {}, "controllers": {}, "unchecked": []}
     for fmt, rel in m["formats"].items():
-        got = runners[fmt](b.path(rel))
+        run = runners.get(fmt)
+        got = None if run is None else run(b.path(rel), image, imu)
         if got is None:
-            say(f"  {fmt:<12} not checked (its runtime is not installed here)")
+            why = "unknown to this vinet_lightning" if run is None else "its runtime is missing"
+            if fmt not in allow_unchecked:
+                raise BundleError(
+                    f"{b.root}: {rel}: format {fmt} cannot be checked here ({why}); install its "
+                    f"runtime, or pass --allow-unchecked {fmt} to accept the bundle without it"
+                )
+            out["unchecked"].append(fmt)
+            say(f"  {fmt:<12} NOT checked ({why}; allowed by --allow-unchecked)")
             continue
+        par = (m.get("parity") or {}).get(fmt)  # e.g. TensorRT fp16 records its own tolerance
+        fmt_tol = float(par.get("tolerance", tol)) if isinstance(par, dict) else tol
         d = ex.max_abs_diff(got, want)
+        d1 = ex.max_abs_diff(run(b.path(rel), image[:1], imu[:1]), want[:1])
         out["formats"][fmt] = d
-        say(f"  {fmt:<12} max |Δp| vs the build's eager model = {d:.2e}")
-        if not d <= tol:
-            raise BundleError(f"{b.root}: {rel}: outputs differ from the stored ones by {d:.3e} "
-                              f"(> {tol:g}) on this machine")  # fmt: skip
+        out["formats"][f"{fmt}_batch1"] = d1
+        say(f"  {fmt:<12} max |Δp| vs the build's eager model = {d:.2e} (batch 1: {d1:.2e})")
+        for what, diff in (("", d), (" at batch 1", d1)):
+            if not diff <= fmt_tol:
+                raise BundleError(f"{b.root}: {rel}: outputs{what} differ from the stored ones by "
+                                  f"{diff:.3e} (> {fmt_tol:g}) on this machine")  # fmt: skip
+    compiled = _compiled_solver(b, say)
     for t, d in b.controllers.items():
-        figs = controller_checks(d, d / "check.npz")
+        figs = controller_checks(d, d / "check.npz", compiled)
         out["controllers"][t] = figs
         say(f"  controller {t:<14} GP |Δ| {figs['gp_max_abs_diff']:.1e}, NMPC |Δu| "
-            f"{figs['nmpc_u_max_abs_diff']:.1e}")  # fmt: skip
+            f"{figs['nmpc_u_max_abs_diff']:.1e}" + (f", compiled NMPC |Δu| "
+            f"{figs['compiled_u_max_abs_diff']:.1e}" if "compiled_u_max_abs_diff" in figs
+            else ""))  # fmt: skip
     say(f"{b.root}: verified")
     return out
+
+
+def _compiled_solver(b, say):
+    """The bundle's compiled NMPC loaded here, or None (none shipped / built for another
+    machine, said). A library for this machine that does not load is an error."""
+    from vinet_lightning.control.nmpc_compiled import host_target, load_compiled
+    from vinet_lightning.errors import UserError
+
+    entry = b.manifest.get("nmpc_compiled")
+    if not entry:
+        say("  NMPC         portable solver only (no compiled solver in the bundle)")
+        return None
+    if not str(entry.get("target", "")).startswith(host_target()):
+        say(f"  NMPC         compiled for {entry.get('target')}, this machine is {host_target()}: "
+            "not checked here")  # fmt: skip
+        return None
+    try:
+        return load_compiled(b.path(entry["library"]))
+    except UserError as exc:
+        raise BundleError(str(exc)) from None

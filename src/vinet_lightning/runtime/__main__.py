@@ -38,6 +38,8 @@ def _parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="python -m vinet_lightning.runtime", description=__doc__,
                                  epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
     ap.add_argument("--bundle", required=True, help="robot bundle folder or .tar.gz (deploy's)")
+    ap.add_argument("--require-signature", metavar="PUB", help="refuse the bundle unless its "
+                    "SHA256SUMS.sig is a valid signature by this Ed25519 public key")  # fmt: skip
     src = ap.add_mutually_exclusive_group(required=True)
     src.add_argument("--replay", metavar="LOG",
                      help="recorded log (.mcap or rosbag2 folder) to run the loop over")  # fmt: skip
@@ -152,7 +154,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.backend:
         settings = dataclasses.replace(settings, backend=args.backend)
     black = _blackouts(args.blackout)
-    rb = open_bundle(args.bundle)
+    rb = open_bundle(args.bundle, require_signature=args.require_signature)
     m = rb.manifest["model"]
     print(f"bundle {rb.bundle.root}: model {m.get('name')} v{m.get('version')} classes "
           f"{', '.join(rb.class_names)}; controllers {', '.join(rb.controllers)} at "

@@ -59,10 +59,14 @@ def _need(man: dict, key: str, where: Path) -> Any:
     return man[key]
 
 
-def open_bundle(path: str | os.PathLike[str]) -> RobotBundle:
-    """Check the bundle (schema, every file's sha256, no pickle: :func:`load_bundle`, which names
-    the file that fails) and read what the loop needs. BundleError/UserError when unusable."""
-    b = load_bundle(path)
+def open_bundle(
+    path: str | os.PathLike[str], require_signature: str | os.PathLike[str] | None = None
+) -> RobotBundle:
+    """Check the bundle (SHA256SUMS over the canonical manifest and every file, no file missing
+    or added, schema, no pickle: :func:`load_bundle`, which names the file that fails; the
+    signature by ``require_signature``'s public key when given) and read what the loop needs.
+    BundleError/UserError when unusable."""
+    b = load_bundle(path, public_key=require_signature)
     man, root = b.manifest, b.root
     notes: list[str] = []
     prep_d = dict(_need(man, "preprocessing", root))
@@ -100,6 +104,7 @@ def open_bundle(path: str | os.PathLike[str]) -> RobotBundle:
         controllers = {t: TerrainController.load(root / d) for t, d in dirs.items()}
     except UserError as exc:
         raise BundleError(f"{root}: {exc}") from None
+    _use_compiled_nmpc(man.get("nmpc_compiled"), root, controllers, notes)
     sched = dict(man.get("scheduler") or {})
     fields = {f.name for f in dataclasses.fields(SchedulerSettings)}
     scheduler = SchedulerSettings(**{k: v for k, v in sched.items() if k in fields})
@@ -111,3 +116,27 @@ def open_bundle(path: str | os.PathLike[str]) -> RobotBundle:
     control_hz = float(rates.get("control_hz") or 1.0 / ts)
     return RobotBundle(b, prep, classes, nav, controllers, scheduler, control_hz,
                        spec.imu_channels, notes, spec)  # fmt: skip
+
+
+def _use_compiled_nmpc(entry: dict | None, root: Path, controllers: dict, notes: list[str]) -> None:
+    """Switch the controllers to the bundle's compiled NMPC where it loads on this machine;
+    otherwise they keep the portable solver, with a note saying why."""
+    if not entry:
+        return
+    from vinet_lightning.control.nmpc_compiled import host_target, load_compiled
+
+    if not str(entry.get("target", "")).startswith(host_target()):
+        notes.append(f"the compiled NMPC is for {entry.get('target')}, this machine is "
+                     f"{host_target()}: using the portable solver")  # fmt: skip
+        return
+    try:
+        solver = load_compiled(root / entry["library"])
+    except UserError as exc:
+        notes.append(f"{exc}; using the portable solver")
+        return
+    structure = list(entry.get("structure") or [])
+    for t in entry.get("controllers") or []:
+        nmpc = controllers[t].nmpc
+        if list(nmpc.settings.structure_key()) == structure:
+            nmpc.use_compiled(solver)
+    notes.append(f"NMPC: the compiled solver ({entry.get('qpsol')}, {entry.get('target')})")

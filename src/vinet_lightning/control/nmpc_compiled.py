@@ -1,0 +1,139 @@
+"""The eq. (4) NMPC solver as casadi-generated C, compiled to a shared library with the target's
+C compiler: the whole SQP method (sqpmethod) with DAQP as its QP solver (casadi generates both;
+DAQP's static library and headers ship in the casadi wheel). Weights and bounds stay runtime
+parameters, so one library serves every terrain of the same problem structure.
+
+Compiling takes 10-30 s; the library is kept in ``$VINET_NMPC_CACHE`` (default
+``~/.cache/vinet_lightning/nmpc``) under the sha256 of its source, compiler and flags, so a
+rebuild of the same problem copies it. Every use is checked against the portable solver anyway.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import platform
+import shlex
+import shutil
+import subprocess
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+from vinet_lightning.control.nmpc import NMPCSettings, build_nlp, make_solver, quiet_stdout
+from vinet_lightning.errors import UserError
+
+__all__ = ["CFLAGS", "CompiledSolver", "compile_solver", "find_compiler", "host_target",
+           "load_compiled"]  # fmt: skip
+
+#: -O1: within a few percent of -O2 on this problem, at half the compile time
+CFLAGS = ("-O1", "-fPIC", "-shared")
+FUNCTION = "nmpc_compiled"  # file names
+SYMBOL = "nmpc"  # the generated function's name (make_solver's; casadi.external needs it)
+QPSOL = "daqp"
+
+
+@dataclass(frozen=True)
+class CompiledSolver:
+    """A compiled solver and how it was made (for the manifest)."""
+
+    library: Path
+    source: Path
+    compiler: str
+    version: str
+    target: str  # the compiler's -dumpmachine, e.g. x86_64-linux-gnu
+    flags: tuple[str, ...]
+
+    def describe(self) -> dict[str, object]:
+        """What the manifest records."""
+        return {"function": SYMBOL, "qpsol": QPSOL, "compiler": self.compiler,
+                "compiler_version": self.version, "target": self.target,
+                "flags": list(self.flags)}  # fmt: skip
+
+
+def find_compiler(cc: str | None = None) -> str | None:
+    """``cc``, else $CC, else ``cc``: the path of the compiler, or None when there is none."""
+    name = cc or os.environ.get("CC") or "cc"
+    first = shlex.split(name)[0] if name else ""
+    return shutil.which(first) and name
+
+
+def _casadi_dirs() -> tuple[Path, Path]:
+    import casadi
+
+    root = Path(casadi.__file__).parent
+    return root / "include", root
+
+
+def compile_solver(settings: NMPCSettings, out_dir: Path, cc: str | None = None) -> CompiledSolver:
+    """Generate the solver's C into ``out_dir`` and compile it; UserError naming the compiler
+    and its first error lines when that fails."""
+    compiler = find_compiler(cc)
+    if compiler is None:
+        raise UserError(f"no C compiler {cc or os.environ.get('CC') or 'cc'!r} here for the "
+                        "compiled NMPC; install one (apt install gcc), name it with --cc, or "
+                        "build with --no-compile-nmpc")  # fmt: skip
+    if settings.solver != "sqpmethod":
+        raise UserError(f"the compiled NMPC is generated for sqpmethod, not {settings.solver}; "
+                        "build with --no-compile-nmpc")  # fmt: skip
+    out_dir.mkdir(parents=True, exist_ok=True)
+    src = out_dir / f"{FUNCTION}.c"
+    lib = out_dir / f"{FUNCTION}.so"
+    with quiet_stdout():
+        solver = make_solver(build_nlp(settings), settings, qpsol=QPSOL)
+    with tempfile.TemporaryDirectory() as td:  # casadi writes into the working directory
+        cwd = os.getcwd()
+        os.chdir(td)
+        try:
+            name = solver.generate(f"{FUNCTION}.c", {"with_header": False})
+        finally:
+            os.chdir(cwd)
+        shutil.move(str(Path(td) / name), src)
+    inc, libdir = _casadi_dirs()
+    version = subprocess.run([*shlex.split(compiler), "--version"], capture_output=True,
+                             text=True).stdout.splitlines()[:1]  # fmt: skip
+    target = subprocess.run([*shlex.split(compiler), "-dumpmachine"], capture_output=True,
+                            text=True).stdout.strip()  # fmt: skip
+    h = hashlib.sha256(src.read_bytes())
+    h.update(repr((compiler, version, target, CFLAGS)).encode())
+    cached = _cache_dir() / f"{h.hexdigest()[:32]}.so"
+    if cached.is_file():
+        shutil.copyfile(cached, lib)
+    else:
+        cmd = [*shlex.split(compiler), *CFLAGS, str(src), "-o", str(lib), f"-I{inc}",
+               f"-L{libdir}", "-l:libdaqpstat.a", "-lm"]  # fmt: skip
+        run = subprocess.run(cmd, capture_output=True, text=True)
+        if run.returncode != 0:
+            err = "\n".join(run.stderr.strip().splitlines()[:5])
+            raise UserError(f"{compiler}: compiling the NMPC solver failed:\n{err}\n(build with "
+                            "--no-compile-nmpc to ship the portable solver only)")  # fmt: skip
+        try:
+            from vinet_lightning.atomic import atomic_path
+
+            cached.parent.mkdir(parents=True, exist_ok=True)
+            with atomic_path(cached) as tmp:
+                shutil.copyfile(lib, tmp)
+        except OSError:
+            pass  # a read-only home: no cache, same result
+    return CompiledSolver(lib, src, compiler, version[0] if version else "?", target, CFLAGS)
+
+
+def _cache_dir() -> Path:
+    env = os.environ.get("VINET_NMPC_CACHE")
+    return Path(env) if env else Path.home() / ".cache" / "vinet_lightning" / "nmpc"
+
+
+def host_target() -> str:
+    """This machine's architecture (``platform.machine()``), to compare with a library's."""
+    return platform.machine()
+
+
+def load_compiled(library: Path):
+    """The compiled solver as a casadi Function (``casadi.external``); UserError if unloadable."""
+    import casadi as ca
+
+    try:
+        return ca.external(SYMBOL, str(library))
+    except RuntimeError as exc:
+        first = str(exc).strip().splitlines()[-1]
+        raise UserError(f"{library}: the compiled NMPC cannot be loaded here ({first})") from None
