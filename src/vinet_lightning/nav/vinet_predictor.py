@@ -145,16 +145,18 @@ class VINetPredictor:
         self.infer_s: list[float] = []
 
     def _spec(self, mean: np.ndarray, std: np.ndarray) -> PerceptionSpec:
-        """The checkpoint's PerceptionSpec; for an older checkpoint without one, the same spec
-        built from the preprocessing resolved above (its own, ``--prep`` or the default)."""
+        """The checkpoint's PerceptionSpec; for an older checkpoint without one (or a loaded
+        checkpoint whose preprocessing was replaced), the same spec built from the preprocessing
+        resolved above (its own, ``--prep`` or the default)."""
         spec = getattr(self.module, "spec", None)
-        if spec is not None:
+        if spec is not None and spec.preprocessing == self.trained_prep:
             return spec
         from vinet_lightning.errors import ConfigError
         from vinet_lightning.perception.spec import spec_of
 
         net = dataclasses.asdict(self.module.net_config)
-        dm = {"prep": self.prep.resolved(), "imu_mean": [float(v) for v in mean],
+        prep = self.trained_prep if self.trained_prep is not None else self.prep.resolved()
+        dm = {"prep": prep, "imu_mean": [float(v) for v in mean],
               "imu_std": [float(v) for v in std], "imu_channels": self.channels}  # fmt: skip
         try:
             return spec_of(net, {"class_names": self.class_names}, dm, f"--ckpt {self.ckpt}")
