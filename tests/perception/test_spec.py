@@ -92,3 +92,32 @@ def test_network_geometry_comes_from_the_data():
         c, backbone="test_efficientnet")).state_dict().items()} for c in (a, b)]  # fmt: skip
     assert shapes[0] != shapes[1]
     assert np.all([shapes[0][k] == shapes[1][k] for k in shapes[0] if "imu" not in k])
+
+
+def test_one_time_upgrade_of_an_older_checkpoint(tmp_path, capsys):
+    """A checkpoint from before specs (VINet section + datamodule state with its preprocessing):
+    `python -m vinet_lightning.lit.checkpoint upgrade` writes the spec in; without preprocessing
+    settings it is one clear error and nothing is written."""
+    import torch
+
+    from vinet_lightning.lit.checkpoint import main, read_checkpoint_dict, spec_from_checkpoint
+
+    spec = _spec()
+    old = {"state_dict": {"w": torch.ones(2)},
+           "vinet": {"net": spec.net, "class_names": ["a", "b"]},
+           "VINetDataModule": {"prep": spec.preprocessing, "imu_mean": list(spec.imu_mean),
+                               "imu_std": list(spec.imu_std), "imu_channels": 8,
+                               "label_map": {"x": "a"}, "class_names": ["a", "b"]}}  # fmt: skip
+    torch.save(old, tmp_path / "old.ckpt")
+    assert main(["upgrade", str(tmp_path / "old.ckpt"), str(tmp_path / "new.ckpt")]) == 0
+    assert "spec D=60, C=8, patch 128 px, pairing nearest" in capsys.readouterr().out
+    new = read_checkpoint_dict(tmp_path / "new.ckpt")
+    assert PerceptionSpec.from_dict(new["vinet"]["spec"], "new") == spec
+    assert spec_from_checkpoint(new, "new") == spec_from_checkpoint(old, "old") == spec
+    del old["VINetDataModule"]["prep"]
+    torch.save(old, tmp_path / "older.ckpt")
+    with pytest.raises(SystemExit) as info:
+        main(["upgrade", str(tmp_path / "older.ckpt"), str(tmp_path / "newer.ckpt")])
+    assert info.value.code == 2
+    assert "no preprocessing settings" in capsys.readouterr().err
+    assert not (tmp_path / "newer.ckpt").exists()
