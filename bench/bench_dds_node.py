@@ -4,16 +4,17 @@ Two measurements on this CPU, on the loopback interface:
 
 1. **the node under a replay** (end to end): the DDS node (``runtime.dds_node``, its own
    process) runs the bundle while this process publishes ``--log`` at real rate; the node
-   reports per sample the wire time (writer's source timestamp → taken by the node), per wake
-   the take + CDR decode + node-core time, and per tick the message building + CDR writes; the
-   same log replayed in-process gives the loop's own step for comparison;
+   reports per sample the wire time (writer's source timestamp → taken by the node) and the
+   take + CDR decode time, per tick the time from the step's result to /cmd_pwm written (the
+   commands go first) and to all messages written; the same log replayed in-process gives the
+   loop's own step for comparison;
 2. **the transport alone** (no model, no real-time pacing): one IMU-sized sample written and
    taken between two participants of this process, and the node core's ingest of a DDS IMU
    message against the loop's own ``on_imu``; the tick's output messages built and written.
 
-The added latency of a command is the input's wire + ingest time plus the output's build +
-write time: the sum of the p99s is reported as its bound (the tick itself waits for the
-control period in both the node and the in-process loop).
+The added latency of a command is the input's wire + decode + node-core ingest time plus the
+PWM's build + write time: the sum of the p99s is reported as its bound (the tick itself waits
+for the control period in both the node and the in-process loop).
 
     python bench/bench_dds_node.py --bundle dist/vinet-v1 --log logs/run.mcap [--duration 15]
 
@@ -123,18 +124,21 @@ def _core_costs(rb, settings, tmap, n: int) -> dict:
     for key, (topic, typ) in OUTPUTS.items():
         bus.writer(key, topic, typ)
     plan = np.zeros((20, 3))
-    out_s = []
+    out_s, pwm_s = [], []
     for k in range(n // 10):
         t0 = time.perf_counter()
         msgs = [("cmd_pwm", M.track_pwm_message(k, (0.1, 0.2))), ("cmd_vel", M.twist_message((0.3, 0.0))),
                 ("active", {"data": "grass"}), ("plan", M.path_message(k, plan, "odom"))]  # fmt: skip
         for key, d in msgs:
             bus.writers[key].write(make_message(OUTPUTS[key][1], d))
+            if key == "cmd_pwm":
+                pwm_s.append(time.perf_counter() - t0)
         out_s.append(time.perf_counter() - t0)
     bus.close()
     added = np.asarray(core_s) - np.asarray(loop_s)
     return {"core_on_imu": _pct(core_s), "loop_on_imu": _pct(loop_s),
-            "ingest_added": _pct(added), "output_build_write": _pct(out_s)}  # fmt: skip
+            "ingest_added": _pct(added), "pwm_build_write": _pct(pwm_s),
+            "output_build_write": _pct(out_s)}  # fmt: skip
 
 
 def main() -> int:
@@ -166,7 +170,7 @@ def main() -> int:
     with tempfile.TemporaryDirectory() as tmp:
         node = _node_run(args, Path(tmp))
     d = node["dds"]
-    for k in ("wire", "take", "publish"):
+    for k in ("wire", "decode", "take", "pwm", "publish"):
         print(
             f"node {k:<8} n {d[k]['n']:>6}  p50 {d[k]['p50_ms']:7.3f} ms  p99 {d[k]['p99_ms']:7.3f} ms"
         )
@@ -176,13 +180,20 @@ def main() -> int:
     costs = _core_costs(rb, settings, tmap, args.samples)
     for k, v in {**tr, **costs}.items():
         print(f"{k:<20} p50 {v['p50_ms']:7.3f} ms  p99 {v['p99_ms']:7.3f} ms")
-    bound_run = d["wire"]["p99_ms"] + d["take"]["p99_ms"] + d["publish"]["p99_ms"]
-    bound_quiet = (tr["write_to_take"]["p99_ms"] + costs["ingest_added"]["p99_ms"]
-                   + costs["output_build_write"]["p99_ms"])  # fmt: skip
-    print(f"\nadded latency bound (sum of p99s): {bound_quiet:.2f} ms transport alone, "
-          f"{bound_run:.2f} ms in the node under a real-rate replay (aim <= 2 ms)")  # fmt: skip
+    ingest = costs["ingest_added"]["p99_ms"]
+    bound_run = d["wire"]["p99_ms"] + d["decode"]["p99_ms"] + ingest + d["pwm"]["p99_ms"]
+    bound_quiet = tr["write_to_take"]["p99_ms"] + ingest + costs["pwm_build_write"]["p99_ms"]
+    p50_run = (d["wire"]["p50_ms"] + d["decode"]["p50_ms"] + costs["ingest_added"]["p50_ms"]
+               + d["pwm"]["p50_ms"])  # fmt: skip
+    p50_quiet = (tr["write_to_take"]["p50_ms"] + costs["ingest_added"]["p50_ms"]
+                 + costs["pwm_build_write"]["p50_ms"])  # fmt: skip
+    print(f"\nadded latency, input → PWM on the wire (sums of p50s / p99s): transport alone "
+          f"{p50_quiet:.2f} / {bound_quiet:.2f} ms; the node under a real-rate replay "
+          f"{p50_run:.2f} / {bound_run:.2f} ms (aim: p99 <= 2 ms)")  # fmt: skip
     os.makedirs(Path(args.out).parent, exist_ok=True)
     write_result(args.out, {"in_process": base, "node": node, "transport": tr, "core": costs,
+                            "added_p50_ms": {"transport_alone": p50_quiet,
+                                             "node_under_replay": p50_run},
                             "added_p99_bound_ms": {"transport_alone": bound_quiet,
                                                    "node_under_replay": bound_run}},
                  args=args, seed=args.seed, data=[args.log, args.bundle])  # fmt: skip

@@ -147,5 +147,5 @@ def test_publisher_leaving_is_an_event_and_the_node_stops_safely(wire):
     # the stray String publisher on the IMU topic never reached the node: no crash, no fault
     assert summary["counts"].get("bad_message", 0) == 0
     assert summary["counts"].get("wrong_type", 0) == 0
-    for k in ("wire", "take", "publish"):
+    for k in ("wire", "decode", "take", "pwm", "publish"):
         assert summary["dds"][k]["n"] > 0

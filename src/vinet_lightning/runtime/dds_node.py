@@ -32,6 +32,7 @@ __all__ = ["DdsNode", "main"]
 _PROFILE = {"image": "sensor_in", "camera_info": "sensor_in", "imu": "sensor_in",
             "odom": "sensor_in", "tf_static": "static", "pwm": "default", "plan": "default"}  # fmt: skip
 _KEEP = 100_000  # latency samples kept
+_FIRST = {"cmd_pwm": 0, "cmd_vel": 1}  # write order of a tick's messages
 
 
 class DdsNode:
@@ -47,8 +48,10 @@ class DdsNode:
             bus.writer(k, topic, typ, "default")
         self.period = 1.0 / core.rb.control_hz
         self.wire_s: list[float] = []  # source timestamp → taken, per sample
-        self.take_s: list[float] = []  # take + deserialize + core, per wake
-        self.publish_s: list[float] = []  # message dicts → DDS writes, per tick
+        self.decode_s: list[float] = []  # take + CDR decode, per sample (a wake's mean)
+        self.take_s: list[float] = []  # take + decode + node core, per wake
+        self.pwm_s: list[float] = []  # the step's result → /cmd_pwm written, per tick
+        self.publish_s: list[float] = []  # all of a tick's messages → DDS writes, per tick
         self.ticks = 0
         self._matched = {s: 0 for s in bus.readers}
 
@@ -57,12 +60,15 @@ class DdsNode:
         n, core, now_ns = 0, self.core, time.time_ns()
         t0 = time.perf_counter()
         for s in self.bus.readers:
+            t1 = time.perf_counter()
             try:
                 samples = self.bus.take(s)
             except Exception as exc:  # undeserializable data: counted, the node goes on
                 core.events.add(now_ns * 1e-9, "bad_message",
                                 f"{core.types[s][0]}: cannot deserialize: {exc}")  # fmt: skip
                 continue
+            if samples and len(self.decode_s) < _KEEP:
+                self.decode_s.append((time.perf_counter() - t1) / len(samples))
             for m in samples:
                 info = getattr(m, "sample_info", None)
                 if info is not None and len(self.wire_s) < _KEEP:
@@ -88,8 +94,11 @@ class DdsNode:
         out, msgs = self.core.tick(now)
         t0 = time.perf_counter()
         w = self.bus.writers
-        for key, d in msgs:
+        # the commands first: nothing else delays the PWM on the wire
+        for key, d in sorted(msgs, key=lambda kd: _FIRST.get(kd[0], 2)):
             w[key].write(make_message(OUTPUTS[key][1], d))
+            if key == "cmd_pwm" and len(self.pwm_s) < _KEEP:
+                self.pwm_s.append(time.perf_counter() - t0)
         if len(self.publish_s) < _KEEP:
             self.publish_s.append(time.perf_counter() - t0)
         self.ticks += 1
@@ -200,7 +209,8 @@ def _summary(node: DdsNode, path: str | None) -> None:
         return {"n": len(a), "p50_ms": float(np.percentile(a, 50) * 1e3),
                 "p99_ms": float(np.percentile(a, 99) * 1e3), "max_ms": float(a.max() * 1e3)}  # fmt: skip
 
-    dds = {"wire": pct(node.wire_s), "take": pct(node.take_s), "publish": pct(node.publish_s)}
+    dds = {"wire": pct(node.wire_s), "decode": pct(node.decode_s), "take": pct(node.take_s),
+           "pwm": pct(node.pwm_s), "publish": pct(node.publish_s)}  # fmt: skip
     print(f"\n{node.ticks} ticks; events: "
           + (", ".join(f"{k} {v}" for k, v in sorted(counts.items())) or "none"), flush=True)  # fmt: skip
     for k, v in dds.items():
