@@ -30,7 +30,8 @@ def test_bundle_holds_every_format_and_setting(bundle):
     assert m["schema"] == SCHEMA and m["class_names"] == ["black_carpet", "concrete", "grass",
                                                             "soil", "mulch"]  # fmt: skip
     assert set(m["formats"]) >= {"torchscript", "pt2"}
-    assert m["catalog"]["name"] == "paper" and m["label_map"]["asphalt"] == "soil"
+    # asphalt (unknown) is navigated by one of the model's controllers (the run's label table)
+    assert m["catalog"]["name"] == "paper" and m["label_map"]["asphalt"] in m["class_names"]
     assert set(m["controllers"]) == set(m["class_names"])
     assert m["rates"]["imu_hz"] == 30.0 and m["preprocessing"]["window"] == 60
     assert m["topics"]["imu"] == "/imu/data" and m["scheduler"]["fallback"] == "black_carpet"

@@ -171,14 +171,18 @@ def test_damaged_bundle_is_refused_naming_the_file(bundle, log, tmp_path, capsys
 
 
 def test_foreign_schema_and_unlisted_files_are_refused(bundle, log, tmp_path, capsys):
+    from vinet_lightning.deploy.integrity import write_manifest, write_sums
+
     b = _copy(bundle, tmp_path)
     man = json.loads((b / "manifest.json").read_text())
-    (b / "manifest.json").write_text(json.dumps({**man, "schema": "vinet_bundle/99"}))
+    write_manifest(b, {**man, "schema": "vinet_bundle/99"})
+    write_sums(b)  # checksums made anew: the schema is what fails
     with pytest.raises(SystemExit):
         main(["--bundle", str(b), "--replay", str(log)])
     err = capsys.readouterr().err
     assert "manifest.json" in err and "vinet_bundle/99" in err
-    (b / "manifest.json").write_text(json.dumps(man))
+    write_manifest(b, man)
+    write_sums(b)
     (b / "perception" / "extra.pkl").write_bytes(b"\x80\x04N.")
     with pytest.raises(SystemExit):
         main(["--bundle", str(b), "--replay", str(log)])
