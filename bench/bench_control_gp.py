@@ -5,7 +5,9 @@ GaussianProcessRegressor with the same kernel (ARD RBF · constant + white noise
     python bench/bench_control_gp.py --n 600 --duration 80
 
 Per query = one u = [v, ω] as the controller asks each step (batch 1), and a batch of 1,000
-(time per query). Prints the figures and ratios; writes bench/results/bench_control_gp.json.
+(time per query). TorchScript "mean" is the float32 mean-only module bundles ship; "mean_var" is
+the float64 module with the exact variance. Prints the figures and ratios; writes
+bench/results/bench_control_gp.json (with provenance).
 """
 
 from __future__ import annotations
@@ -52,12 +54,12 @@ def main(argv: list[str] | None = None) -> int:
     from sklearn.gaussian_process import GaussianProcessRegressor
     from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
 
-    from vinet_lightning.atomic import atomic_write_json
     from vinet_lightning.control.gp import GaussianProcess
     from vinet_lightning.control.gp_export import torch_gp_module
     from vinet_lightning.control.settings import load_gp_settings
     from vinet_lightning.control.terrain_gp import TerrainGP
     from vinet_lightning.nav.fit import excitation_pairs
+    from vinet_lightning.provenance import write_result
 
     torch.set_num_threads(1)
     load0 = [round(x, 2) for x in os.getloadavg()]
@@ -87,11 +89,12 @@ def main(argv: list[str] | None = None) -> int:
     q1 = u[:1]
     qb = u[rng.choice(len(u), 1000)]
     tgp = TerrainGP(args.terrain, ours, ours)  # left twice: the module's cost per GP is the same
-    mod = torch_gp_module(tgp, with_variance=True)
-    mod_mean = torch_gp_module(tgp, with_variance=False)
+    mod = torch_gp_module(tgp, "exact", dtype="float64")  # mean + exact variance, float64
+    mod_mean = torch_gp_module(tgp, "none")  # what bundles ship: the float32 mean only
     t1, tb = torch.as_tensor(q1), torch.as_tensor(qb)
     with torch.inference_mode():
         mt = mod(tb)[0][:, 0].numpy()
+        mt32 = mod_mean(tb)[0][:, 0].double().numpy()
     mn = ours.predict(qb, return_var=False)[0]
     ms = sk.predict(qb) + y.mean()
     r, i = 5, 200
@@ -136,6 +139,7 @@ def main(argv: list[str] | None = None) -> int:
         },
         "max_abs_mean_diff": {
             "torchscript_vs_numpy": float(np.abs(mt - mn).max()),
+            "torchscript_float32_mean_vs_numpy": float(np.abs(mt32 - mn).max()),
             "sklearn_vs_numpy": float(np.abs(ms - mn).max()),
         },
         "per_query_us": us,
@@ -170,7 +174,7 @@ def main(argv: list[str] | None = None) -> int:
         f"{out['max_abs_mean_diff']['sklearn_vs_numpy']:.2e}; load {load0} -> "
         f"{out['loadavg_after']}"
     )
-    atomic_write_json(args.out, out)
+    write_result(args.out, out, args=args, seed=0, data=f"excitation {args.terrain}")
     print(f"wrote {args.out}")
     return 0
 
