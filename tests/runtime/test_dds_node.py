@@ -149,3 +149,41 @@ def test_publisher_leaving_is_an_event_and_the_node_stops_safely(wire):
     assert summary["counts"].get("wrong_type", 0) == 0
     for k in ("wire", "decode", "take", "pwm", "publish"):
         assert summary["dds"][k]["n"] > 0
+
+
+@pytest.mark.slow  # ≈30 s on 2 loaded cores (process start, the log read, 4 s of publishing)
+def test_replay_publish_cli_plays_a_log_onto_the_wire(log, tmp_path):
+    """``runtime --replay LOG --publish``: the log's topics, ROS 2 typed, stamps moved to now."""
+    from vinet_lightning.runtime.dds_bus import DdsBus
+
+    domain = 1 + os.getpid() % 99
+    probe = DdsBus(domain)
+    probe.reader("imu", "/imu/data", "sensor_msgs/msg/Imu", "sensor_in")
+    probe.reader("odom", "/odom", "nav_msgs/msg/Odometry", "sensor_in")
+    env = dict(os.environ, OMP_NUM_THREADS="1", PYTHONWARNINGS="ignore")
+    env.pop("CYCLONEDDS_URI", None)
+    cmd = [sys.executable, "-m", "vinet_lightning.runtime", "--bundle", str(tmp_path / "unused"),
+           "--replay", str(log), "--publish", "--topics", "default", "--domain", str(domain),
+           "--rate", "5"]  # fmt: skip
+    proc = subprocess.Popen(
+        cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env
+    )
+    got: dict[str, list] = {"imu": [], "odom": []}
+    try:
+        while proc.poll() is None:
+            probe.wait(0.05)
+            for k in got:
+                got[k] += [(time.time(), m) for m in probe.take(k)]
+        for k in got:
+            got[k] += [(time.time(), m) for m in probe.take(k)]
+    finally:
+        out = proc.communicate(timeout=30)[0]
+        probe.close()
+    assert proc.returncode == 0, out
+    assert "published " in out and "imu 2000" in out
+    assert len(got["imu"]) >= 1900 and len(got["odom"]) >= 950  # best effort on loopback
+    stamps = np.array([_t(m) for _, m in got["imu"]])
+    ages = np.array([t for t, _ in got["imu"]]) - stamps
+    assert np.all(np.diff(stamps) > 0) and np.median(ages) < 0.5  # restamped to now, in order
+    # 20 s of log at 5x real time: about 4 s of stamps
+    assert 3.5 < stamps[-1] - stamps[0] < 4.5
