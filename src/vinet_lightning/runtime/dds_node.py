@@ -161,10 +161,13 @@ def main(argv: list[str] | None = None) -> int:
     @user_errors_exit
     def run() -> int:
         from vinet_lightning.data.topics import load_topic_map
+        from vinet_lightning.errors import UserError
         from vinet_lightning.runtime.robot_bundle import open_bundle
         from vinet_lightning.runtime.settings import load_runtime_settings
 
         args = _parser().parse_args(argv)
+        if not 0 <= args.domain <= 232:  # before the (slow) bundle
+            raise UserError(f"--domain {args.domain}: a ROS 2 domain id is 0..232 (ROS_DOMAIN_ID)")
         rb = open_bundle(args.bundle)
         tmap = load_topic_map(args.topics) if args.topics else load_topic_map(rb.prep.topics)
         say = (lambda s: None) if args.quiet else (lambda s: print(s, flush=True))
