@@ -1,6 +1,6 @@
 # Table "cls11_comp" of the paper: SVM-PCA, IMU branch, image branch and VINet with all 11
 # perception terrains as classes (split 7:3; test/acc is the paper's "Accuracy"), IMU + PWM.
-# Pre-training: see cls5_comparison.yaml (EfficientNet-Lite0 weights, optional package).
+# Pre-training: see cls5_comparison.yaml (EfficientNet-Lite0 ImageNet weights, a core dependency).
 #   make sweep SWEEP=cls11_comparison [PROFILE=cpu_smoke]
 description: Model comparison on 11 known terrains (paper Table cls11_comp).
 base:
