@@ -242,3 +242,19 @@ def test_cli_refuses_bad_coupling_and_bad_catalog_in_one_line(tmp_path, capsys):
         main(["catalog", "--seed", "1", "--known", "20", "--conf", str(tmp_path / "c")])
     assert e.value.code == 2 and "--known: need 2..8" in capsys.readouterr().err
     assert not (tmp_path / "c").exists()
+
+
+def test_material_log_same_seed_same_bytes(tmp_path):
+    from vinet_lightning.sim.dataset import _record_one
+
+    prof = load_profile("demo")
+    spec = next(s for s in plan_logs(prof) if s.world == "field_m_grass")
+    spec = replace(spec, duration_s=1.0)
+    assert spec.restyled and spec.coupling == "material" and spec.appearance == "per_log"
+    for root in ("a", "b"):
+        _record_one(spec, str(tmp_path / root))
+    a, b = ((tmp_path / r / spec.rel_path).read_bytes() for r in ("a", "b"))
+    assert a == b
+    other = replace(spec, seed=spec.seed + 1)
+    _record_one(other, str(tmp_path / "c"))
+    assert (tmp_path / "c" / other.rel_path).read_bytes() != a
