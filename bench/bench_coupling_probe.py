@@ -84,14 +84,24 @@ def _lite0():
     return feats
 
 
-def _nearest_centroid(train: dict, test: dict, labels: dict, classes: list[str]) -> dict:
+def _nearest_centroid(
+    train: dict, test: dict, labels: dict, classes: list[str], metric: str = "euclidean"
+) -> dict:
+    """``euclidean``: z-scored features, Euclidean distance; ``cosine``: features centred on the
+    known terrains' mean and scaled to unit length, centroids likewise (largest dot product)."""
     xs = np.concatenate([train[c] for c in classes])
     mu, sd = xs.mean(0), xs.std(0) + 1e-6
-    cents = np.stack([((train[c] - mu) / sd).mean(0) for c in classes])
+    if metric == "cosine":
+        sd = np.ones_like(sd)
+
+    def unit(z):
+        return z / (np.linalg.norm(z, axis=-1, keepdims=True) + 1e-9) if metric == "cosine" else z
+
+    cents = unit(np.stack([unit((train[c] - mu) / sd).mean(0) for c in classes]))
     hits = n = 0
     per, truth = {}, []
     for t, x in test.items():
-        z = (x - mu) / sd
+        z = unit((x - mu) / sd)
         pred = np.argmin(((z[:, None, :] - cents[None]) ** 2).sum(-1), axis=1)
         y = classes.index(labels[t])
         per[t] = {"label": labels[t], "acc": float(np.mean(pred == y)),
@@ -113,6 +123,8 @@ def main(argv=None) -> int:
     ap.add_argument("--frames", type=int, default=10, help="camera patches per log")
     ap.add_argument("--window", type=float, default=2.0, help="IMU window (s)")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--metric", choices=["euclidean", "cosine"], default="euclidean",
+                    help="nearest-centroid distance (see _nearest_centroid)")  # fmt: skip
     ap.add_argument("--labels-material", default="sim_eq1_material",
                     help="eq. (1) table of the material terrains (nav label on paper_material)")  # fmt: skip
     ap.add_argument("--out", default="sweeps/results/coupling_probe/probe.json")
@@ -171,11 +183,13 @@ def main(argv=None) -> int:
             known = list(cat.known)
             train = {t: np.concatenate(feats[t]) for t in known}
             test = {t: np.concatenate(feats[t]) for t in cat.unknown}
-            r = _nearest_centroid(train, test, labels.labels, known)
+            r = _nearest_centroid(train, test, labels.labels, known, args.metric)
             # known terrains: centroids from all but the last log, tested on the last one
             tr = {t: np.concatenate(feats[t][:-1]) for t in known}
             te = {t: feats[t][-1] for t in known}
-            r["known_acc"] = _nearest_centroid(tr, te, {t: t for t in known}, known)["acc"]
+            r["known_acc"] = _nearest_centroid(tr, te, {t: t for t in known}, known, args.metric)[
+                "acc"
+            ]
             res[name] = r
             print(
                 f"{cond:<16} {name:<8} {r['acc']:>11.3f} {r['majority']:>9.3f} {r['known_acc']:>9.3f}"
@@ -186,7 +200,7 @@ def main(argv=None) -> int:
     out.parent.mkdir(parents=True, exist_ok=True)
     body = {"conditions": results, "seconds": round(time.perf_counter() - t0, 1),
             "settings": {"logs": args.logs, "duration_s": args.duration, "frames": args.frames,
-                         "window_s": args.window, "appearance": "per_log"}}  # fmt: skip
+                         "window_s": args.window, "appearance": "per_log", "metric": args.metric}}  # fmt: skip
     write_result(out, body, args=args, seed=args.seed)
     md = ["| condition | features | unknown acc | majority baseline | known acc (held-out log) |",
           "|---|---|---|---|---|"]  # fmt: skip
