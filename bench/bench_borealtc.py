@@ -54,6 +54,7 @@ HPARAMS = (
     "filters",
     "blocks",
 )
+OUTER_FOLDS = 5  # the protocols' k-fold
 PREP = {"protocol": "conf/data/borealtc.yaml", "vinet": "conf/data/borealtc_vinet.yaml"}
 ENCODER = {"imu": "attention", "spectral": "spectral"}  # --model -> VINetConfig.imu_encoder
 
@@ -65,7 +66,7 @@ def _datamodule(
     channels: int,
     fold: int,
     sources: list[str] | None = None,
-    folds: int = 5,
+    folds: int = OUTER_FOLDS,
 ):
     """The fold's datamodule; ``sources`` (default: the protocol's logs) and ``folds`` for the
     inner folds of a training split. The split's seed is ``--split-seed``: fixed, so that the
@@ -355,6 +356,10 @@ def _nested_section(rows: list[dict]) -> list[str]:
     out = []
     for r in (r for r in rows if r.get("chosen")):
         fs = r["fold_mean_std"]
+        n_folds = len(fs["fold_means"])
+        partial = (f"partial: {n_folds} of {OUTER_FOLDS} outer folds done, so the spread is "
+                   f"not a {OUTER_FOLDS}-fold spread and no comparison with the peer is made"
+                   if n_folds < OUTER_FOLDS else "")  # fmt: skip
         out += [
             "",
             f"## Nested protocol: {r['protocol']} / {r['setting']} / {r['model']} / "
@@ -368,10 +373,10 @@ def _nested_section(rows: list[dict]) -> list[str]:
             "",
             f"- mean ± std over all {len(r['fold_acc'])} (fold, seed) runs: "
             f"**{r['mean']:.2f} ± {r['std']:.2f}** (pooled {r['pooled']:.2f}); "
-            f"{versus_peer(r['mean'], r['std'])}" if r["protocol"] == "protocol" else
+            f"{partial or versus_peer(r['mean'], r['std'])}" if r["protocol"] == "protocol" else
             f"- mean ± std over all {len(r['fold_acc'])} (fold, seed) runs: "
             f"**{r['mean']:.2f} ± {r['std']:.2f}** (pooled {r['pooled']:.2f}); no public figure "
-            "holds whole runs out",
+            "holds whole runs out" + (f"; {partial}" if partial else ""),
             f"- per fold (mean over seeds): {fs['fold_means']}; std over folds "
             f"{fs['std_over_folds']:.2f}, mean std over seeds {fs['mean_std_over_seeds']:.2f}",
             "- chosen per fold: " + ", ".join(f"fold {k}: `{v}`" for k, v in r["chosen"].items()),

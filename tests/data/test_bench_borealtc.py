@@ -47,7 +47,7 @@ def test_report_refuses_a_row_whose_seeds_disagree(tmp_path, capsys):
     assert row["seeds"] == [0, 1] and row["chosen"] == {"0": "f16e8", "1": "f32e12"}
     md = (tmp_path / "results.md").read_text()
     assert "## Nested protocol" in md and "fold 0: `f16e8`, fold 1: `f32e12`" in md
-    assert "below the peer's 94.52 %" in md  # 87.50 ± 0.00
+    assert "partial: 2 of 5 outer folds done" in md  # no comparison with the 5-fold peer
     assert bench.versus_peer(95.0, 1.0).startswith("on par with the peer's 94.52 %")
     assert bench.versus_peer(96.0, 1.0).startswith("above")
     # a seed run with another learning rate: refused, naming the row, the setting and the member
