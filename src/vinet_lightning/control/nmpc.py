@@ -241,8 +241,8 @@ class NMPC:
         return self
 
     def use_compiled(self, solver) -> NMPC:
-        """Solve with ``solver`` (the same eq. (4) problem as casadi-generated C, loaded with
-        ``casadi.external``; see :mod:`~vinet_lightning.control.nmpc_compiled`) instead of the
+        """Solve with ``solver`` (the same eq. (4) problem as casadi-generated C, anything with a
+        casadi-style ``call(args)``; see :mod:`~vinet_lightning.control.nmpc_compiled`) instead of the
         interpreted one; ``None`` goes back. A compiled solve reports no convergence flag: it
         counts as failed when it errors or its plan leaves the bounds."""
         self._require_setup("use_compiled")
@@ -322,8 +322,8 @@ class NMPC:
                 z = self._zeros
                 res = self._compiled.call([guess.ravel(), p, self._lbx, self._ubx, -self._dub,
                                            self._dub, z, z])  # fmt: skip
-                sol = {"x": res[0]}
-                ok = self._feasible(np.asarray(res[0]).ravel())
+                sol = {"x": np.array(res[0], dtype=float)}  # a copy: res is the solver's buffer
+                ok = self._feasible(sol["x"].ravel())
             else:
                 sol = self._solver(
                     x0=guess.ravel(), p=p, lbx=self._lbx, ubx=self._ubx, lbg=-self._dub,

@@ -10,6 +10,7 @@ rebuild of the same problem copies it. Every use is checked against the portable
 
 from __future__ import annotations
 
+import ctypes
 import hashlib
 import os
 import platform
@@ -20,10 +21,12 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from vinet_lightning.control.nmpc import NMPCSettings, build_nlp, make_solver, quiet_stdout
 from vinet_lightning.errors import UserError
 
-__all__ = ["CFLAGS", "CompiledSolver", "compile_solver", "find_compiler", "host_target",
+__all__ = ["CFLAGS", "CompiledNMPCSolver", "CompiledSolver", "compile_solver", "find_compiler", "host_target",
            "load_compiled"]  # fmt: skip
 
 #: -O1: within a few percent of -O2 on this problem, at half the compile time
@@ -128,12 +131,62 @@ def host_target() -> str:
     return platform.machine()
 
 
-def load_compiled(library: Path):
-    """The compiled solver as a casadi Function (``casadi.external``); UserError if unloadable."""
-    import casadi as ca
+class CompiledNMPCSolver:
+    """The generated solver called through ctypes on preallocated buffers: no casadi and no
+    numpy-to-DM conversion on the call path (that conversion alone cost more than the solve).
 
-    try:
-        return ca.external(SYMBOL, str(library))
-    except RuntimeError as exc:
-        first = str(exc).strip().splitlines()[-1]
-        raise UserError(f"{library}: the compiled NMPC cannot be loaded here ({first})") from None
+    ``call([x0, p, lbx, ubx, lbg, ubg, lam_x0, lam_g0])`` -> ``[x, f, g, lam_x, lam_g, lam_p]``
+    (numpy views of its own buffers, valid until the next call), like a casadi Function's
+    ``call``; a non-zero return of the C function raises RuntimeError (a failed solve).
+    """
+
+    def __init__(self, library: Path) -> None:
+        self.library = Path(library)
+        try:
+            lib = ctypes.CDLL(str(self.library))
+            fn = getattr(lib, SYMBOL)
+            int_size = getattr(lib, f"{FUNCTION}_casadi_int_size")()
+        except (OSError, AttributeError) as exc:
+            raise UserError(f"{library}: the compiled NMPC cannot be loaded here "
+                            f"({str(exc).strip()})") from None  # fmt: skip
+        cint = {4: ctypes.c_int32, 8: ctypes.c_int64}[int_size]
+        dptr = ctypes.POINTER(ctypes.c_double)
+        sizes = [cint() for _ in range(4)]
+        getattr(lib, f"{SYMBOL}_work")(*[ctypes.byref(x) for x in sizes])
+        n_arg, n_res, n_iw, n_w = (int(x.value) for x in sizes)
+        sp_in, sp_out = (
+            getattr(lib, f"{SYMBOL}_sparsity_in"),
+            getattr(lib, f"{SYMBOL}_sparsity_out"),
+        )
+        sp_in.restype = sp_out.restype = ctypes.POINTER(cint)
+
+        def numel(sp) -> int:  # dense column vectors: (rows, cols, ...)
+            return int(sp[0]) * int(sp[1])
+
+        n_in = int(getattr(lib, f"{SYMBOL}_n_in")())
+        n_out = int(getattr(lib, f"{SYMBOL}_n_out")())
+        self._ins = [np.zeros(numel(sp_in(i))) for i in range(n_in)]
+        self._outs = [np.zeros(numel(sp_out(i))) for i in range(n_out)]
+        self._arg = (dptr * max(n_arg, n_in))(*[a.ctypes.data_as(dptr) for a in self._ins])
+        self._res = (dptr * max(n_res, n_out))(*[a.ctypes.data_as(dptr) for a in self._outs])
+        self._iw = (cint * max(n_iw, 1))()
+        self._w = (ctypes.c_double * max(n_w, 1))()
+        getattr(lib, f"{SYMBOL}_incref")()
+        self._mem = int(getattr(lib, f"{SYMBOL}_checkout")())
+        fn.restype = ctypes.c_int
+        fn.argtypes = [ctypes.POINTER(dptr), ctypes.POINTER(dptr), ctypes.POINTER(cint),
+                       ctypes.POINTER(ctypes.c_double), ctypes.c_int]  # fmt: skip
+        self._fn, self._lib = fn, lib
+
+    def call(self, args) -> list[np.ndarray]:
+        """Solve; see the class docstring."""
+        for buf, a in zip(self._ins, args):
+            buf[:] = np.asarray(a, dtype=float).ravel()
+        if self._fn(self._arg, self._res, self._iw, self._w, self._mem) != 0:
+            raise RuntimeError(f"{self.library}: the compiled NMPC solve failed")
+        return self._outs
+
+
+def load_compiled(library: Path) -> CompiledNMPCSolver:
+    """The compiled solver, ready to call; UserError when it cannot be loaded here."""
+    return CompiledNMPCSolver(library)
