@@ -109,7 +109,7 @@ def test_changing_d_in_the_preprocessing_changes_model_checkpoint_manifest_and_r
     main(["fit", "--config", str(conf_path("experiment", "cls5.yaml")),
           "--config", str(conf_path("profile", "cpu_smoke.yaml")),
           "--trainer.max_epochs", "1", "--trainer.enable_progress_bar", "false",
-          "--trainer.logger", "false",
+          "--trainer.logger.init_args.tracking_uri", f"sqlite:///{tmp_path / 'mlflow.db'}",
           "--data.init_args.sources", str(root / "logs"), "--data.init_args.block_s", "5",
           "--data.init_args.cache_dir", str(root / "cache"),
           "--data.init_args.prepare_workers", "1",
