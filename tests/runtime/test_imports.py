@@ -20,5 +20,6 @@ def test_runtime_modules_import_no_training_stack():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     mods = set(json.loads(out.stdout))
-    assert {"torch", "numpy", "scipy", "yaml"} <= mods
+    # torch is imported when a backend that needs it loads a model, not at import time
+    assert {"numpy", "scipy", "yaml"} <= mods
     assert not mods & set(TRAINING), sorted(mods & set(TRAINING))
