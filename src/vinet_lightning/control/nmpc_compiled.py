@@ -173,6 +173,8 @@ class CompiledNMPCSolver:
         self._w = (ctypes.c_double * max(n_w, 1))()
         getattr(lib, f"{SYMBOL}_incref")()
         self._mem = int(getattr(lib, f"{SYMBOL}_checkout")())
+        if self._mem < 0:  # the generated code holds one working memory per loaded library
+            raise UserError(f"{library}: the compiled NMPC has no free working memory")
         fn.restype = ctypes.c_int
         fn.argtypes = [ctypes.POINTER(dptr), ctypes.POINTER(dptr), ctypes.POINTER(cint),
                        ctypes.POINTER(ctypes.c_double), ctypes.c_int]  # fmt: skip
@@ -187,6 +189,20 @@ class CompiledNMPCSolver:
         return self._outs
 
 
+_LOADED: dict[str, CompiledNMPCSolver] = {}
+
+
 def load_compiled(library: Path) -> CompiledNMPCSolver:
-    """The compiled solver, ready to call; UserError when it cannot be loaded here."""
-    return CompiledNMPCSolver(library)
+    """The compiled solver, ready to call; UserError when it cannot be loaded here.
+
+    One instance per library content: the dynamic loader hands out the same loaded object for
+    the same file (also after a rename, e.g. a bundle published atomically), and its generated
+    code has a single working memory, so a second instance would find none.
+    """
+    try:
+        key = hashlib.sha256(Path(library).read_bytes()).hexdigest()
+    except OSError as exc:
+        raise UserError(f"{library}: the compiled NMPC cannot be read ({exc})") from None
+    if key not in _LOADED:
+        _LOADED[key] = CompiledNMPCSolver(library)
+    return _LOADED[key]
