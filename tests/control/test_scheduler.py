@@ -81,3 +81,12 @@ def test_bad_settings_are_config_errors():
         SchedulerSettings(window=2, min_votes=3)
     with pytest.raises(ConfigError, match="fallback: 'lava' is not one of the controllers"):
         Scheduler(CLASSES, SchedulerSettings(fallback="lava"))
+
+
+def test_a_null_fallback_is_the_first_controller_of_the_catalog():
+    from vinet_lightning.control.settings import load_scheduler_settings
+
+    classes = ["m_black_carpet", "m_concrete", "m_grass"]
+    s = Scheduler(classes, load_scheduler_settings())
+    assert s.active == "m_black_carpet"
+    assert s.settings.fallback == "m_black_carpet"

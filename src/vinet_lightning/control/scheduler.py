@@ -24,8 +24,9 @@ class SchedulerSettings:
     """Minimum time between two switches."""
     timeout_s: float = 1.0
     """No valid prediction for this long → the fallback controller."""
-    fallback: str = "black_carpet"
-    """Controller used before the first decision, after a timeout, and for unknown classes."""
+    fallback: str | None = None
+    """Controller used before the first decision, after a timeout, and for unknown classes;
+    None: the first controller (p0, the catalog's first known terrain)."""
 
     def __post_init__(self) -> None:
         if self.window < 1 or not 1 <= self.min_votes <= self.window:
@@ -34,9 +35,7 @@ class SchedulerSettings:
             raise ConfigError("min_dwell_s must be ≥ 0 and timeout_s > 0")
 
     @classmethod
-    def no_debounce(
-        cls, fallback: str = "black_carpet", timeout_s: float = 1.0
-    ) -> SchedulerSettings:
+    def no_debounce(cls, fallback: str | None = None, timeout_s: float = 1.0) -> SchedulerSettings:
         """Switch on every prediction (the paper's behaviour, which chatters at transitions)."""
         return cls(window=1, min_votes=1, min_dwell_s=0.0, timeout_s=timeout_s, fallback=fallback)
 
@@ -57,6 +56,8 @@ class Scheduler:
     def __init__(self, classes: Sequence[str], settings: SchedulerSettings | None = None) -> None:
         self.classes = list(classes)
         self.settings = settings or SchedulerSettings()
+        if self.settings.fallback is None and self.classes:
+            self.settings = dataclasses.replace(self.settings, fallback=self.classes[0])
         if self.settings.fallback not in self.classes:
             raise ConfigError(
                 f"scheduler.fallback: {self.settings.fallback!r} is not one of the controllers "

@@ -455,7 +455,7 @@ def _scheduler(card, opt: BuildOptions) -> dict[str, Any]:
 
     s = load_scheduler_settings()
     need = card.controllers_needed
-    fallback = opt.fallback or s.fallback
+    fallback = opt.fallback or s.fallback or need[0]  # null in conf: the first controller (p0)
     if fallback not in need:
         if opt.fallback:
             raise UserError(f"--fallback {opt.fallback}: not one of the controllers "
