@@ -105,7 +105,7 @@ def test_navigate_cli_prints_the_table_and_writes_png_and_json(bundles, tmp_path
 
 
 def test_course_mistakes_are_clear_errors(controllers, tmp_path):
-    with pytest.raises(ConfigError, match="valid: (.*, )?mulch_soil_artificial_grass"):
+    with pytest.raises(ConfigError, match=r"valid: (.*, )?mulch_soil_artificial_grass"):
         load_course("nope")
     assert load_course("mulch_soil_artificial_grass").world == WORLD
     far = _course((0.0, 0.0, 0.0), far=ReferenceSpec("straight", length=30.0))
