@@ -1,11 +1,8 @@
 """ROS 2 DDS types made from msgs.py: names, CDR round trips, the shipped vinet_msgs package in
-step with msgs.py, and the DDS/live modules import no training stack."""
+step with msgs.py (that the DDS/live modules import no training stack: tests/runtime/test_imports.py)."""
 
 from __future__ import annotations
 
-import json
-import subprocess
-import sys
 from importlib import resources
 
 import pytest
@@ -71,17 +68,3 @@ def test_shipped_vinet_msgs_package_matches_msgs_py():
     cmake = (pkg / "CMakeLists.txt").read_text()
     assert '"msg/TrackPwm.msg"' in cmake and '"msg/TerrainPrediction.msg"' in cmake
     assert "<name>vinet_msgs</name>" in (pkg / "package.xml").read_text()
-
-
-def test_dds_and_live_modules_import_no_training_stack():
-    code = (
-        "import sys, json\n"
-        "import vinet_lightning.runtime.dds_node, vinet_lightning.runtime.dds_replay\n"
-        "import vinet_lightning.runtime.node_core, vinet_lightning.runtime.live\n"
-        "import vinet_lightning.runtime.ros_node\n"
-        "print(json.dumps(sorted({m.split('.')[0] for m in sys.modules})))\n"
-    )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    mods = set(json.loads(out.stdout))
-    bad = {"lightning", "pytorch_lightning", "mlflow", "optuna", "timm", "sklearn", "gpytorch"}
-    assert not mods & bad, sorted(mods & bad)

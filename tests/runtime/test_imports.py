@@ -16,6 +16,8 @@ def test_runtime_modules_import_no_training_stack():
         "import vinet_lightning.runtime.__main__, vinet_lightning.runtime.loop\n"
         "import vinet_lightning.runtime.replay, vinet_lightning.runtime.mcap_log\n"
         "import vinet_lightning.runtime.robot_bundle, vinet_lightning.runtime.ros_node\n"
+        "import vinet_lightning.runtime.dds_node, vinet_lightning.runtime.dds_replay\n"
+        "import vinet_lightning.runtime.node_core, vinet_lightning.runtime.live\n"
         "print(json.dumps(sorted({m.split('.')[0] for m in sys.modules})))\n"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
