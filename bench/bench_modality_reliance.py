@@ -45,10 +45,20 @@ def reliance(ckpt: Path, sources: str, metric: str) -> dict:
     import torch
 
     from vinet_lightning.data import VINetDataModule
-    from vinet_lightning.lit.checkpoint import load_vinet_checkpoint
+    from vinet_lightning.errors import UserError
+    from vinet_lightning.lit.checkpoint import (
+        datamodule_state,
+        load_vinet_checkpoint,
+        read_checkpoint_dict,
+    )
 
-    module = load_vinet_checkpoint(ckpt)[0]
-    state = torch.load(ckpt, map_location="cpu", weights_only=False)["VINetDataModule"]
+    module = load_vinet_checkpoint(ckpt)[0]  # weights only: no code in the file runs
+    state = datamodule_state(read_checkpoint_dict(ckpt, "checkpoint"))
+    if state is None or not isinstance(state.get("split_spec"), dict):
+        raise UserError(
+            f"checkpoint {ckpt}: no datamodule split settings (VINetDataModule split_spec); "
+            "use a checkpoint of `python -m vinet_lightning fit` with VINetDataModule"
+        )
     split = state["split_spec"]
     dm = VINetDataModule(
         sources=sources, terrains="paper", split=split["name"], label_table=state["label_table"],
@@ -85,13 +95,25 @@ def reliance(ckpt: Path, sources: str, metric: str) -> dict:
     return out
 
 
-def main() -> int:
+def main(argv: list[str] | None = None) -> int:
+    """Run the bench; a checkpoint refused by the safe loader (or any UserError): one line on
+    stderr, exit 2."""
+    from vinet_lightning.errors import UserError
+
+    try:
+        return _main(argv)
+    except UserError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+
+
+def _main(argv: list[str] | None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("paths", nargs="+", type=Path, help="trial folders or checkpoint files")
     p.add_argument("--sources", default=str(ROOT / "out" / "sim_default"))
     p.add_argument("--metric", default="test/acc_unknown")
     p.add_argument("--out", type=Path, default=RESULTS)
-    args = p.parse_args()
+    args = p.parse_args(argv)
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     from vinet_lightning.provenance import write_result
 
