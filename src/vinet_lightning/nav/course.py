@@ -43,7 +43,7 @@ class Course:
     references: dict[str, ReferenceSpec]
     start: tuple[float, float, float] = (0.0, 0.0, 0.0)
     seeds: list[int] = dataclasses.field(default_factory=lambda: [0, 1, 2])
-    baselines: list[str] = dataclasses.field(default_factory=lambda: ["black_carpet", "mulch"])
+    baselines: list[str] = dataclasses.field(default_factory=list)  # the course file names them
     labels: str = "sim_eq1"
     oracle: OracleSettings = dataclasses.field(default_factory=OracleSettings)
     description: str = ""
@@ -149,10 +149,12 @@ def default_modes(
     scheduler: SchedulerSettings,
     baselines: Sequence[str] | None = None,
     vinet: Callable[[int], Predictor] | None = None,
+    adaptive: Sequence[Mode] = (),
 ) -> list[Mode]:
     """Adaptive with the oracle (debounced and not), with VINet (``vinet``: seed → a fresh
-    predictor, e.g. :class:`~vinet_lightning.nav.vinet_predictor.VINetPredictor`), then each
-    single-controller baseline."""
+    predictor, e.g. :class:`~vinet_lightning.nav.vinet_predictor.VINetPredictor`), then the
+    other ``adaptive`` modes (e.g. the on-robot runtime's loop), then each single-controller
+    baseline."""
     from vinet_lightning.sim import load_world
 
     world = load_world(course.world)
@@ -168,6 +170,7 @@ def default_modes(
     ]
     if vinet is not None:
         modes.append(Mode("adaptive (VINet)", scheduler=scheduler, predictor=vinet))
+    modes += list(adaptive)
     for b in baselines if baselines is not None else course.baselines:
         if b not in controllers:
             raise UserError(f"baseline {b!r}: no such controller (have {', '.join(controllers)})")

@@ -1,5 +1,5 @@
 """The course plot: terrain patches, the reference, the baselines and the adaptive run coloured by
-its active controller (the paper's trajectory figure)."""
+its active controller (the paper's trajectory figure; the colours are the terrain catalog's)."""
 
 from __future__ import annotations
 
@@ -9,22 +9,19 @@ from pathlib import Path
 import numpy as np
 
 from vinet_lightning.nav.course import CourseResult
+from vinet_lightning.terrains import TerrainCatalog, load_catalog
 
 __all__ = ["plot_course"]
 
-_CTL_COLORS = {
-    "black_carpet": "#1f77b4",
-    "concrete": "#7f7f7f",
-    "grass": "#2ca02c",
-    "soil": "#8c564b",
-    "mulch": "#ff7f0e",
-}
-
 
 def plot_course(
-    result: CourseResult, path: str | os.PathLike[str], seed: int | None = None
+    result: CourseResult,
+    path: str | os.PathLike[str],
+    seed: int | None = None,
+    catalog: TerrainCatalog | None = None,
 ) -> Path:
-    """One panel per reference (first seed unless given); written atomically as PNG."""
+    """One panel per reference (first seed unless given); written atomically as PNG. The active
+    controller's colour is ``catalog``'s (default: the default catalog) for its terrain."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -34,6 +31,8 @@ def plot_course(
     from vinet_lightning.atomic import atomic_path
     from vinet_lightning.sim import load_world
 
+    cat = catalog or load_catalog()
+    ctl_colors = {n: cat.color(n) for n in cat.known}
     world = load_world(result.course.world)
     refs = list(result.references)
     seed = result.runs[0].seed if seed is None else seed
@@ -71,7 +70,7 @@ def plot_course(
                 ax_err.plot(r.xy[:, 0], lat, lw=0.9, color=line.get_color(), label=r.mode)
             elif "debounce" not in r.mode:
                 n = min(len(r.active), len(r.xy))
-                cols = [_CTL_COLORS.get(a, "#d62728") for a in r.active[:n]]
+                cols = [cat.color(a) for a in r.active[:n]]
                 ax.scatter(r.xy[:n, 0], r.xy[:n, 1], c=cols, s=4, zorder=3)
                 ax_err.plot(r.xy[:, 0], lat, "k", lw=1.4, label=r.mode)
                 ax_err.scatter(r.xy[:n, 0], lat[:n], c=cols, s=3, zorder=3)
@@ -84,7 +83,7 @@ def plot_course(
             Patch(color=0.35 + 0.65 * rgb[i], label=f"terrain: {n}")
             for i, n in enumerate(world.terrain_names)
         ]
-        handles += [Patch(color=c, label=f"adaptive, active: {n}") for n, c in _CTL_COLORS.items()]
+        handles += [Patch(color=c, label=f"adaptive, active: {n}") for n, c in ctl_colors.items()]
         ax.legend(handles=handles, fontsize=6, loc="upper left", bbox_to_anchor=(1.01, 1.0))
         for xb in sorted(
             {r.rect[0] for r in world.spec.regions if r.rect}
