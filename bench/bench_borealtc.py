@@ -329,17 +329,89 @@ def _choose(args, protocol: str, fold: int, base: str, outer, cands: dict, runs_
     return {"chosen": chosen, "inner_acc": acc}
 
 
-def _check_row(name: str, rs: list[dict], vary: tuple[str, ...]) -> None:
-    """Refuse a row whose folds / seeds were run with different settings (all keys but the
-    results, the fold, the seed and ``vary``)."""
+def _check_row(name: str, rs: list[dict], vary: tuple[str, ...], inner: list[dict]) -> None:
+    """Refuse (one UserError naming the row, the members and the setting) a row whose folds /
+    seeds were run with different settings: all keys but the results, the fold, the seed and
+    ``vary`` (a nested row's candidate hyper-parameters, which may differ between folds only).
+    Also refused: members on different data (the cache fingerprint of their provenance: logs,
+    preprocessing and sample code; a member without provenance counts as ``none recorded``),
+    seeds of one fold that disagree on anything but the seed (the chosen candidate, the split's
+    window counts), a member whose hyper-parameters are not those of the candidate it names, and
+    a nested fold whose choice is not the best mean accuracy of its inner-fold results."""
+    from vinet_lightning.errors import UserError
     from vinet_lightning.provenance import require_same_settings
 
     results = {"confusion", "acc", "test_windows", "train_windows", "val_windows", "best_epoch",
                "val_acc", "data_s", "wall_s", "fold", "seed", "provenance", "inner_acc",
                "class_names"}  # fmt: skip
-    members = {f"fold {r['fold']} seed {r.get('seed', '?')}": {k: v for k, v in r.items()
-               if k not in results and k not in vary} for r in rs}  # fmt: skip
-    require_same_settings(name, members)
+
+    def member(r: dict) -> str:
+        return f"fold {r['fold']} seed {r.get('seed', '?')}"
+
+    require_same_settings(name, {member(r): {k: v for k, v in r.items()
+                          if k not in results and k not in vary} for r in rs})  # fmt: skip
+    data = {}
+    for r in rs:
+        fp = ((r.get("provenance") or {}).get("data") or {}).get("fingerprint")
+        data[member(r)] = {"data fingerprint": fp or "none recorded"}
+    require_same_settings(name, data)
+    split = ("test_windows", "train_windows", "val_windows", "class_names")
+    by_fold: dict[int, list[dict]] = {}
+    for r in rs:
+        by_fold.setdefault(r["fold"], []).append(r)
+    for fold, members in sorted(by_fold.items()):
+        if len(members) > 1:  # the seeds of a fold: the same choice, the same split
+            require_same_settings(
+                f"{name} fold {fold}",
+                {
+                    member(r): {k: v for k, v in r.items() if k not in results or k in split}
+                    for r in members
+                },
+            )
+    for r in rs:
+        if "chosen" not in r:
+            continue
+        cands = r.get("candidates") or {}
+        hp = cands.get(r["chosen"])
+        if hp is None:
+            raise UserError(
+                f"row {name!r}: {member(r)} names the candidate {r['chosen']!r}, which is not "
+                f"one of its candidates ({', '.join(cands) or 'none'}); rerun that fold"
+            )
+        wrong = [f"{k} {r.get(k)!r} (candidate: {v!r})" for k, v in hp.items() if r.get(k) != v]
+        if wrong:
+            raise UserError(
+                f"row {name!r}: {member(r)} ran with {', '.join(wrong)}, not the settings of "
+                f"its chosen candidate {r['chosen']!r}; rerun that fold"
+            )
+    for fold, members in sorted(by_fold.items()):
+        r = members[0]
+        if "chosen" not in r:
+            continue
+        k = r.get("inner_folds")
+        got: dict[str, dict[int, float]] = {}
+        for i in inner:
+            if i.get("outer_fold") == fold and all(
+                i.get(x) == r.get(x) for x in ("protocol", "setting", "model", "channels")
+            ):
+                got.setdefault(i["candidate"], {})[i["fold"]] = i["acc"]  # fmt: skip
+        lacking = [f"{c} inner {j}" for c in r["candidates"] for j in range(k or 0)
+                   if j not in got.get(c, {})]  # fmt: skip
+        if not k or lacking:
+            raise UserError(
+                f"row {name!r}: fold {fold} chose {r['chosen']!r} but its inner-fold results "
+                f"are incomplete (missing: {', '.join(lacking) or 'inner_folds not recorded'}); "
+                "the choice cannot be checked: rerun `nested` for that fold (it is resumable)"
+            )
+        means = {c: float(np.mean([got[c][j] for j in range(k)])) for c in r["candidates"]}
+        best = max(r["candidates"], key=lambda c: means[c])  # ties: the first listed, as _choose
+        if best != r["chosen"]:
+            raise UserError(
+                f"row {name!r}: fold {fold} ran {r['chosen']!r}, but its inner folds choose "
+                f"{best!r} (mean inner acc "
+                + ", ".join(f"{c} {m:.4f}" for c, m in means.items())
+                + "); rerun the fold's seeds with the inner folds' choice"
+            )
 
 
 def versus_peer(mean: float, std: float, peer: float = PEER) -> str:
@@ -426,7 +498,7 @@ def cmd_report(args: argparse.Namespace) -> int:
         rs = sorted(groups[key], key=lambda r: (r["fold"], r.get("seed", 0)))
         # a nested row's folds may pick different candidates; nothing else may differ
         vary = tuple({k for r in rs for c in r.get("candidates", {}).values() for k in c})
-        _check_row("/".join(map(str, key)), rs, (*vary, "chosen"))
+        _check_row("/".join(map(str, key)), rs, (*vary, "chosen"), inner)
         cm = np.sum([np.asarray(r["confusion"]) for r in rs], axis=0)
         accs = np.array([r["acc"] for r in rs]) * 100
         prec, rec = _pr(cm)

@@ -1,0 +1,116 @@
+"""bench/bench_borealtc.py report: a nested row is refused when its members disagree on anything
+they must share: the data they ran on, the choice of the seeds of one fold, the hyper-parameters
+of the chosen candidate, and the choice its inner folds make (real fold files written and read
+back by the report)."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+CANDS = {"f16e8": {"filters": 16, "epochs": 8}, "f32e12": {"filters": 32, "epochs": 12}}
+ROW = "protocol/protocol/spectral/10/nested"
+
+
+def _bench():
+    spec = importlib.util.spec_from_file_location(
+        "bench_borealtc_report", ROOT / "bench" / "bench_borealtc.py"
+    )
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _outer(fold: int, seed: int, chosen: str = "f16e8", data: str = "abc", **changes) -> dict:
+    r = {"protocol": "protocol", "setting": "protocol", "model": "spectral", "channels": 10,
+         "fold": fold, "seed": seed, "tag": "nested", "kind": "outer", "class_names": ["A", "B"],
+         "confusion": [[3, 1], [0, 4]], "acc": 0.875, "test_windows": 8, "train_windows": 20,
+         "val_windows": 2, "best_epoch": 0, "val_acc": 0.5, "lr": 1e-3, "wall_s": 1.0,
+         "chosen": chosen, "candidates": CANDS, "inner_folds": 2, **CANDS[chosen],
+         "provenance": {"commit": "c" * 40, "data": {"fingerprint": data}}}  # fmt: skip
+    r.update(changes)
+    return r
+
+
+def _inner(outer_fold: int, j: int, candidate: str, acc: float) -> dict:
+    return {"protocol": "protocol", "setting": "protocol", "model": "spectral", "channels": 10,
+            "kind": "inner", "outer_fold": outer_fold, "fold": j, "candidate": candidate,
+            "acc": acc, "tag": f"inner_{candidate}"}  # fmt: skip
+
+
+def _inner_choosing(fold: int, best: str) -> list[dict]:
+    return [_inner(fold, j, c, 0.9 if c == best else 0.8) for c in CANDS for j in range(2)]
+
+
+def _report(tmp_path: Path, records: list[dict], capsys) -> tuple[int, str]:
+    runs = tmp_path / "runs"
+    runs.mkdir(exist_ok=True)
+    for f in runs.glob("*.json"):
+        f.unlink()
+    for i, r in enumerate(records):
+        (runs / f"r{i:02d}.json").write_text(json.dumps(r))
+    capsys.readouterr()
+    rc = _bench().main(["report", "--out", str(tmp_path)])
+    return rc, capsys.readouterr().err
+
+
+@pytest.fixture
+def good() -> list[dict]:
+    return [
+        _outer(0, 0), _outer(0, 1), _outer(1, 0, "f32e12"), _outer(1, 1, "f32e12"),
+        *_inner_choosing(0, "f16e8"), *_inner_choosing(1, "f32e12"),
+    ]  # fmt: skip
+
+
+def test_a_consistent_nested_row_is_reported(tmp_path, capsys, good):
+    rc, err = _report(tmp_path, good, capsys)
+    assert rc == 0, err
+    row = json.loads((tmp_path / "results.json").read_text())["rows"][0]
+    assert row["chosen"] == {"0": "f16e8", "1": "f32e12"} and row["seeds"] == [0, 1]
+
+
+def test_members_on_other_data_are_refused(tmp_path, capsys, good):
+    good[1] = _outer(0, 1, data="other")
+    rc, err = _report(tmp_path, good, capsys)
+    assert rc == 2
+    assert ROW in err and "data fingerprint" in err and "fold 0 seed 1: 'other'" in err
+    # a member without provenance (a fold file from before provenance) among recorded ones
+    good[1] = {k: v for k, v in _outer(0, 1).items() if k != "provenance"}
+    rc, err = _report(tmp_path, good, capsys)
+    assert rc == 2 and "fold 0 seed 1: 'none recorded'" in err
+    assert not (tmp_path / "results.md").exists()  # nothing written
+
+
+def test_seeds_of_one_fold_with_another_choice_are_refused(tmp_path, capsys, good):
+    good[1] = _outer(0, 1, "f32e12")  # folds may choose differently, the seeds of one may not
+    rc, err = _report(tmp_path, good, capsys)
+    assert rc == 2
+    assert f"{ROW} fold 0" in err and "'chosen'" in err and "fold 0 seed 1: 'f32e12'" in err
+
+
+def test_seeds_of_one_fold_on_another_split_are_refused(tmp_path, capsys, good):
+    good[1] = _outer(0, 1, test_windows=9)
+    rc, err = _report(tmp_path, good, capsys)
+    assert rc == 2 and f"{ROW} fold 0" in err and "'test_windows'" in err
+
+
+def test_a_member_not_run_with_its_candidate_is_refused(tmp_path, capsys, good):
+    good[2] = _outer(1, 0, "f32e12", filters=16)
+    good[3] = _outer(1, 1, "f32e12", filters=16)
+    rc, err = _report(tmp_path, good, capsys)
+    assert rc == 2
+    assert "fold 1 seed 0 ran with filters 16 (candidate: 32)" in err and "'f32e12'" in err
+
+
+def test_a_choice_its_inner_folds_do_not_make_is_refused(tmp_path, capsys, good):
+    records = [r for r in good if not (r.get("kind") == "inner" and r["outer_fold"] == 1)]
+    rc, err = _report(tmp_path, records + _inner_choosing(1, "f16e8"), capsys)
+    assert rc == 2
+    assert "fold 1 ran 'f32e12', but its inner folds choose 'f16e8'" in err
+    # an inner result missing: the choice cannot be checked
+    rc, err = _report(tmp_path, records + _inner_choosing(1, "f32e12")[:-1], capsys)
+    assert rc == 2 and "inner-fold results are incomplete (missing: f32e12 inner 1)" in err
