@@ -14,6 +14,7 @@ from tqdm import tqdm
 from vinet_lightning.errors import UserError
 from vinet_lightning.lit.metrics import save_confusion_png, summarize_confusion, test_summary
 from vinet_lightning.lit.mlflow_logging import git_commit, log_artifact, publish_test_artifacts
+from vinet_lightning.lit.nav_metrics import nav_test_metrics
 from vinet_lightning.models.svm_pca import SVMPCAConfig, build_svm_pca, imu_window_features
 
 __all__ = ["collect_windows", "evaluate_svm", "run_svm"]
@@ -36,8 +37,11 @@ def evaluate_svm(
     class_names: list[str],
     terrain_names: list[str],
     cfg: SVMPCAConfig,
+    evidence: dict | None = None,
 ) -> dict[str, dict]:
-    """Fit on ``train`` and report each split with the metrics VINetModule logs."""
+    """Fit on ``train`` and report each split with the metrics VINetModule logs; the test
+    split also with the majority baseline and (given the label table's eq. (1) ``evidence``)
+    the navigation regret (lit/nav_metrics.py), under ``nav``."""
     model = build_svm_pca(cfg).fit(imu_window_features(train["imu"], cfg.fft_bands), train["label"])
     n, k = len(class_names), len(terrain_names)
     out: dict[str, dict] = {}
@@ -52,6 +56,7 @@ def evaluate_svm(
             np.add.at(hits[:, 0], data["semantic"], (pred == data["label"]).astype(np.int64))
             np.add.at(hits[:, 1], data["semantic"], 1)
             out[name] = {**test_summary(cm, sem, hits, class_names, terrain_names), "hits": hits}
+            out[name]["nav"] = nav_test_metrics(cm, sem, class_names, terrain_names, evidence or {})
         else:
             out[name] = {**summarize_confusion(cm), "confusion": cm.tolist()}
     return out
@@ -67,6 +72,8 @@ def _metrics(stage: str, res: dict, class_names: list[str]) -> dict[str, float]:
     for key in ("acc_unknown", "acc_known"):
         if key in res:
             m[f"{stage}/{key}"] = res[key]
+    for key, v in res.get("nav", {}).items():  # majority baseline, regret (as VINetModule)
+        m[f"{stage}/{key}"] = float(v)
     return m
 
 
@@ -94,7 +101,9 @@ def run_svm(args: list[str]) -> dict[str, dict]:
     train = collect_windows(dm.train_dataloader(), "train")
     splits = {"val": collect_windows(dm.val_dataloader(), "val")}
     splits["test"] = collect_windows(dm.test_dataloader(), "test")
-    results = evaluate_svm(train, splits, class_names, terrain_names, cfg)
+    table = getattr(dm, "_table", None)  # its label table: eq. (1) evidence for the regret
+    evidence = dict(getattr(table, "evidence", None) or {})
+    results = evaluate_svm(train, splits, class_names, terrain_names, cfg, evidence)
     logger = trainer.logger
     out_dir = Path(trainer.default_root_dir) / "svm_pca"
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -119,7 +128,7 @@ def run_svm(args: list[str]) -> dict[str, dict]:
             "SVM-PCA val (known terrains)",
         )
         log_artifact(logger, path, "figures")
-        test = {k: v for k, v in results["test"].items() if k != "hits"}
+        test = {k: v for k, v in results["test"].items() if k not in ("hits", "nav")}
         publish_test_artifacts(logger, out_dir, test, results["test"]["hits"])
         logger.finalize("success")
     val, test = results["val"], results["test"]
@@ -127,5 +136,7 @@ def run_svm(args: list[str]) -> dict[str, dict]:
     line += f"test acc {test['acc']:.4f} (balanced {test['balanced_acc']:.4f})"
     if "acc_unknown" in test:
         line += f", unknown terrains {test['acc_unknown']:.4f}"
+    if "majority_baseline" in test.get("nav", {}):
+        line += f" (majority {test['nav']['majority_baseline']:.4f})"
     print(f"{line}  [{time.perf_counter() - t0:.1f} s]")
     return results
