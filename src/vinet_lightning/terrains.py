@@ -7,8 +7,10 @@ names ``known`` terrains — the navigation classes p0..pk, in this order, one c
 Every part that names classes (datamodule, LightningModule, metrics, label tables, ``nav``) reads
 a catalog; the paper's benchmark is one catalog among many.
 
-``KNOWN_TERRAINS``, ``UNKNOWN_TERRAINS``, ``PERCEPTION_TERRAINS`` and ``NAV_ONLY_TERRAINS`` are
-the paper catalog's lists (the simulator's default world and the paper's tables use them).
+Nothing is read at import: :func:`default_catalog` reads the default catalog on its first call
+(cached, like every :func:`load_catalog`). ``KNOWN_TERRAINS``, ``UNKNOWN_TERRAINS``,
+``PERCEPTION_TERRAINS`` and ``NAV_ONLY_TERRAINS`` are that catalog's lists, read when first
+asked for (older code and tests use them; new code takes a catalog).
 """
 
 from __future__ import annotations
@@ -25,11 +27,8 @@ from vinet_lightning.errors import ConfigError
 
 __all__ = [
     "DEFAULT_CATALOG",
-    "KNOWN_TERRAINS",
-    "NAV_ONLY_TERRAINS",
-    "PERCEPTION_TERRAINS",
-    "UNKNOWN_TERRAINS",
     "TerrainCatalog",
+    "default_catalog",
     "load_catalog",
 ]
 
@@ -186,8 +185,22 @@ def load_catalog(
     return _load(str(path), path.stat().st_mtime_ns)
 
 
-_PAPER = load_catalog(DEFAULT_CATALOG)
-KNOWN_TERRAINS = _PAPER.known
-UNKNOWN_TERRAINS = _PAPER.unknown
-PERCEPTION_TERRAINS = _PAPER.classified
-NAV_ONLY_TERRAINS = _PAPER.nav_only
+def default_catalog() -> TerrainCatalog:
+    """The default catalog (``conf/terrains/paper.yaml``), read on the first call and cached
+    (read again only when the file changes)."""
+    return load_catalog(DEFAULT_CATALOG)
+
+
+_DEFAULT_LISTS = {
+    "KNOWN_TERRAINS": "known",
+    "UNKNOWN_TERRAINS": "unknown",
+    "PERCEPTION_TERRAINS": "classified",
+    "NAV_ONLY_TERRAINS": "nav_only",
+}
+
+
+def __getattr__(name: str) -> tuple[str, ...]:
+    # the default catalog's lists, read when first asked for (PEP 562), not at import
+    if name in _DEFAULT_LISTS:
+        return getattr(default_catalog(), _DEFAULT_LISTS[name])
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

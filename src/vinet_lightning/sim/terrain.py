@@ -10,18 +10,9 @@ from typing import Any, Literal
 
 from vinet_lightning.config import conf_path, from_dict, load_yaml
 from vinet_lightning.errors import ConfigError
-from vinet_lightning.terrains import (
-    KNOWN_TERRAINS,
-    NAV_ONLY_TERRAINS,
-    PERCEPTION_TERRAINS,
-    UNKNOWN_TERRAINS,
-)
+from vinet_lightning.terrains import default_catalog
 
 __all__ = [
-    "KNOWN_TERRAINS",
-    "NAVIGATION_ONLY",
-    "PERCEPTION_TERRAINS",
-    "UNKNOWN_TERRAINS",
     "Physical",
     "Roughness",
     "Terrain",
@@ -30,7 +21,20 @@ __all__ = [
     "load_terrains",
 ]
 
-NAVIGATION_ONLY = NAV_ONLY_TERRAINS
+_DEFAULT_LISTS = {
+    "KNOWN_TERRAINS": "known",
+    "UNKNOWN_TERRAINS": "unknown",
+    "PERCEPTION_TERRAINS": "classified",
+    "NAVIGATION_ONLY": "nav_only",
+}
+
+
+def __getattr__(name: str) -> tuple[str, ...]:
+    # the default terrain catalog's lists (vinet_lightning.terrains), read when first asked for
+    if name in _DEFAULT_LISTS:
+        return getattr(default_catalog(), _DEFAULT_LISTS[name])
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 Family = Literal["fibers", "noise", "blades", "clumps", "chips", "stones", "chips_stones", "tiles"]
 
@@ -161,7 +165,8 @@ def load_terrains(path: str | os.PathLike[str] | None = None) -> dict[str, Terra
     for name, spec in data.items():
         entry = from_dict(_Entry, spec, f"{path}: {name}")
         out[str(name)] = Terrain(str(name), entry.visual, entry.physical, entry.description)
-    missing = [n for n in PERCEPTION_TERRAINS + NAVIGATION_ONLY if n not in out]
+    shared = default_catalog()
+    missing = [n for n in shared.classified + shared.nav_only if n not in out]
     if missing:
         raise ConfigError(
             f"{path}: missing terrain(s) {', '.join(missing)} (every shared name must be defined)"
