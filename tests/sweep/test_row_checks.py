@@ -62,3 +62,31 @@ def test_a_row_whose_seeds_ran_other_settings_is_refused(workdir):
     with pytest.raises(UserError, match="disagree on setting"):
         write_tables(bad, load_spec(workdir / "rows2.yaml"), workdir / "t2")
     assert not (workdir / "t2" / "table.md").exists()  # nothing written
+
+
+def _settings(seed: int, cli: dict, commit: str = "a" * 40) -> dict:
+    return {"command": "fit", "configs": {"base.yaml": "f" * 64}, "cli": cli, "seed": seed,
+            "commit": commit, "dirty": seed == 1}  # fmt: skip
+
+
+def test_seeds_may_differ_in_seed_commit_and_dirty_only(workdir):
+    base = [str(conf_path("experiment", "synthetic.yaml"))]
+
+    def check(name: str, settings: list[dict]) -> None:
+        spec = load_spec(write_spec(workdir, name, base=base, seeds=[0, 1],
+                                    grid={"model.net.shared_dim": [16]}))  # fmt: skip
+        check_rows(_study(workdir, spec, settings), spec)
+
+    cli = {"model.net.shared_dim": "16"}
+    check("rows3", [_settings(0, cli), _settings(1, cli, "b" * 40)])
+    # a CLI setting differing between the seeds: refused, naming the row and the setting
+    with pytest.raises(UserError, match=r"row 'rows4: .*'cli\.model\.lr'.*trial 1: '0.1'"):
+        check("rows4", [_settings(0, {**cli, "model.lr": "0.001"}),
+                        _settings(1, {**cli, "model.lr": "0.1"})])  # fmt: skip
+    # a CLI setting whose name ends in `.seed` is a setting, not the trial's seed
+    with pytest.raises(UserError, match=r"'cli\.data\.init_args\.augment\.seed'"):
+        check("rows5", [_settings(0, {"data.init_args.augment.seed": "1"}),
+                        _settings(1, {"data.init_args.augment.seed": "2"})])  # fmt: skip
+    # a trial from before settings were recorded, beside a recorded one: refused
+    with pytest.raises(UserError, match=r"\(absent\)"):
+        check("rows6", [_settings(0, cli), {}])

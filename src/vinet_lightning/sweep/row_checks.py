@@ -62,7 +62,12 @@ def check_rows(study: optuna.Study, spec: SweepSpec) -> None:
     for group, trials in _groups(study).items():
         recorded = {f"trial {t.number}": t.user_attrs.get(SETTINGS_ATTR) or {} for t in trials}
         if len(recorded) > 1 and any(recorded.values()):
-            require_same_settings(f"{study.study_name}: {group}", recorded, ignore=_VARY)
+            # only the top-level seed/commit/dirty may differ: a CLI setting whose name ends in
+            # ``.seed`` (``cli.<flag>``) is a setting like any other
+            shared = {
+                n: {k: v for k, v in s.items() if k not in _VARY} for n, s in recorded.items()
+            }
+            require_same_settings(f"{study.study_name}: {group}", shared)
 
 
 def write_provenance(study: optuna.Study, spec: SweepSpec, out_dir: Path) -> Path:
