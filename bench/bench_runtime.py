@@ -4,15 +4,18 @@ batch-1 perception alone, on this CPU at one intra-op thread (as on a shared rob
 
 The loop is the real one (``vinet_lightning.runtime``): patch, IMU window from the ring buffer,
 perception (:class:`vinet_lightning.perception.Perception` on each backend: ``torchscript``,
-``onnxruntime``, ``pt2``), scheduler, NMPC (casadi), GP, PWM; every backend replays the same log
-in one run. ``--backbone efficientnet_b0`` swaps the bundle's perception model for a VINet with
+``onnxruntime``, ``pt2``, and ``eager``: the in-memory raw-input model, from ``--ckpt`` or the
+``--backbone`` model), scheduler, NMPC (casadi; the bundle's compiled solver where it loads),
+GP, PWM; every backend replays the same log in one run. ``--backbone efficientnet_b0`` swaps
+the bundle's perception model for a VINet with
 that backbone (random weights: latency does not depend on their values; the bundle's spec with
 the backbone changed), exported to each backend's format here, so a test-sized bundle times the
 paper's model. ``--aoti`` also compiles an AOTInductor package for ``pt2`` (needs a C++
 compiler; minutes).
 
     python bench/bench_runtime.py --bundle dist/vinet-v1 --log logs/run.mcap \\
-        [--backbone efficientnet_b0] [--backends torchscript onnxruntime pt2] [--repeats 3]
+        [--ckpt best.ckpt] [--backbone efficientnet_b0] \\
+        [--backends torchscript onnxruntime pt2 eager] [--repeats 3]
 
 Prints a table per backend and writes bench/results/runtime.json (with provenance).
 """
@@ -48,8 +51,7 @@ def _export(spec, backbone: str, formats: list[str], out: Path, aoti: bool):
     if "pt2" in formats:
         files["pt2"] = ex.export_pt2(model, image, imu, out / "model.pt2")
         if aoti:
-            ep = torch.export.load(str(files["pt2"]))
-            torch._inductor.aoti_compile_and_package(ep, package_path=str(out / "model.aoti.pt2"))
+            files["pt2_aoti"] = ex.export_aoti(files["pt2"], out / "model.aoti.pt2")
     if "onnx" in formats:
         files["onnx"] = ex.export_onnx(model, image, imu, out / "model.onnx")
     return spec, files, model
@@ -62,8 +64,12 @@ def main() -> int:
     ap.add_argument("--log", required=True, help="a log of the bundle's robot")
     ap.add_argument("--backbone", help="time a perception model with this backbone instead")
     ap.add_argument("--backends", nargs="+", default=["torchscript", "onnxruntime", "pt2"],
-                    choices=["torchscript", "onnxruntime", "pt2"])  # fmt: skip
-    ap.add_argument("--aoti", action="store_true", help="pt2: compile an AOTInductor package")
+                    choices=["torchscript", "onnxruntime", "pt2", "pt2_aoti", "eager"],
+                    help="pt2: the exported program; pt2_aoti: the pt2 backend on an "
+                    "AOTInductor package (--aoti, or the bundle's)")  # fmt: skip
+    ap.add_argument("--ckpt", help="eager: the bundle's checkpoint (its raw-input model in memory)")
+    ap.add_argument("--aoti", nargs="?", const="compile", help="pt2_aoti: compile an "
+                    "AOTInductor package here (minutes), or use the package at this path")  # fmt: skip
     ap.add_argument("--repeats", type=int, default=3, help="replays of the log per backend")
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--perception-calls", type=int, default=200)
@@ -89,23 +95,41 @@ def main() -> int:
     spec = bundle_spec(rb.manifest, rb.bundle.root)
     results: dict[str, dict] = {}
     with tempfile.TemporaryDirectory() as td:
-        wanted = [FORMAT_OF[b] for b in args.backends]
+        wanted = [FORMAT_OF.get(b, "pt2") for b in args.backends if b != "eager"]
+        eager_model = None
         if args.backbone:
             t0 = time.perf_counter()
-            spec, files, _ = _export(spec, args.backbone, wanted, Path(td), args.aoti)
+            spec, files, eager_model = _export(spec, args.backbone, wanted, Path(td),
+                                               args.aoti == "compile")  # fmt: skip
             print(f"exported {args.backbone} to {', '.join(files)} in "
                   f"{time.perf_counter() - t0:.0f} s")  # fmt: skip
         else:
             files = {k: rb.bundle.path(v) for k, v in rb.manifest["formats"].items()}
-            aoti = Path(td) / "model.aoti.pt2"
-            if args.aoti and "pt2" in files:
-                ep = torch.export.load(str(files["pt2"]))
-                torch._inductor.aoti_compile_and_package(ep, package_path=str(aoti))
-                files["pt2"] = Path(td) / "model.pt2"
-                files["pt2"].write_bytes(rb.bundle.path(rb.manifest["formats"]["pt2"]).read_bytes())
+            if args.aoti == "compile" and "pt2" in files:
+                from vinet_lightning.deploy import export as ex
+
+                files["pt2_aoti"] = ex.export_aoti(files["pt2"], Path(td) / "model.aoti.pt2")
+            if "eager" in args.backends:
+                if not args.ckpt:
+                    ap.error("--backends eager needs --ckpt (or --backbone)")
+                from vinet_lightning.lit.checkpoint import load_vinet_checkpoint
+                from vinet_lightning.models.raw_input import RawInputVINet
+
+                module = load_vinet_checkpoint(args.ckpt, "--ckpt")[0]
+                eager_model = RawInputVINet(module.net, spec.imu_mean, spec.imu_std)
+        if args.aoti not in (None, "compile"):
+            files["pt2_aoti"] = Path(args.aoti)
         samples = None
         for backend in args.backends:
-            per = Perception.from_files(spec, files, backend, args.threads)
+            if backend == "eager":
+                per = Perception.eager(spec, eager_model, args.threads)
+            elif backend == "pt2_aoti":
+                if "pt2_aoti" not in files:
+                    ap.error("--backends pt2_aoti needs --aoti [PACKAGE] or a bundle built --aoti")
+                per = Perception.from_files(spec, files, "pt2", args.threads)
+            else:  # pt2: the exported program alone
+                plain = {k: v for k, v in files.items() if k != "pt2_aoti"}
+                per = Perception.from_files(spec, plain, backend, args.threads)
             per.warm_up(calls=5)
             lat = Latency()
             for k in range(args.repeats):
@@ -127,7 +151,7 @@ def main() -> int:
                 "perception_batch1_ms": {"p50": float(np.percentile(ts, 50)),
                                          "p99": float(np.percentile(ts, 99)),
                                          "max": float(ts.max()), "n": len(ts)},
-                "aoti": backend == "pt2" and (Path(td) / "model.aoti.pt2").is_file(),
+                "aoti": backend == "pt2_aoti",
             }  # fmt: skip
             print(f"\n== {backend} ({args.backbone or 'bundle model'}, {args.threads} thread(s), "
                   f"{args.log} x{args.repeats})")  # fmt: skip
@@ -144,7 +168,9 @@ def main() -> int:
               f"{r['perception_batch1_ms']['p50']:>9.2f} {r['perception_batch1_ms']['p99']:>9.2f} "
               f"{share['perception']:>7.1f} {share['nmpc']:>7.1f} {share['patch']:>8.1f}")  # fmt: skip
     out = {"bundle": str(rb.bundle.root), "log": str(args.log), "threads": args.threads,
-           "backbone": args.backbone or "bundle", "repeats": args.repeats,
+           "backbone": args.backbone or spec.net.get("backbone"), "repeats": args.repeats,
+           "params": int(sum(p.numel() for p in eager_model.parameters())) if eager_model
+           is not None else None, "nmpc": next((n for n in rb.notes if "NMPC" in n), None),
            "control_hz": rb.control_hz, "backends": results}  # fmt: skip
     write_result(args.out, out, args=args, seed=args.seed, data=[args.log])
     print(f"wrote {args.out}")

@@ -29,7 +29,7 @@ def test_bundle_holds_every_format_and_setting(bundle):
     m = json.loads((bundle / MANIFEST).read_text())
     assert m["schema"] == SCHEMA and m["class_names"] == ["black_carpet", "concrete", "grass",
                                                             "soil", "mulch"]  # fmt: skip
-    assert set(m["formats"]) >= {"torchscript", "pt2"}
+    assert set(m["formats"]) == {"torchscript"}  # the default: the user's format only
     # asphalt (unknown) is navigated by one of the model's controllers (the run's label table)
     assert m["catalog"]["name"] == "paper" and m["label_map"]["asphalt"] in m["class_names"]
     assert set(m["controllers"]) == set(m["class_names"])
@@ -37,23 +37,35 @@ def test_bundle_holds_every_format_and_setting(bundle):
     assert m["topics"]["imu"] == "/imu/data" and m["scheduler"]["fallback"] == "black_carpet"
     assert {"python", "torch", "casadi", "numpy"} <= set(m["producer"]) and m["min_torch"]
     for fmt in m["formats"]:
-        assert m["parity"][fmt]["max_abs_diff"] <= 1e-5, fmt
-    assert m["parity"]["inputs"].startswith("32 validation samples")
+        assert max(m["parity"][fmt]["max_abs_diff"], m["parity"][fmt]["batch1"]) <= 1e-5, fmt
+    # the fewest samples that check batch 8 and batch 1; uint8 patches as the robot gets them
+    assert m["parity"]["inputs"].startswith("8 validation samples")
+    with np.load(bundle / "perception/parity.npz") as z:
+        assert z["image"].dtype == np.uint8 and len(z["image"]) == 8
     for t, figs in m["controller_checks"].items():
-        gp = figs["gp_export"]  # float32 mean only (the controller's), within its tolerance
-        assert gp["variance"] == "none" and gp["mean_max_abs_diff"] <= gp["mean_tolerance"], t
-        assert figs["gp_max_abs_diff"] <= gp["mean_tolerance"], t
+        assert "gp_export" not in figs and figs["gp_max_abs_diff"] <= 1e-6, t
         assert figs["nmpc_u_max_abs_diff"] <= 1e-6, t
         assert max(figs["compiled_u_max_abs_diff"], figs["compiled_plan_max_abs_diff"]) <= 1e-6
     assert m["nmpc_compiled"]["library"] == "nmpc/nmpc_compiled.so"
+    assert len(m["nmpc_compiled"]["source_sha256"]) == 64  # the C source itself is not shipped
     assert set(m["nmpc_compiled"]["controllers"]) == set(m["controllers"])
     assert (bundle.parent / "best.tar.gz").is_file()
     # every file but the manifest is listed with its sha256; no pickle file
     listed = set(m["files"])
     on_disk = {p.relative_to(bundle).as_posix() for p in bundle.rglob("*") if p.is_file()}
     assert on_disk - listed == {MANIFEST, "SHA256SUMS"}
-    for p in bundle.glob("controllers/*/gp.pt"):
-        assert p.stat().st_size < 200_000, p  # the mean only, not two n x n factors
+    # each file once: what the runtime reads (and check.npz for verify), no gp.pt,
+    # gp_casadi.casadi or nmpc_compiled.c
+    for t in m["controllers"]:
+        assert {p.name for p in (bundle / "controllers" / t).iterdir()} == {
+            "gp.json",
+            "gp.npz",
+            "nmpc.json",
+            "nmpc.casadi",
+            "manifest.json",
+            "check.npz",
+        }, t
+    assert sorted(p.name for p in (bundle / "nmpc").iterdir()) == ["nmpc_compiled.so"]
     assert not [p for p in on_disk if p.endswith((".pkl", ".pickle", ".ckpt"))]
 
 

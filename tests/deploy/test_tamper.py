@@ -103,10 +103,10 @@ def test_any_byte_of_any_file_is_named(bundle, tmp_path):
 
 def test_a_removed_an_added_or_a_linked_file_is_named(bundle, tmp_path, capsys):
     root = _copy(bundle, tmp_path)
-    gp = root / "controllers/soil/gp.pt"
-    gp.rename(tmp_path / "gp.pt")
-    assert "controllers/soil/gp.pt is missing (listed in SHA256SUMS)" in _refused(root, capsys)
-    (tmp_path / "gp.pt").rename(gp)
+    gp = root / "controllers/soil/gp.npz"
+    gp.rename(tmp_path / "gp.npz")
+    assert "controllers/soil/gp.npz is missing (listed in SHA256SUMS)" in _refused(root, capsys)
+    (tmp_path / "gp.npz").rename(gp)
     (root / "perception/notes.txt").write_text("hello")
     assert "perception/notes.txt is not listed in SHA256SUMS" in _refused(root, capsys)
     (root / "perception/notes.txt").unlink()
@@ -175,17 +175,11 @@ def test_a_pickle_with_a_foreign_global_is_refused_unrun(
     root = _copy(bundle, tmp_path)
     marker = tmp_path / "pwned"
     payload = pickle.dumps(_Payload(marker), protocol=protocol)
-    ts = root / "controllers/grass/gp.pt"
+    ts = root / "perception/model.ts"  # the bundle's TorchScript zip
     _with_entry(ts, entry, payload, replace)
-    # reseal everything, so that only the pickle check stands in the way
-    cman = json.loads((ts.parent / "manifest.json").read_text())
-    from vinet_lightning.hashing import sha256_file
-
-    cman["sha256"]["gp.pt"] = sha256_file(ts)
-    (ts.parent / "manifest.json").write_text(json.dumps(cman))
-    _reseal(root)
+    _reseal(root)  # reseal everything, so that only the pickle check stands in the way
     err = _refused(root, capsys)
-    assert "controllers/grass/gp.pt: entry" in err and entry in err
+    assert "perception/model.ts: entry" in err and entry in err
     assert "pickles the global io.open" in err  # pickle spells builtins.open as io.open
     assert not marker.exists()
 

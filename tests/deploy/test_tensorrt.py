@@ -1,4 +1,5 @@
-"""TensorRT: an FP16 engine from the ONNX where CUDA and TensorRT are present; a note elsewhere."""
+"""TensorRT: an FP16 engine from the ONNX where CUDA and TensorRT are present; elsewhere
+``--formats ... tensorrt`` is one clear error before any work (README: trtexec on the Orin)."""
 
 from __future__ import annotations
 
@@ -9,7 +10,8 @@ import pytest
 import torch
 
 from vinet_lightning.deploy import export as ex
-from vinet_lightning.deploy.build import BuildOptions, _export_tensorrt
+from vinet_lightning.deploy.build import BuildOptions, _export_tensorrt, check_tensorrt
+from vinet_lightning.errors import UserError
 
 needs_trt = pytest.mark.skipif(
     not torch.cuda.is_available() or importlib.util.find_spec("tensorrt") is None,
@@ -31,15 +33,25 @@ class _Tiny(torch.nn.Module):
 
 
 @pytest.mark.skipif(torch.cuda.is_available(), reason="the no-CUDA path")
-def test_without_cuda_tensorrt_is_a_note_and_no_format(tmp_path):
-    opt = BuildOptions(formats=("torchscript", "onnx", "tensorrt"))
-    exported = {"formats": {"torchscript": "perception/model.ts"}, "parity": {}}
-    said = []
-    _export_tensorrt(tmp_path, exported, opt, said.append)
-    assert "tensorrt" not in exported["formats"]
-    assert exported["parity"]["tensorrt"].startswith("not built (no CUDA device here")
-    assert opt.notes == [f"tensorrt: not built: {ex.tensorrt_unavailable()}"]
+def test_without_cuda_tensorrt_is_one_error_before_any_work(trained, tmp_path, capsys):
+    from vinet_lightning.deploy.__main__ import main
+
+    with pytest.raises(UserError, match=r"--formats tensorrt: no CUDA device here") as info:
+        check_tensorrt(BuildOptions(formats=("torchscript", "onnx", "tensorrt")))
+    assert "trtexec --onnx=perception/model.onnx --fp16" in str(info.value)  # how to get one
+    check_tensorrt(BuildOptions(formats=("torchscript", "onnx")))  # not asked: nothing to say
     assert ex.run_tensorrt(tmp_path / "model.engine", np.zeros(1), np.zeros(1)) is None
+    _, ckpt, ctl = trained
+    out = tmp_path / "dist"
+    with pytest.raises(SystemExit) as exit_:
+        main(["--ckpt", str(ckpt), "--controllers", str(ctl), "--out", str(out),
+              "--formats", "torchscript", "onnx", "tensorrt"])  # fmt: skip
+    assert exit_.value.code == 2
+    err = capsys.readouterr().err
+    assert (
+        err.startswith("error: --formats tensorrt: no CUDA device here") and "Traceback" not in err
+    )
+    assert not out.exists() or not list(out.iterdir())  # nothing built
 
 
 @needs_trt

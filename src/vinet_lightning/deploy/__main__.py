@@ -1,13 +1,14 @@
 """``python -m vinet_lightning.deploy [build] --model vinet@champion`` / ``verify BUNDLE`` / ``keygen``.
 
 Builds the robot bundle for the Jetson Orin from the model picked in the registry: the perception
-model on raw inputs (uint8 patches + IMU windows in physical units) in TorchScript, with
-torch.export (.pt2) and ONNX beside it, each checked against eager PyTorch on real validation
-samples; the controller of every navigation class (GP TorchScript + safe-format parameters, NMPC
-``Function.save`` + settings, and the solver compiled to a shared library), each checked; a
-manifest with every setting the robot needs; SHA256SUMS over the canonical manifest and every
-file, optionally signed (Ed25519, ``--sign KEY``); a tar.gz of it all. ``verify`` re-checks a
-bundle on the target (a tarball in a fresh temporary folder); ``keygen`` makes a signing key.
+model on raw inputs (uint8 patches + IMU windows in physical units) in TorchScript (and, on
+``--formats``, ONNX, torch.export .pt2, a TensorRT engine where there is a GPU), each checked
+against eager PyTorch on real validation samples at batch 8 and 1; the controller of every
+navigation class as the robot reads it (GP safe-format parameters, NMPC ``Function.save`` +
+settings; the solver compiled to a shared library), each checked; a manifest with every setting
+the robot needs; SHA256SUMS over the canonical manifest and every file, optionally signed
+(Ed25519, ``--sign KEY``); a tar.gz of it all. ``verify`` re-checks a bundle on the target (a
+tarball in a fresh temporary folder); ``keygen`` makes a signing key.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ __all__ = ["main"]
 
 EPILOG = """examples:
   python -m vinet_lightning.deploy --model vinet@champion                 # -> dist/vinet-vN/
+  python -m vinet_lightning.deploy --model vinet@champion --formats torchscript onnx pt2
   python -m vinet_lightning.deploy --version 3 --name vinet --half --device cuda
   python -m vinet_lightning.deploy --ckpt runs/cls5/checkpoints/best.ckpt \\
       --controllers out/controllers --data out/sim_default --config config_fit.yaml
@@ -49,24 +51,34 @@ def _parser() -> argparse.ArgumentParser:
     b.add_argument("--out", default="dist", help="where the bundle folder and .tar.gz go")
     b.add_argument("--device", default="cpu", help="cpu or cuda: where the exported model runs")
     b.add_argument("--half", action="store_true", help="fp16 weights (parity is reported)")
-    b.add_argument("--formats", nargs="+", default=["torchscript", "pt2", "onnx"],
+    b.add_argument("--formats", nargs="+", default=["torchscript"],
                    choices=["torchscript", "pt2", "onnx", "tensorrt"],
-                   help="formats to build (TorchScript always; tensorrt: an FP16 engine from "
-                   "the ONNX, where CUDA and the tensorrt package are present)")  # fmt: skip
+                   help="formats to build (TorchScript always, the runtime's default backend; "
+                   "onnx for --backend onnxruntime, pt2 for --backend pt2; tensorrt: an FP16 "
+                   "engine from the ONNX, only where CUDA and the tensorrt package are present, "
+                   "else an error)")  # fmt: skip
+    b.add_argument("--aoti", action="store_true", help="with --formats ... pt2: also compile an "
+                   "AOTInductor package (model.aoti.pt2; needs g++; machine code for this CPU and "
+                   "torch, so build it on the robot; the runtime's pt2 backend prefers it where "
+                   "it loads; 12 min for Lite0 on the 2-core build host)")  # fmt: skip
     b.add_argument("--data", nargs="+", help="logs for the parity samples (default: the "
                    "training run's data.init_args.sources)")  # fmt: skip
     b.add_argument("--config", help="the run's resolved config (config_fit.yaml) if the "
                    "registry/run does not have it")  # fmt: skip
-    b.add_argument("--samples", type=int, default=32, help="validation samples for parity")
+    b.add_argument("--samples", type=int, default=8, help="validation samples for parity "
+                   "(8: batch 8 and its first at batch 1)")  # fmt: skip
     b.add_argument("--fallback", help="the scheduler's conservative controller (default "
                    "conf/control/scheduler.yaml's when the model has it)")  # fmt: skip
     b.add_argument("--force", action="store_true", help="replace an existing bundle")
     b.add_argument("--sign", metavar="KEY", help="Ed25519 private key (deploy keygen): sign "
                    "SHA256SUMS into SHA256SUMS.sig")  # fmt: skip
     ctl = b.add_argument_group("controllers")
+    ctl.add_argument("--gp-torchscript", action="store_true",
+                     help="also ship each GP as TorchScript (gp.pt) for a libtorch consumer; the "
+                     "runtime reads gp.json + gp.npz")  # fmt: skip
     ctl.add_argument("--gp-variance", default="none", choices=["none", "float32", "lowrank"],
-                     help="what gp.pt holds besides the float32 mean: nothing (the controller "
-                     "uses the mean), the exact variance in float32 (n x n per side), or a "
+                     help="with --gp-torchscript: what gp.pt holds besides the float32 mean: "
+                     "nothing (the controller uses the mean), the exact variance in float32 (n x n per side), or a "
                      "low-rank one (--gp-rank); its tolerance goes into the manifest")  # fmt: skip
     ctl.add_argument("--gp-rank", type=int, default=128, help="rank of --gp-variance lowrank")
     ctl.add_argument("--no-compile-nmpc", dest="compile_nmpc", action="store_false",
@@ -113,7 +125,8 @@ def main(argv: list[str] | None = None) -> int:
         controllers=args.controllers, out=args.out, device=args.device, half=args.half,
         formats=tuple(args.formats), data=args.data, config=args.config, samples=args.samples,
         fallback=args.fallback, tracking_uri=args.tracking_uri, force=args.force,
-        sign=args.sign, gp_variance=args.gp_variance, gp_rank=args.gp_rank,
+        sign=args.sign, gp_torchscript=args.gp_torchscript, gp_variance=args.gp_variance,
+        gp_rank=args.gp_rank, aoti=args.aoti,
         compile_nmpc=args.compile_nmpc, cc=args.cc,
     )  # fmt: skip
     build_bundle(opt)

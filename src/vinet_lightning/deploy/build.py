@@ -27,7 +27,15 @@ from vinet_lightning.deploy.bundle import SCHEMA, BundleError, hash_tree, make_t
 from vinet_lightning.deploy.integrity import write_manifest, write_sums
 from vinet_lightning.errors import UserError
 
-__all__ = ["FP32_TOL", "BuildOptions", "build_bundle", "controller_checks", "parity_samples"]
+__all__ = [
+    "FP32_TOL",
+    "PARITY_SAMPLES",
+    "BuildOptions",
+    "build_bundle",
+    "check_tensorrt",
+    "controller_checks",
+    "parity_samples",
+]
 
 FP32_TOL = 1e-5  # max |probability difference| of an fp32 export against eager
 GP_TOL = 1e-6  # PWM units: TorchScript GP mean against the fitted GP
@@ -35,6 +43,12 @@ NMPC_TOL = 1e-6  # reloaded solver against the one that wrote the bundle, on the
 #: the oldest torch this bundle's files are meant to load with: the package's floor
 #: (pyproject ``torch>=2.4``); `verify` refuses an older one. Not verified on older torch here.
 MIN_TORCH = "2.4"
+#: parity samples: the fewest that check batch 8 and (its first) batch 1
+PARITY_SAMPLES = 8
+#: the files of a controller the robot reads (TerrainController.load: the GP from gp.json +
+#: gp.npz, the NMPC from nmpc.json + nmpc.casadi); gp_casadi.casadi (the GP as a casadi
+#: Function, also inside nmpc.casadi) and gp.pt (the GP as TorchScript) would be the GP twice more
+CONTROLLER_FILES = ("gp.json", "gp.npz", "nmpc.json", "nmpc.casadi")
 
 
 @dataclass
@@ -49,14 +63,16 @@ class BuildOptions:
     out: str = "dist"
     device: str = "cpu"
     half: bool = False
-    formats: tuple[str, ...] = ("torchscript", "pt2", "onnx")
+    formats: tuple[str, ...] = ("torchscript",)  # the user's format; others on request
     data: list[str] | None = None  # logs for the parity samples (default: the run's config)
     config: str | None = None  # the run's resolved config (default: from the registry/run)
-    samples: int = 32
+    samples: int = PARITY_SAMPLES
     fallback: str | None = None  # the scheduler's conservative controller
     tracking_uri: str | None = None
     force: bool = False
     sign: str | None = None  # Ed25519 private key (deploy keygen): writes SHA256SUMS.sig
+    gp_torchscript: bool = False  # also ship gp.pt (the runtime reads gp.json + gp.npz)
+    aoti: bool = False  # pt2: also an AOTInductor package for this machine (minutes to compile)
     gp_variance: str = "none"  # none | float32 | lowrank (the controller uses the mean only)
     gp_rank: int = 128  # rank of the low-rank variance
     compile_nmpc: bool = True  # casadi-generated C solver as a shared library beside the portable
@@ -172,7 +188,8 @@ def parity_samples(
 
 
 def _export_perception(model, image, imu, pdir: Path, opt: BuildOptions, say) -> dict[str, Any]:
-    """Write each format and compare it with eager; returns the parity figures."""
+    """Write each format and compare it with eager at batch 8 and batch 1 (the robot's), one
+    tolerance; returns the parity figures and the formats' files."""
     import torch
 
     from vinet_lightning.deploy import export as ex
@@ -186,34 +203,45 @@ def _export_perception(model, image, imu, pdir: Path, opt: BuildOptions, say) ->
                               "dtype": "float16" if opt.half else "float32"}  # fmt: skip
     files: dict[str, str] = {}
 
-    def check(fmt: str, got: np.ndarray | None) -> None:
+    def check(fmt: str, run: Callable[[np.ndarray, np.ndarray], np.ndarray | None]) -> None:
+        got = run(image, imu)
         if got is None:
             parity[fmt] = "not checked (runtime not installed)"
             return
-        d = ex.max_abs_diff(got, ref)
-        parity[fmt] = {"max_abs_diff": d}
-        say(f"  {fmt:<12} max |Δp| vs eager = {d:.2e}")
-        if not opt.half and not d <= tol:
+        d, d1 = ex.max_abs_diff(got, ref), ex.max_abs_diff(run(image[:1], imu[:1]), ref[:1])
+        parity[fmt] = {"max_abs_diff": d, "batch1": d1}
+        say(f"  {fmt:<12} max |Δp| vs eager = {d:.2e} (batch 1: {d1:.2e})")
+        if not opt.half and not max(d, d1) <= tol:
             raise BundleError(
-                f"{fmt} export differs from eager PyTorch by {d:.3e} (> {tol:g}) on {len(ref)} "
-                f"validation samples; not building a bundle that disagrees with its model"
+                f"{fmt} export differs from eager PyTorch by {max(d, d1):.3e} (> {tol:g}) on "
+                f"{len(ref)} validation samples (or the first at batch 1); not building a bundle "
+                "that disagrees with its model"
             )
 
     say("perception: TorchScript")
     ex.export_torchscript(model, pdir / "model.ts")
     files["torchscript"] = "perception/model.ts"
-    check("torchscript", ex.run_torchscript(pdir / "model.ts", image, imu, opt.device))
-    # batch size 1 as well (the robot's case)
-    d1 = ex.max_abs_diff(ex.run_torchscript(pdir / "model.ts", image[:1], imu[:1], opt.device),
-                         ref[:1])  # fmt: skip
-    parity["torchscript"]["batch1"] = d1
-    if not opt.half and not d1 <= tol:  # the robot's batch size, held to batch 8's tolerance
-        raise BundleError(f"torchscript at batch 1 differs from eager by {d1:.3e} (> {tol:g})")
+    check("torchscript", lambda i, u: ex.run_torchscript(pdir / "model.ts", i, u, opt.device))
     if "pt2" in opt.formats:
         say("perception: torch.export (.pt2)")
         ex.export_pt2(model, ti, tu, pdir / "model.pt2")
         files["pt2"] = "perception/model.pt2"
-        check("pt2", ex.run_pt2(pdir / "model.pt2", image, imu, opt.device))
+        check("pt2", lambda i, u: ex.run_pt2(pdir / "model.pt2", i, u, opt.device))
+        if opt.aoti and opt.device == "cpu" and not opt.half:
+            say("perception: AOTInductor package of the .pt2 (minutes)")
+            t0 = time.perf_counter()
+            ex.export_aoti(pdir / "model.pt2", pdir / "model.aoti.pt2")
+            files["pt2_aoti"] = "perception/model.aoti.pt2"
+            check("pt2_aoti", lambda i, u: ex.run_aoti(pdir / "model.aoti.pt2", i, u))
+            if not isinstance(parity["pt2_aoti"], dict):
+                raise BundleError("the AOTInductor package does not load on the machine that "
+                                  "compiled it")  # fmt: skip
+            from vinet_lightning.control.nmpc_compiled import host_target
+
+            parity["pt2_aoti"].update(target=host_target(), torch=torch.__version__,
+                                      compile_s=round(time.perf_counter() - t0, 1))  # fmt: skip
+        else:
+            opt.notes.append(f"pt2: the torch.export program ({ex.AOTI_NOTE})")
     if "onnx" in opt.formats:
         if opt.half or opt.device != "cpu":
             parity["onnx"] = "not built (fp32 CPU export only)"
@@ -224,26 +252,22 @@ def _export_perception(model, image, imu, pdir: Path, opt: BuildOptions, say) ->
             say(f"perception: ONNX (opset {ex.ONNX_OPSET})")
             ex.export_onnx(model, ti, tu, pdir / "model.onnx")
             files["onnx"] = "perception/model.onnx"
-            check("onnx", ex.run_onnx(pdir / "model.onnx", image, imu))
-    np.savez(pdir / "parity.npz", image=image, imu=imu, probabilities=ref)
+            check("onnx", lambda i, u: ex.run_onnx(pdir / "model.onnx", i, u))
+    # compressed: the patches are uint8 as the robot gets them (8 x 3 x P x P bytes)
+    np.savez_compressed(pdir / "parity.npz", image=image, imu=imu, probabilities=ref)
     return {"parity": parity, "formats": files}
 
 
 def _export_tensorrt(pdir: Path, exported: dict[str, Any], opt: BuildOptions, say) -> None:
-    """``--formats tensorrt``: an FP16 engine from the ONNX file, checked against eager; a note
-    (and no engine) where CUDA, TensorRT or the ONNX file is missing."""
+    """``--formats tensorrt``: an FP16 engine from the ONNX file, checked against eager
+    (:func:`check_tensorrt` refused the build before any slow work where it cannot be made)."""
     if "tensorrt" not in opt.formats:
         return
     from vinet_lightning.deploy import export as ex
 
-    why = ex.tensorrt_unavailable()
-    if why is None and "onnx" not in exported["formats"]:
-        why = "it is built from the ONNX file, which was not built (--formats ... onnx)"
-    if why is not None:
-        exported["parity"]["tensorrt"] = f"not built ({why})"
-        opt.notes.append(f"tensorrt: not built: {why}")
-        say(f"perception: TensorRT skipped: {why}")
-        return
+    if "onnx" not in exported["formats"]:
+        raise UserError("--formats tensorrt: the engine is built from the ONNX file, which was "
+                        f"not built ({exported['parity'].get('onnx')})")  # fmt: skip
     say("perception: TensorRT FP16 engine from the ONNX")
     ex.export_tensorrt(pdir / "model.onnx", pdir / "model.engine")
     with np.load(pdir / "parity.npz", allow_pickle=False) as z:
@@ -262,6 +286,27 @@ def _export_tensorrt(pdir: Path, exported: dict[str, Any], opt: BuildOptions, sa
                                       "tensorrt": tensorrt.__version__}  # fmt: skip
 
 
+def check_tensorrt(opt: BuildOptions) -> None:
+    """``--formats tensorrt`` where no engine can be built: one UserError saying why and how to
+    get one (before any slow work: a bundle without the format asked for is not built)."""
+    if "tensorrt" not in opt.formats:
+        return
+    from vinet_lightning.deploy import export as ex
+
+    why = ex.tensorrt_unavailable()
+    if why is None and "onnx" not in opt.formats:
+        why = (
+            "the engine is built from the ONNX file: add onnx (--formats torchscript onnx tensorrt)"
+        )
+    if why is not None:
+        raise UserError(
+            f"--formats tensorrt: {why}. TensorRT engines are built on the GPU they run on: "
+            "build the bundle here without tensorrt (--formats torchscript onnx) and make the "
+            "engine on the Orin with `trtexec --onnx=perception/model.onnx --fp16 ...` (README, "
+            "Deploy), or run `deploy build --formats torchscript onnx tensorrt --device cuda` there"
+        )
+
+
 def _nmpc_problem(ctl) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """A stored tracking problem: start off a gently curving reference at moderate speed."""
     s = ctl.nmpc.settings
@@ -278,13 +323,12 @@ def _nmpc_problem(ctl) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 def controller_checks(
     ctl_dir: Path, check_file: Path | None = None, compiled=None
 ) -> dict[str, float]:
-    """Check one controller directory: GP TorchScript against the fitted GP on a grid of u (to
-    the tolerance its export recorded), the NMPC (from its ``Function.save``) on a stored
-    problem, and the ``compiled`` solver (a loaded library) on the same problem. Without
-    ``check_file``'s answers the loaded controller answers first (build); with them, the answers
-    must be reproduced (verify). Returns the differences; BundleError when beyond tolerance."""
-    import torch
-
+    """Check one controller directory: the GP the runtime loads (gp.json + gp.npz) and, where
+    shipped, its TorchScript ``gp.pt`` (to the tolerance its export recorded) on a grid of u,
+    the NMPC (from its ``Function.save``) on a stored problem, and the ``compiled`` solver (a
+    loaded library) on the same problem. Without ``check_file``'s answers the loaded controller
+    answers first (build); with them, the answers must be reproduced (verify). Returns the
+    differences; BundleError when beyond tolerance."""
     from vinet_lightning.control.controller import TerrainController
 
     ctl = TerrainController.load(ctl_dir)  # checks the files against their manifest's sha256
@@ -295,13 +339,19 @@ def controller_checks(
                          np.linspace(s.u_min[1], s.u_max[1], 7))  # fmt: skip
     u = np.stack([vv.ravel(), ww.ravel()], 1)
     fitted = ctl.gp.predict(u, return_var=False)[0]  # the mean (the controller then clips)
-    gp_ts = torch.jit.load(str(ctl_dir / "gp.pt"))
-    with torch.no_grad():
-        ts_mean = gp_ts(torch.from_numpy(u))[0].numpy()
-    d_gp = float(np.abs(ts_mean - fitted).max())
-    if not d_gp <= gp_tol:
-        raise BundleError(f"{ctl_dir}: gp.pt differs from the fitted GP by {d_gp:.3e} PWM "
-                          f"(> {gp_tol:g}) on a 7x7 grid of u")  # fmt: skip
+    ts_mean = None
+    out: dict[str, Any] = {}
+    if (ctl_dir / "gp.pt").is_file():  # --gp-torchscript: the same GP for a libtorch consumer
+        import torch
+
+        gp_ts = torch.jit.load(str(ctl_dir / "gp.pt"))
+        with torch.no_grad():
+            ts_mean = gp_ts(torch.from_numpy(u))[0].numpy()
+        d_ts = float(np.abs(ts_mean - fitted).max())
+        if not d_ts <= gp_tol:
+            raise BundleError(f"{ctl_dir}: gp.pt differs from the fitted GP by {d_ts:.3e} PWM "
+                              f"(> {gp_tol:g}) on a 7x7 grid of u")  # fmt: skip
+        out["gp_torchscript_max_abs_diff"] = d_ts
     x0, x_ref, u_ref = _nmpc_problem(ctl)
     # this checks the answer, not the speed of the machine that builds or verifies the bundle: a
     # loaded host must not turn a slow solve into the time-budget fallback (the runtime keeps it)
@@ -310,7 +360,6 @@ def controller_checks(
     res = ctl.nmpc.step(x0, x_ref, u_ref)
     if res.status != "ok":
         raise BundleError(f"{ctl_dir}: the NMPC did not solve the stored problem ({res.fault})")
-    out = {"gp_max_abs_diff": d_gp}
     if check_file is None:
         return {**out, "_u": res.u, "_plan": res.plan, "_gp": fitted, "_x0": x0,
                 "_x_ref": x_ref, "_u_ref": u_ref, "_grid": u}  # fmt: skip
@@ -318,7 +367,11 @@ def controller_checks(
         want_u, want_plan, want_gp = z["u"], z["plan"], z["gp_pwm"]
     d_u = float(np.abs(res.u - want_u).max())
     d_plan = float(np.abs(res.plan - want_plan).max()) if res.plan is not None else 0.0
-    d_gp_stored = float(np.abs(ts_mean - want_gp).max())
+    out["gp_max_abs_diff"] = d_gp = float(np.abs(fitted - want_gp).max())  # the runtime's GP
+    if not d_gp <= GP_TOL:
+        raise BundleError(f"{ctl_dir}: the GP (gp.json + gp.npz) answers the stored grid of u "
+                          f"differently by {d_gp:.3e} PWM (> {GP_TOL:g})")  # fmt: skip
+    d_gp_stored = float(np.abs(ts_mean - want_gp).max()) if ts_mean is not None else 0.0
     figs = {}
     if compiled is not None:  # the same problem through the compiled solver, same warm start
         ctl.nmpc.reset()
@@ -368,20 +421,26 @@ def _need_controllers(card, src_dir: Path | None) -> list[str]:
 _GP_VARIANCE = {"none": "none", "float32": "exact", "lowrank": "lowrank"}  # CLI -> gp_export
 
 
-def _lean_gp(ctl_dir: Path, opt: BuildOptions) -> dict[str, Any]:
-    """Re-export the controller's gp.pt from its safe-format GP (float32 mean; the variance as
-    ``opt.gp_variance`` asks) and rewrite its manifest's files, sha256 and ``gp_export``."""
-    from vinet_lightning.control.gp_export import export_torchscript
-    from vinet_lightning.control.terrain_gp import TerrainGP
+def _lean_controller(ctl_dir: Path, man: dict, opt: BuildOptions) -> dict[str, Any]:
+    """The controller's manifest rewritten to the files shipped (:data:`CONTROLLER_FILES`, and
+    with ``--gp-torchscript`` gp.pt re-exported from the safe-format GP: float32 mean, the
+    variance as ``opt.gp_variance`` asks) and their sha256; the GP export's figures or {}."""
     from vinet_lightning.hashing import sha256_file
 
-    man_path = ctl_dir / "manifest.json"
-    man = json.loads(man_path.read_text("utf-8"))
-    gp = TerrainGP.load(ctl_dir)
-    figs = export_torchscript(gp, ctl_dir / "gp.pt", _GP_VARIANCE[opt.gp_variance], opt.gp_rank)
-    files = sorted({*man.get("files", []), "gp.pt"})
-    man.update(files=files, sha256={f: sha256_file(ctl_dir / f) for f in files}, gp_export=figs)
-    man_path.write_text(json.dumps(man, indent=2) + "\n", "utf-8")
+    files = list(CONTROLLER_FILES)
+    figs: dict[str, Any] = {}
+    man.pop("gp_export", None)
+    if opt.gp_torchscript:
+        from vinet_lightning.control.gp_export import export_torchscript
+        from vinet_lightning.control.terrain_gp import TerrainGP
+
+        figs = export_torchscript(TerrainGP.load(ctl_dir), ctl_dir / "gp.pt",
+                                  _GP_VARIANCE[opt.gp_variance], opt.gp_rank)  # fmt: skip
+        files.append("gp.pt")
+        man["gp_export"] = figs
+    files.sort()
+    man.update(files=files, sha256={f: sha256_file(ctl_dir / f) for f in files})
+    (ctl_dir / "manifest.json").write_text(json.dumps(man, indent=2) + "\n", "utf-8")
     return figs
 
 
@@ -413,12 +472,22 @@ def _compile_nmpc(dst: Path, need: list[str], opt: BuildOptions, say):
         opt.notes.append(f"NMPC not compiled: {why}; the robot uses the portable solver")
         say(f"NMPC: not compiled ({why})")
         return None, None
+    from vinet_lightning.hashing import sha256_file
+
     t0 = time.perf_counter()
-    cs = compile_solver(settings[need[0]], dst.parent / "nmpc", opt.cc)
+    with tempfile.TemporaryDirectory(prefix="vinet-nmpc-") as td:
+        cs = compile_solver(settings[need[0]], Path(td), opt.cc)
+        # the library only: the robot does not compile (its C source, 0.6 MB, is generated again
+        # from the settings by `deploy build --cc <target compiler>`; its sha256 is recorded)
+        (dst.parent / "nmpc").mkdir(exist_ok=True)
+        lib = dst.parent / "nmpc" / cs.library.name
+        shutil.copy2(cs.library, lib)
+        source_sha256 = sha256_file(cs.source)
+    cs = dataclasses.replace(cs, library=lib)
     say(f"NMPC: solver generated and compiled ({cs.compiler}, {cs.target}) in "
         f"{time.perf_counter() - t0:.1f} s")  # fmt: skip
     entry = {**cs.describe(), "library": "nmpc/" + cs.library.name,
-             "source": "nmpc/" + cs.source.name, "structure": list(next(iter(keys))),
+             "source_sha256": source_sha256, "structure": list(next(iter(keys))),
              "controllers": list(need)}  # fmt: skip
     if not cs.target.startswith(host_target()):
         opt.notes.append(f"the compiled NMPC is for {cs.target}, this machine is "
@@ -428,22 +497,33 @@ def _compile_nmpc(dst: Path, need: list[str], opt: BuildOptions, say):
 
 
 def _copy_controllers(card, src_dir: Path | None, dst: Path, opt: BuildOptions, say):
-    """Copy each navigation class's controller (its manifest's files; gp.pt re-exported lean),
-    compile the NMPC, then check everything there. (figures per class, compiled-NMPC entry)."""
+    """Copy each navigation class's controller (the files the robot reads, checked against
+    their manifest's sha256 first; gp.pt only on request), compile the NMPC, then check
+    everything there. (figures per class, compiled-NMPC entry)."""
+    from vinet_lightning.control.controller import verify_files
+
     need = _need_controllers(card, src_dir)
     figures = {}
     for t in need:
         man = json.loads((src_dir / t / "manifest.json").read_text("utf-8"))
+        try:
+            verify_files(src_dir / t, man)
+        except UserError as exc:
+            raise UserError(f"controller {t}: {exc}") from None
+        lacking = [f for f in CONTROLLER_FILES if f not in man.get("files", [])]
+        if lacking:
+            raise UserError(f"{src_dir / t / 'manifest.json'}: lists no {', '.join(lacking)}; "
+                            "refit the controllers with nav fit")  # fmt: skip
         (dst / t).mkdir(parents=True)
-        for f in [*man.get("files", []), "manifest.json"]:
-            if f != "gp.pt":  # rebuilt from gp.json + gp.npz by _lean_gp
-                shutil.copy2(src_dir / t / f, dst / t / f)
-        figures[t] = {"gp_export": _lean_gp(dst / t, opt)}
+        for f in CONTROLLER_FILES:
+            shutil.copy2(src_dir / t / f, dst / t / f)
+        gp_figs = _lean_controller(dst / t, man, opt)
+        figures[t] = {"gp_export": gp_figs} if gp_figs else {}
     compiled_entry, compiled = _compile_nmpc(dst, need, opt, say)
     for t in need:
-        say(f"controller {t}: GP TorchScript and NMPC checks")
+        say(f"controller {t}: GP and NMPC checks")
         res = controller_checks(dst / t)
-        np.savez(dst / t / "check.npz", x0=res.pop("_x0"), x_ref=res.pop("_x_ref"),
+        np.savez_compressed(dst / t / "check.npz", x0=res.pop("_x0"), x_ref=res.pop("_x_ref"),
                  u_ref=res.pop("_u_ref"), u=res.pop("_u"), plan=res.pop("_plan"),
                  grid=res.pop("_grid"), gp_pwm=res.pop("_gp"))  # fmt: skip
         figures[t] |= res | controller_checks(dst / t, dst / t / "check.npz", compiled)
@@ -501,6 +581,7 @@ def build_bundle(opt: BuildOptions, say: Callable[[str], None] = print) -> Path:
         say(f"model {name}: classes {', '.join(card.class_names)} (catalog "
             f"{card.catalog.get('name')})")  # fmt: skip
         _need_controllers(card, src.controllers)  # before any slow work
+        check_tensorrt(opt)
         if opt.sign:
             from vinet_lightning.deploy.signing import check_private_key
 
@@ -574,12 +655,14 @@ def build_bundle(opt: BuildOptions, say: Callable[[str], None] = print) -> Path:
 def _perception_spec(module, ckpt: Path, say: Callable[[str], None]):
     """The checkpoint's PerceptionSpec (a bundle needs one); says when the training's pairing
     is not the robot's (``same_time``)."""
-    spec = getattr(module, "spec", None)
-    if spec is None or spec.synthetic:
+    from vinet_lightning.perception.spec import require_spec
+
+    spec = require_spec(getattr(module, "spec", None), f"checkpoint {ckpt}")
+    if spec.synthetic:
         raise UserError(
-            f"checkpoint {ckpt}: no PerceptionSpec and no preprocessing settings to derive one "
-            "(trained on synthetic data or by an older version); a robot bundle needs the "
-            "preprocessing it was trained with: retrain it with vinet_lightning.data.VINetDataModule"
+            f"checkpoint {ckpt}: trained on synthetic tensors, which no robot can compute; a "
+            "robot bundle needs the preprocessing it was trained with: retrain it with "
+            "vinet_lightning.data.VINetDataModule"
         )
     note = spec.skew_note("same_time")
     if note:

@@ -6,13 +6,17 @@ Layout (``SCHEMA`` = ``vinet_bundle/1``)::
                                   preprocessing, normalisation, scheduler, producer versions,
                                   min_torch, formats, parity figures, sha256 of every other file
     perception/model.ts           TorchScript: (uint8 (B,3,P,P), float32 (B,D,C)) -> probabilities
-    perception/model.pt2          torch.export of the same (when built)
-    perception/model.onnx         ONNX of the same (when built)
-    perception/parity.npz         real validation inputs and the eager model's outputs
-    controllers/<terrain>/        per navigation class: gp.pt (TorchScript mean/variance), gp.json
-                                  + gp.npz (safe-format parameters), nmpc.casadi (Function.save),
-                                  nmpc.json (settings), manifest.json, check.npz (a stored NMPC
-                                  problem and GP inputs with their answers)
+    perception/model.onnx         ONNX of the same (``--formats ... onnx``)
+    perception/model.pt2          torch.export of the same (``--formats ... pt2``)
+    perception/model.engine       TensorRT FP16 engine (``--formats ... tensorrt``, on a GPU)
+    perception/parity.npz         8 real validation inputs (uint8 patches, raw IMU windows) and
+                                  the eager model's outputs (compressed)
+    controllers/<terrain>/        per navigation class, what the runtime reads: gp.json + gp.npz
+                                  (the GP, safe format), nmpc.casadi (Function.save), nmpc.json
+                                  (settings), manifest.json; check.npz (a stored NMPC problem and
+                                  GP inputs with their answers); gp.pt (TorchScript GP) only with
+                                  ``--gp-torchscript``
+    nmpc/nmpc_compiled.so         the NMPC solver compiled for the target (not its C source)
 
     SHA256SUMS                    sha256 of the canonical manifest and every other file
     SHA256SUMS.sig                optional Ed25519 signature of SHA256SUMS (``--sign KEY``)

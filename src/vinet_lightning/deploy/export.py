@@ -11,14 +11,35 @@ import torch
 
 from vinet_lightning.deploy.bundle import BundleError
 
-__all__ = ["ONNX_OPSET", "TRT_FP16_TOL", "export_onnx", "export_pt2", "export_tensorrt",
-           "export_torchscript", "max_abs_diff", "onnx_available", "run_onnx", "run_pt2",
-           "run_tensorrt", "run_torchscript", "tensorrt_unavailable"]  # fmt: skip
+__all__ = [
+    "AOTI_NOTE",
+    "ONNX_OPSET",
+    "TRT_FP16_TOL",
+    "export_aoti",
+    "export_onnx",
+    "export_pt2",
+    "export_tensorrt",
+    "export_torchscript",
+    "max_abs_diff",
+    "onnx_available",
+    "run_aoti",
+    "run_onnx",
+    "run_pt2",
+    "run_tensorrt",
+    "run_torchscript",
+    "tensorrt_unavailable",
+]  # fmt: skip
 
 #: TensorRT 10 parses ONNX opsets up to 20; 18 is the first with the current reduce ops
 ONNX_OPSET = 18
 #: max |probability difference| of the FP16 TensorRT engine against eager fp32
 TRT_FP16_TOL = 1e-2
+#: why ``pt2`` ships the exported program alone by default (README, Deploy)
+AOTI_NOTE = (
+    "an AOTInductor package is compiled only with --aoti: it is machine code for the building "
+    "machine's CPU and torch (build it on the robot), and compiling the Lite0 VINet took 733 s "
+    "on the 2-core build host under a load average of ~14 (2026-12-17)"
+)
 
 
 def max_abs_diff(a: np.ndarray, b: np.ndarray) -> float:
@@ -60,6 +81,32 @@ def run_pt2(path: Path, image: np.ndarray, imu: np.ndarray, device: str = "cpu")
     ep = torch.export.load(str(path))
     with torch.no_grad():
         out = ep.module()(torch.from_numpy(image).to(device), torch.from_numpy(imu).to(device))
+    return out.float().cpu().numpy()
+
+
+def export_aoti(pt2_path: Path, path: Path) -> Path:
+    """An AOTInductor package (``.aoti.pt2``: the program compiled to a shared library for this
+    machine's CPU and torch) of the exported program at ``pt2_path``; needs a C++ compiler."""
+    import shutil
+
+    if shutil.which("g++") is None and shutil.which("c++") is None:
+        raise BundleError("--aoti: no C++ compiler here (apt install g++)")
+    ep = torch.export.load(str(pt2_path))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        torch._inductor.aoti_compile_and_package(ep, package_path=str(path))
+    return Path(path)
+
+
+def run_aoti(path: Path, image: np.ndarray, imu: np.ndarray) -> np.ndarray | None:
+    """Probabilities of the AOTInductor package, or None when it cannot be loaded here (built
+    for another CPU or torch)."""
+    try:
+        m = torch._inductor.aoti_load_package(str(path))
+    except Exception:  # another machine's package: torch raises RuntimeError or OSError
+        return None
+    with torch.no_grad():
+        out = m(torch.from_numpy(image), torch.from_numpy(imu))
     return out.float().cpu().numpy()
 
 

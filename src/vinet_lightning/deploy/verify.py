@@ -61,6 +61,7 @@ def _verify(b, say, allow_unchecked: set[str]) -> dict:
     runners = {
         "torchscript": lambda p, i, u: ex.run_torchscript(p, i, u, device),
         "pt2": lambda p, i, u: ex.run_pt2(p, i, u, device),
+        "pt2_aoti": ex.run_aoti,
         "onnx": ex.run_onnx,
         "tensorrt": ex.run_tensorrt,
     }
@@ -69,7 +70,8 @@ def _verify(b, say, allow_unchecked: set[str]) -> dict:
         run = runners.get(fmt)
         got = None if run is None else run(b.path(rel), image, imu)
         if got is None:
-            why = "unknown to this vinet_lightning" if run is None else "its runtime is missing"
+            why = ("unknown to this vinet_lightning" if run is None else "its runtime is "
+                   "missing, or it was built for another machine")  # fmt: skip
             if fmt not in allow_unchecked:
                 raise BundleError(
                     f"{b.root}: {rel}: format {fmt} cannot be checked here ({why}); install its "

@@ -2,8 +2,9 @@
 (uint8 patches (B, 3, P, P) and raw IMU windows (B, D, C) in, probabilities (B, n) out).
 
 Backends: ``torchscript`` (the bundle's ``model.ts``; the default), ``onnxruntime`` (its
-``model.onnx``), ``pt2`` (an AOTInductor package ``model.aoti.pt2`` where one was compiled, else
-the ``torch.export`` program ``model.pt2``) and ``eager`` (an ``nn.Module`` in memory: the pyfunc
+``model.onnx``), ``pt2`` (the AOTInductor package ``model.aoti.pt2`` where ``deploy build
+--aoti`` compiled one and it loads here, else the ``torch.export`` program ``model.pt2``) and
+``eager`` (an ``nn.Module`` in memory: the pyfunc
 model and nav's checkpoint predictor). The runtime, the pyfunc model and nav all call it.
 """
 
@@ -91,12 +92,16 @@ def _onnxruntime(path: Path, threads: int | None) -> Runner:
     return run
 
 
-def _pt2(path: Path, threads: int | None) -> Runner:
+def _pt2(path: Path, threads: int | None, aoti: Path | None = None) -> Runner:
     import torch
 
-    aoti = path.with_name(path.stem + ".aoti.pt2")
-    if aoti.is_file():  # compiled at deploy build where a compiler was present
-        return _torch_runner(torch._inductor.aoti_load_package(str(aoti)))
+    if aoti is not None:  # compiled at `deploy build --aoti` for that machine's CPU and torch
+        try:
+            return _torch_runner(torch._inductor.aoti_load_package(str(aoti)))
+        except Exception as exc:  # another machine's package: the portable program instead
+            warn_once(f"{aoti}: the AOTInductor package does not load here "
+                      f"({type(exc).__name__}: built for another CPU or torch); running the "
+                      f"exported program {path}")  # fmt: skip
     return _torch_runner(torch.export.load(str(path)).module())
 
 
@@ -131,7 +136,19 @@ class Perception:
                 f"torchscript {fmt}` or choose another backend"
             )
         _set_threads(threads)
+        if backend == "pt2":  # the AOTInductor package where the bundle has one that loads
+            aoti = formats.get("pt2_aoti")
+            return cls(spec, _pt2(Path(formats[fmt]), threads, aoti and Path(aoti)), backend)
         return cls(spec, _LOADERS[backend](Path(formats[fmt]), threads), backend)
+
+    @classmethod
+    def of_network(cls, spec: PerceptionSpec, net: Any, threads: int | None = None) -> Perception:
+        """The eager backend on a trained network (a checkpoint's ``module.net``), wrapped as
+        the bundle exports it: :class:`~vinet_lightning.models.raw_input.RawInputVINet` with the
+        spec's normalisation (raw uint8 patches and raw IMU windows in)."""
+        from vinet_lightning.models.raw_input import RawInputVINet
+
+        return cls.eager(spec, RawInputVINet(net, spec.imu_mean, spec.imu_std), threads)
 
     @classmethod
     def eager(cls, spec: PerceptionSpec, module: Any, threads: int | None = None) -> Perception:

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from vinet_lightning.config import from_dict
-from vinet_lightning.errors import ConfigError
+from vinet_lightning.errors import ConfigError, UserError
 
 __all__ = [
     "IMU_CHANNELS",
@@ -25,6 +25,7 @@ __all__ = [
     "Channel",
     "PerceptionSpec",
     "imu_channels_of",
+    "require_spec",
     "spec_of",
     "synthetic_preprocessing",
 ]
@@ -203,6 +204,20 @@ class PerceptionSpec:
     def from_dict(cls, data: Any, where: str) -> PerceptionSpec:
         """The spec of :meth:`to_dict` data; ConfigError naming ``where`` and the field."""
         return from_dict(cls, data, where)
+
+
+def require_spec(spec: PerceptionSpec | None, where: str) -> PerceptionSpec:
+    """``spec``, or the one error for a checkpoint without one (the same words in deploy, the
+    registry's pyfunc model and nav): what it lacks and how to get a usable checkpoint."""
+    if spec is None:
+        raise UserError(
+            f"{where}: no PerceptionSpec, and no preprocessing settings to derive one (a "
+            "checkpoint from before they were saved). A checkpoint with its datamodule's `prep` "
+            "gets its spec on load, and `python -m vinet_lightning.lit.checkpoint upgrade OLD "
+            "NEW` writes it in once; this one has none to re-export: retrain it with "
+            "vinet_lightning.data.VINetDataModule (`python -m vinet_lightning fit`)"
+        )
+    return spec
 
 
 def synthetic_preprocessing(net: dict[str, Any], dm: dict[str, Any]) -> dict[str, Any]:

@@ -18,7 +18,6 @@ from typing import Any
 import mlflow.pyfunc
 import numpy as np
 
-from vinet_lightning.errors import UserError
 from vinet_lightning.perception.spec import PerceptionSpec
 
 __all__ = ["VINetPyfunc", "model_signature"]
@@ -55,23 +54,15 @@ class VINetPyfunc(mlflow.pyfunc.PythonModel):
         """Load a checkpoint file directly (what ``load_context`` does; weights only, a crafted
         file is refused); returns self."""
         from vinet_lightning.lit.checkpoint import load_vinet_checkpoint
-        from vinet_lightning.models.raw_input import RawInputVINet
         from vinet_lightning.perception import Perception
+        from vinet_lightning.perception.spec import require_spec
 
         module = load_vinet_checkpoint(path, "checkpoint")[0]
-        spec = module.spec
-        if spec is None:
-            raise UserError(
-                f"checkpoint {path}: no PerceptionSpec and no preprocessing settings to derive "
-                "one from (an older checkpoint); retrain it, or upgrade it with `python -m "
-                "vinet_lightning.lit.checkpoint upgrade OLD NEW` after a fit that saved them"
-            )
-        self.spec = spec
+        self.spec = spec = require_spec(module.spec, f"checkpoint {path}")
         self.class_names = list(spec.class_names)
         # the robot bundle's model and the robot's inference path: raw uint8 patches and raw
         # IMU windows in, the train-split normalisation and the patch conversion inside
-        raw = RawInputVINet(module.net, spec.imu_mean, spec.imu_std)
-        self.perception = Perception.eager(spec, raw)
+        self.perception = Perception.of_network(spec, module.net)
         return self
 
     def predict(self, context, model_input, params=None):  # no type hints: MLflow reads them
