@@ -142,15 +142,6 @@ class Perception:
         return cls(spec, _LOADERS[backend](Path(formats[fmt]), threads), backend)
 
     @classmethod
-    def of_network(cls, spec: PerceptionSpec, net: Any, threads: int | None = None) -> Perception:
-        """The eager backend on a trained network (a checkpoint's ``module.net``), wrapped as
-        the bundle exports it: :class:`~vinet_lightning.models.raw_input.RawInputVINet` with the
-        spec's normalisation (raw uint8 patches and raw IMU windows in)."""
-        from vinet_lightning.models.raw_input import RawInputVINet
-
-        return cls.eager(spec, RawInputVINet(net, spec.imu_mean, spec.imu_std), threads)
-
-    @classmethod
     def eager(cls, spec: PerceptionSpec, module: Any, threads: int | None = None) -> Perception:
         """An in-memory raw-input model (:class:`~vinet_lightning.models.raw_input.RawInputVINet`)
         in eval mode."""

@@ -54,7 +54,7 @@ class VINetPyfunc(mlflow.pyfunc.PythonModel):
         """Load a checkpoint file directly (what ``load_context`` does; weights only, a crafted
         file is refused); returns self."""
         from vinet_lightning.lit.checkpoint import load_vinet_checkpoint
-        from vinet_lightning.perception import Perception
+        from vinet_lightning.perception.eager import eager_perception
         from vinet_lightning.perception.spec import require_spec
 
         module = load_vinet_checkpoint(path, "checkpoint")[0]
@@ -62,7 +62,7 @@ class VINetPyfunc(mlflow.pyfunc.PythonModel):
         self.class_names = list(spec.class_names)
         # the robot bundle's model and the robot's inference path: raw uint8 patches and raw
         # IMU windows in, the train-split normalisation and the patch conversion inside
-        self.perception = Perception.of_network(spec, module.net)
+        self.perception = eager_perception(spec, module.net)
         return self
 
     def predict(self, context, model_input, params=None):  # no type hints: MLflow reads them
