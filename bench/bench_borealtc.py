@@ -37,6 +37,7 @@ ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "sweeps" / "results" / "borealtc"
 PUBLISHED = {"CNN (paper)": 93.96, "Mamba (paper)": 93.51, "SVM (paper)": 78.04}
 PEER = 94.52  # BorealTC's cnn_train.py on this copy, its protocol (pooled)
+AIMS = {"protocol": 95.5, "by_log": 90.0}  # issue 19.8: published protocol, whole runs held out
 CLASSES = ("ASPHALT", "FLOORING", "ICE", "SANDY_LOAM", "SNOW")
 HPARAMS = (
     "epochs",
@@ -320,10 +321,12 @@ def _choose(args, protocol: str, fold: int, base: str, outer, cands: dict, runs_
     chosen = max(cands, key=lambda n: means[n])  # ties: the first listed
     from vinet_lightning.provenance import write_result
 
-    write_result(args.out / "choices" / f"{base}.json",
-                 {"chosen": chosen, "inner_mean_acc": means, "inner_acc": acc,
-                  "candidates": cands, "inner_logs": logs, "outer_test_logs": sorted(held_out)},
-                 args=args, seed=args.split_seed, data=outer.cache)  # fmt: skip
+    body = {"chosen": chosen, "inner_mean_acc": means, "inner_acc": acc, "candidates": cands,
+            "inner_logs": logs, "outer_test_logs": sorted(held_out)}  # fmt: skip
+    dest = args.out / "choices" / f"{base}.json"
+    old = json.loads(dest.read_text()) if dest.is_file() else {}
+    if {k: old.get(k) for k in body} != body or args.force:  # a resume keeps the first record
+        write_result(dest, body, args=args, seed=args.split_seed, data=outer.cache)
     print(f"{base}: inner mean acc " + ", ".join(f"{n} {m:.4f}" for n, m in means.items())
           + f" -> {chosen}", flush=True)  # fmt: skip
     return {"chosen": chosen, "inner_acc": acc}
@@ -422,6 +425,16 @@ def versus_peer(mean: float, std: float, peer: float = PEER) -> str:
     return f"{word} the peer's {peer:.2f} % (difference {mean - peer:+.2f}, spread ± {std:.2f})"
 
 
+def aim_status(protocol: str, mean: float, std: float, n_folds: int) -> str:
+    """The issue's aim for ``protocol`` (AIMS) against the row's mean over seeds x folds: met /
+    not met once all outer folds are done, else not decided."""
+    aim = AIMS[protocol]
+    if n_folds < OUTER_FOLDS:
+        return f"aim ≥ {aim:.1f} %: not decided ({n_folds} of {OUTER_FOLDS} outer folds done)"
+    word = "met" if mean >= aim else "not met"
+    return f"aim ≥ {aim:.1f} %: {word} (mean {mean:.2f}, spread ± {std:.2f})"
+
+
 def _nested_section(rows: list[dict]) -> list[str]:
     """The nested rows explained: per outer fold the candidate its inner folds chose, the spread
     over seeds and folds, and the comparison with the peer."""
@@ -449,7 +462,9 @@ def _nested_section(rows: list[dict]) -> list[str]:
             f"- mean ± std over all {len(r['fold_acc'])} (fold, seed) runs: "
             f"**{r['mean']:.2f} ± {r['std']:.2f}** (pooled {r['pooled']:.2f}); no public figure "
             "holds whole runs out" + (f"; {partial}" if partial else ""),
-            f"- per fold (mean over seeds): {fs['fold_means']}; std over folds "
+            f"- {aim_status(r['protocol'], r['mean'], r['std'], n_folds)}",
+            f"- per fold (mean over seeds): {fs['fold_means']} (folds {fs['folds']}, seeds "
+            f"done per fold {fs['seeds_per_fold']}); std over folds "
             f"{fs['std_over_folds']:.2f}, mean std over seeds {fs['mean_std_over_seeds']:.2f}",
             "- chosen per fold: " + ", ".join(f"fold {k}: `{v}`" for k, v in r["chosen"].items()),
             "- inner accuracies: " + "; ".join(
@@ -469,6 +484,7 @@ def _fold_spread(rs: list[dict]) -> dict:
     means = np.array([np.mean(v) for v in by_fold.values()])
     seed_std = [np.std(v, ddof=1) for v in by_fold.values() if len(v) > 1]
     return {"fold_means": means.round(2).tolist(), "mean": float(means.mean()),
+            "folds": sorted(by_fold), "seeds_per_fold": [len(by_fold[f]) for f in sorted(by_fold)],
             "std_over_folds": float(means.std(ddof=1)) if len(means) > 1 else 0.0,
             "mean_std_over_seeds": float(np.mean(seed_std)) if seed_std else 0.0}  # fmt: skip
 
@@ -531,8 +547,14 @@ def cmd_report(args: argparse.Namespace) -> int:
                  "svm": "SVM-PCA"}[key[2]]  # fmt: skip
         if key[4]:
             model += f" ({key[4]})"
-        n_folds, n_seeds = len({r["fold"] for r in rs}), len(item["seeds"])
-        members = f"{n_folds} × {n_seeds} seeds" if n_seeds > 1 else f"{n_folds}"
+        per_fold = [sum(r["fold"] == f for r in rs) for f in sorted({r["fold"] for r in rs})]
+        n_folds, n_seeds = len(per_fold), len(item["seeds"])
+        if n_seeds > 1 and len(set(per_fold)) == 1:
+            members = f"{n_folds} × {n_seeds} seeds"
+        elif n_seeds > 1:  # folds with fewer seeds done than others: said, not hidden
+            members = f"{n_folds} ({len(rs)} runs; seeds per fold {'/'.join(map(str, per_fold))})"
+        else:
+            members = f"{n_folds}"
         if item["chosen"]:
             model += " picked per fold: " + ", ".join(
                 f"{v}" for _, v in sorted(item["chosen"].items())

@@ -114,3 +114,15 @@ def test_a_choice_its_inner_folds_do_not_make_is_refused(tmp_path, capsys, good)
     # an inner result missing: the choice cannot be checked
     rc, err = _report(tmp_path, records + _inner_choosing(1, "f32e12")[:-1], capsys)
     assert rc == 2 and "inner-fold results are incomplete (missing: f32e12 inner 1)" in err
+
+
+def test_folds_with_fewer_seeds_are_said_and_the_aim_waits_for_all_folds(tmp_path, capsys, good):
+    rc, err = _report(tmp_path, [r for r in good if r.get("seed") != 1 or r["fold"] != 1], capsys)
+    assert rc == 0, err
+    md = (tmp_path / "results.md").read_text()
+    assert "| 2 (3 runs; seeds per fold 2/1) |" in md
+    assert "seeds done per fold [2, 1]" in md
+    assert "aim ≥ 95.5 %: not decided (2 of 5 outer folds done)" in md
+    bench = _bench()
+    assert bench.aim_status("protocol", 95.6, 0.7, 5).startswith("aim ≥ 95.5 %: met (mean 95.60")
+    assert bench.aim_status("by_log", 89.0, 2.0, 5).startswith("aim ≥ 90.0 %: not met")
