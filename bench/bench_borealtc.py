@@ -99,7 +99,7 @@ def _train_imu(args, dm, channels: int, setting: str, encoder: str) -> dict:
     from vinet_lightning.models.config import VINetConfig
 
     pl.seed_everything(args.seed, verbose=False)
-    from vinet_lightning.data.settings import load_prep_config
+    from vinet_lightning.preprocess.settings import load_prep_config
 
     prep = load_prep_config(ROOT / PREP[setting])  # the setting's rate (Hz) and window D
     rate = prep.imu_rate_hz
@@ -641,8 +641,8 @@ def cmd_import(args: argparse.Namespace) -> int:
     import tempfile
 
     from vinet_lightning.data.cache import build_cache
-    from vinet_lightning.data.importers.borealtc import import_borealtc
-    from vinet_lightning.data.settings import load_prep_config
+    from vinet_lightning.logs.importers.borealtc import import_borealtc
+    from vinet_lightning.preprocess.settings import load_prep_config
     from vinet_lightning.provenance import write_result
 
     if not args.src.is_dir():

@@ -25,8 +25,8 @@ from pathlib import Path
 
 
 def _jpegs(log: str) -> list[bytes]:
-    from vinet_lightning.data.reader import read_log
-    from vinet_lightning.data.topics import load_topic_map
+    from vinet_lightning.logs.reader import read_log
+    from vinet_lightning.logs.topics import load_topic_map
 
     topic = load_topic_map("default").image
     with warnings.catch_warnings():
@@ -68,8 +68,8 @@ def main() -> int:
     import multiprocessing as mp
 
     from vinet_lightning.data.cache import build_cache
-    from vinet_lightning.data.reader import find_logs
-    from vinet_lightning.data.settings import load_prep_config
+    from vinet_lightning.logs.reader import find_logs
+    from vinet_lightning.preprocess.settings import load_prep_config
 
     logs = [str(p) for p in find_logs(args.dataset)]
     per_log = {lg: _jpegs(lg) for lg in logs}

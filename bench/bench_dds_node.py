@@ -155,7 +155,7 @@ def main() -> int:
     ap.add_argument("--out", default="bench/results/dds_node.json")
     args = ap.parse_args()
 
-    from vinet_lightning.data.topics import load_topic_map
+    from vinet_lightning.logs.topics import load_topic_map
     from vinet_lightning.provenance import write_result
     from vinet_lightning.runtime.replay import replay
     from vinet_lightning.runtime.robot_bundle import open_bundle

@@ -133,7 +133,7 @@ def throughput(path: Path, rounds: int, baseline=None) -> dict:
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
 
-    from vinet_lightning.data.reader import read_log
+    from vinet_lightning.logs.reader import read_log
 
     size = path.stat().st_size
 
@@ -174,7 +174,7 @@ def throughput(path: Path, rounds: int, baseline=None) -> dict:
 
 def _baseline_reader(rev: str):
     """``read_log`` of the reader at git revision ``rev`` (for before/after keep-rates)."""
-    src = subprocess.run(["git", "show", f"{rev}:src/vinet_lightning/data/reader.py"],
+    src = subprocess.run(["git", "show", f"{rev}:src/vinet_lightning/logs/reader.py"],
                          capture_output=True, text=True, check=True).stdout  # fmt: skip
     tmp = Path(tempfile.mkdtemp()) / "reader_baseline.py"
     tmp.write_text(src)
@@ -196,7 +196,7 @@ def main() -> int:
     ap.add_argument("--out", default="bench/results/bench_reader.json")
     args = ap.parse_args()
 
-    from vinet_lightning.data.reader import read_log
+    from vinet_lightning.logs.reader import read_log
 
     readers = {"read_log": read_log}
     if args.baseline_rev:

@@ -33,9 +33,9 @@ def _checkpoint(out: Path, backbone: str) -> Path:
     import torch
 
     from vinet_lightning.lit.module import VINetModule
-    from vinet_lightning.lit.synthetic import SyntheticDataModule
     from vinet_lightning.models.config import VINetConfig
     from vinet_lightning.terrains import load_catalog
+    from vinet_lightning.testing.synthetic_data import SyntheticDataModule
 
     net = VINetConfig(num_classes=5, backbone=backbone, patch_size=128, imu_dims=8, window=60)
     model = VINetModule(net=net)

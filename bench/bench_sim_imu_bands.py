@@ -41,7 +41,7 @@ def simulate(terrain: str, seed: int, seconds: float):
 
 def windows(t: np.ndarray, x: np.ndarray, rate: float, length: int = 60) -> np.ndarray:
     """(M, length, 6) windows at ``rate`` Hz, one per second (data/'s resampler)."""
-    from vinet_lightning.data.resample import ImuResampler
+    from vinet_lightning.preprocess.resample import ImuResampler
 
     rs = ImuResampler(t, x, rate, 0.1)
     starts = np.arange(2.0, t[-1] - length / rate - 0.1, 1.0)

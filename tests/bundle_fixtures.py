@@ -21,8 +21,8 @@ def trained(tmp_path_factory):
     and a GP + NMPC controller per known terrain (short simulated excitation)."""
     from vinet_lightning.__main__ import main
     from vinet_lightning.control.settings import load_gp_settings
-    from vinet_lightning.data.synthetic import SynthLog, write_synthetic_log
     from vinet_lightning.nav.fit import fit_controllers
+    from vinet_lightning.testing.synthetic_logs import SynthLog, write_synthetic_log
 
     root = tmp_path_factory.mktemp("deploy")
     (root / "logs").mkdir()

@@ -16,7 +16,7 @@ model:
     shared_dim: 32
     head_hidden: 32
 data:
-  class_path: vinet_lightning.lit.synthetic.SyntheticDataModule
+  class_path: vinet_lightning.testing.synthetic_data.SyntheticDataModule
   init_args:
     num_classes: 5
     imu_channels: 8

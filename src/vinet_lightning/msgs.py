@@ -7,7 +7,18 @@ them from each log's schema records, so third-party tools (``rosbags``, Foxglove
 
 from __future__ import annotations
 
-__all__ = ["MSGDEFS", "TERRAIN_PREDICTION", "TRACK_PWM", "ros_header", "ros_stamp"]
+import math
+from collections.abc import Sequence
+
+__all__ = [
+    "MSGDEFS",
+    "TERRAIN_PREDICTION",
+    "TRACK_PWM",
+    "odometry",
+    "ros_header",
+    "ros_stamp",
+    "yaw_quaternion",
+]
 
 
 COMPRESSED_IMAGE = """\
@@ -298,3 +309,44 @@ def ros_stamp(ns: int) -> dict:
 def ros_header(ns: int, frame_id: str) -> dict:
     """A ``std_msgs/Header`` (as a dict for the CDR writer): stamp ``ns``, frame ``frame_id``."""
     return {"stamp": ros_stamp(ns), "frame_id": frame_id}
+
+
+def yaw_quaternion(yaw: float) -> dict:
+    """A ``geometry_msgs/Quaternion`` (as a dict) of a rotation by ``yaw`` (rad) about z."""
+    return {"x": 0.0, "y": 0.0, "z": math.sin(yaw / 2), "w": math.cos(yaw / 2)}
+
+
+def odometry(
+    ns: int,
+    x: float,
+    y: float,
+    yaw: float,
+    v: float,
+    w: float,
+    *,
+    frame_id: str = "odom",
+    child_frame_id: str = "base_link",
+    pose_covariance: Sequence[float] | None = None,
+    twist_covariance: Sequence[float] | None = None,
+) -> dict:
+    """A planar ``nav_msgs/Odometry`` (as a dict for the CDR writer): pose ``x, y`` (z = 0) and
+    heading ``yaw`` in ``frame_id``, body twist ``v`` (linear.x) and ``w`` (angular.z) in
+    ``child_frame_id``; covariances (36 values, row-major) default to zeros."""
+    return {
+        "header": ros_header(ns, frame_id),
+        "child_frame_id": child_frame_id,
+        "pose": {
+            "pose": {
+                "position": {"x": float(x), "y": float(y), "z": 0.0},
+                "orientation": yaw_quaternion(float(yaw)),
+            },
+            "covariance": [0.0] * 36 if pose_covariance is None else list(pose_covariance),
+        },
+        "twist": {
+            "twist": {
+                "linear": {"x": float(v), "y": 0.0, "z": 0.0},
+                "angular": {"x": 0.0, "y": 0.0, "z": float(w)},
+            },
+            "covariance": [0.0] * 36 if twist_covariance is None else list(twist_covariance),
+        },
+    }

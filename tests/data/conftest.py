@@ -1,40 +1,21 @@
-"""Tiny logs for the data tests, made once per session: simulator logs (the real recorder, a small
-camera) and synthetic logs (striped ground, exact geometry, every bad-input knob)."""
+"""Tiny logs for the training-data tests, made once per session: synthetic logs (striped ground,
+exact geometry, every bad-input knob) and their cache."""
 
 from __future__ import annotations
 
-import dataclasses
 import warnings
 from pathlib import Path
 
 import pytest
 
-from vinet_lightning.data.settings import PrepConfig, load_prep_config
-from vinet_lightning.data.synthetic import SynthLog, write_synthetic_log
+from vinet_lightning.preprocess.settings import PrepConfig, load_prep_config
+from vinet_lightning.testing.synthetic_logs import SynthLog, write_synthetic_log
 
 # speeds differ per terrain so the PWM statistics of train and test splits differ
 DATASET = {
     "black_carpet": 0.30, "concrete": 0.35, "grass": 0.40, "soil": 0.45, "mulch": 0.50,
     "asphalt": 0.60,
 }  # fmt: skip
-
-
-def small_robot():
-    """The simulator's robot with a 192 x 108 camera (same optics, renders ~10x faster)."""
-    from vinet_lightning.sim import load_robot
-
-    r = load_robot()
-    return dataclasses.replace(r, camera=dataclasses.replace(r.camera, width=192, height=108))
-
-
-@pytest.fixture(scope="session")
-def sim_transition(tmp_path_factory) -> Path:
-    """12 s straight across the concrete -> grass edge of the `transition` world (x = 0)."""
-    from vinet_lightning.sim import record
-
-    out = tmp_path_factory.mktemp("sim") / "transition.mcap"
-    record("transition", out, duration_s=12.0, seed=3, driver="track:line", robot=small_robot())
-    return out
 
 
 @pytest.fixture(scope="session")

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 import yaml
 
-from vinet_lightning.data.samples import process_log
-from vinet_lightning.data.streams import load_streams
-from vinet_lightning.data.synthetic import SynthLog, write_synthetic_log
 from vinet_lightning.errors import ConfigError, LogError
+from vinet_lightning.logs.streams import load_streams
+from vinet_lightning.preprocess.samples import process_log
+from vinet_lightning.testing.synthetic_logs import SynthLog, write_synthetic_log
 
 T0 = 1000.0  # SynthLog.start_ns in seconds
 
@@ -136,7 +136,7 @@ def test_terrain_without_navigation_label(tmp_path, synth_dataset, synth_cache):
 
 
 def test_bad_config_values_are_named(tmp_path):
-    from vinet_lightning.data.settings import load_prep_config
+    from vinet_lightning.preprocess.settings import load_prep_config
 
     with pytest.raises(ConfigError, match=r"pairing\.mode: 'closest'"):
         load_prep_config(pairing={"mode": "closest"})

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from vinet_lightning.data.cache import build_cache
-from vinet_lightning.data.synthetic import SynthLog, write_synthetic_log
+from vinet_lightning.testing.synthetic_logs import SynthLog, write_synthetic_log
 
 
 @pytest.fixture(scope="module")
@@ -101,7 +101,7 @@ CRASH = """
 import os, signal, sys
 import numpy as np
 from vinet_lightning.data.cache import build_cache
-from vinet_lightning.data.settings import load_prep_config
+from vinet_lightning.preprocess.settings import load_prep_config
 real, n = np.save, [0]
 def save(path, arr, *a, **k):
     real(path, arr, *a, **k)

@@ -9,15 +9,15 @@ import pytest
 import torch
 import yaml
 
-from vinet_lightning.data.code_digest import code_digest
 from vinet_lightning.data.datamodule import VINetDataModule
 from vinet_lightning.data.labels import KNOWN_TERRAINS
-from vinet_lightning.data.settings import (
+from vinet_lightning.errors import UserError
+from vinet_lightning.preprocess.code_digest import code_digest
+from vinet_lightning.preprocess.settings import (
     load_prep_config,
     prep_config_from_resolved,
     settings_diff,
 )  # fmt: skip
-from vinet_lightning.errors import UserError
 
 # every run-time setting away from conf/data/default.yaml (window 40 at 25 Hz: 1.6 s)
 TRAINED = {

@@ -7,7 +7,7 @@ import json
 import pytest
 
 from vinet_lightning.data.__main__ import main
-from vinet_lightning.data.synthetic import SynthLog, write_synthetic_log
+from vinet_lightning.testing.synthetic_logs import SynthLog, write_synthetic_log
 
 
 @pytest.fixture(scope="module")

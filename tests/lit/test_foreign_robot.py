@@ -32,7 +32,7 @@ LOGS_PER_TERRAIN = 3
 @pytest.fixture(scope="module")
 def robot(tmp_path_factory):
     """12 rosbag2 logs, a sidecar CSV, a topic map, a catalog and a label table."""
-    from vinet_lightning.data.synthetic import SynthLog, write_synthetic_log
+    from vinet_lightning.testing.synthetic_logs import SynthLog, write_synthetic_log
 
     root = tmp_path_factory.mktemp("rover")
     rows = ["log,start_s,end_s,terrain"]

@@ -18,7 +18,7 @@ SPEEDS = {"black_carpet": 0.30, "concrete": 0.35, "grass": 0.40, "soil": 0.45, "
 
 
 def _write(root, names, duration_s):
-    from vinet_lightning.data.synthetic import SynthLog, write_synthetic_log
+    from vinet_lightning.testing.synthetic_logs import SynthLog, write_synthetic_log
 
     for k, name in enumerate(names):
         cfg = SynthLog(duration_s=duration_s, v=SPEEDS[name], imu_hz=100.0, stripes=[(-1e9, name)],

@@ -7,7 +7,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from vinet_lightning.data import load_streams
+from vinet_lightning.logs.streams import load_streams
 from vinet_lightning.nav.__main__ import main
 from vinet_lightning.nav.fit import load_controllers, pairs_from_streams
 

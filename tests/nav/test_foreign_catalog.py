@@ -10,9 +10,9 @@ import yaml
 
 from vinet_lightning.config import conf_path
 from vinet_lightning.data.labels import load_label_table
-from vinet_lightning.data.synthetic import SynthLog, write_synthetic_log
 from vinet_lightning.nav.__main__ import main
 from vinet_lightning.nav.fit import bundle_catalog, load_controllers
+from vinet_lightning.testing.synthetic_logs import SynthLog, write_synthetic_log
 
 TOPICS = {"imu": "/vectornav/imu", "pwm": "/motors/pwm", "odom": "/wheel_odom",
           "plan": "/rover/plan"}  # fmt: skip

@@ -39,8 +39,8 @@ class Peek:
 
 
 def test_live_streams_equal_the_recorded_log(tmp_path):
-    from vinet_lightning.data.reader import read_log
-    from vinet_lightning.data.streams import load_streams
+    from vinet_lightning.logs.reader import read_log
+    from vinet_lightning.logs.streams import load_streams
 
     peek, plain = Peek(True), Peek(False)
     a, b = tmp_path / "peek.mcap", tmp_path / "plain.mcap"

@@ -29,8 +29,8 @@ def ckpt(tmp_path_factory):
     import lightning.pytorch as pl
 
     from vinet_lightning.lit.module import VINetModule
-    from vinet_lightning.lit.synthetic import SyntheticDataModule
     from vinet_lightning.models.config import VINetConfig
+    from vinet_lightning.testing.synthetic_data import SyntheticDataModule
 
     out = tmp_path_factory.mktemp("ckpt")
     net = VINetConfig(num_classes=2, backbone="mobilenetv3_small_050", patch_size=128, imu_dims=8,
@@ -46,7 +46,7 @@ def ckpt(tmp_path_factory):
     dm.imu_mean, dm.imu_std = list(MEAN), list(STD)
     path = out / "tiny.ckpt"
     trainer.save_checkpoint(path)
-    from vinet_lightning.data.settings import load_prep_config
+    from vinet_lightning.preprocess.settings import load_prep_config
 
     raw = torch.load(path, map_location="cpu", weights_only=True)
     raw["SyntheticDataModule"]["prep"] = load_prep_config().resolved()
@@ -114,12 +114,12 @@ def test_loop_inputs_equal_the_data_pipeline(tmp_path, ckpt, controllers):
     sample of the log cut where the predictor's streams ended, and the full log's too (patch and,
     with the causal IMU filter, the IMU window bit for bit)."""
     from vinet_lightning.control.scheduler import Scheduler, SchedulerSettings
-    from vinet_lightning.data.samples import process_log
-    from vinet_lightning.data.settings import load_prep_config
     from vinet_lightning.nav.driver import TrackingDriver
     from vinet_lightning.nav.vinet_predictor import VINetPredictor
+    from vinet_lightning.preprocess.samples import process_log
+    from vinet_lightning.preprocess.settings import load_prep_config
     from vinet_lightning.sim import record
-    from vinet_lightning.sim.recorder import START_NS
+    from vinet_lightning.sim.sensors import START_NS
 
     ref = _straight()
     pred = VINetPredictor(ckpt, list(controllers), keep_inputs=True)

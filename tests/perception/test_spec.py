@@ -8,10 +8,10 @@ import dataclasses
 import numpy as np
 import pytest
 
-from vinet_lightning.data.settings import load_prep_config
 from vinet_lightning.errors import ConfigError
 from vinet_lightning.models.config import VINetConfig
 from vinet_lightning.perception.spec import PerceptionSpec, spec_of
+from vinet_lightning.preprocess.settings import load_prep_config
 
 
 def _spec(prep_path=None, channels=8, **net):

@@ -6,8 +6,8 @@ import json
 from pathlib import Path
 
 from vinet_lightning.config import conf_path
-from vinet_lightning.lit.synthetic import SyntheticDataModule
 from vinet_lightning.terrains import load_catalog
+from vinet_lightning.testing.synthetic_data import SyntheticDataModule
 
 # a tiny run through the real CLI: the synthetic experiment, 2 epochs, no progress bars
 SYNTHETIC = str(conf_path("experiment", "synthetic.yaml"))

@@ -9,11 +9,11 @@ import math
 import numpy as np
 import pytest
 
-from vinet_lightning.data.geometry import StaticTf
-from vinet_lightning.data.reader import read_log
-from vinet_lightning.data.samples import sensor_models
-from vinet_lightning.data.streams import extract_streams
-from vinet_lightning.data.topics import load_topic_map
+from vinet_lightning.logs.reader import read_log
+from vinet_lightning.logs.streams import extract_streams
+from vinet_lightning.logs.topics import load_topic_map
+from vinet_lightning.preprocess.geometry import StaticTf
+from vinet_lightning.preprocess.samples import sensor_models
 from vinet_lightning.runtime import messages as M
 
 

@@ -10,7 +10,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from vinet_lightning.data.samples import process_log
+from vinet_lightning.preprocess.samples import process_log
 from vinet_lightning.runtime.replay import replay
 
 
@@ -23,7 +23,7 @@ def ckpt_spec(trained):
 
 
 def test_replayed_samples_are_bit_identical_to_process_log(robot_bundle, log, settings, ckpt_spec):
-    from vinet_lightning.data.settings import prep_config_from_resolved, settings_diff
+    from vinet_lightning.preprocess.settings import prep_config_from_resolved, settings_diff
 
     trained = prep_config_from_resolved(ckpt_spec.preprocessing, "checkpoint prep")
     assert trained.imu_filter == "causal"
@@ -98,8 +98,8 @@ def test_changing_d_in_the_preprocessing_changes_model_checkpoint_manifest_and_r
 
     from vinet_lightning.__main__ import main
     from vinet_lightning.config import conf_path, load_yaml
-    from vinet_lightning.data.settings import prep_config_from_resolved
     from vinet_lightning.lit.checkpoint import read_checkpoint_dict, spec_from_checkpoint
+    from vinet_lightning.preprocess.settings import prep_config_from_resolved
     from vinet_lightning.runtime.imu_window import ImuWindows
 
     root, ckpt60, _ = trained

@@ -11,7 +11,7 @@ import math
 import numpy as np
 import pytest
 
-from vinet_lightning.data.topics import Intrinsics, load_topic_map
+from vinet_lightning.logs.topics import Intrinsics, load_topic_map
 from vinet_lightning.runtime.node_core import NodeCore
 from vinet_lightning.runtime.replay import replay
 

@@ -10,7 +10,7 @@ import pytest
 from conftest import ConstantPwm
 from vinet_lightning.sim import Simulator
 from vinet_lightning.sim.imu import make_profiles, simulate_imu
-from vinet_lightning.sim.simulator import HISTORY_FIELDS
+from vinet_lightning.sim.sensors import HISTORY_FIELDS
 
 
 def _imu(terrain: str, duty: float, seconds: float = 8.0, seed: int = 0):

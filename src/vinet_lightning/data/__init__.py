@@ -1,27 +1,15 @@
-"""ROS 2 logs → cached, aligned (patch, IMU+PWM window, label) samples and a LightningDataModule.
+"""Training data: the sample cache, splits, navigation labels, batches and the LightningDataModule.
 
-Light names import eagerly; the datamodule (which imports Lightning) loads on first use.
+Logs are read by :mod:`vinet_lightning.logs`, samples made by :mod:`vinet_lightning.preprocess`;
+this package caches those samples and serves them for training. The datamodule (which imports
+Lightning) loads on first use.
 """
 
 from __future__ import annotations
 
 from typing import Any
 
-from vinet_lightning.data.reader import LogData, LogWarning, find_logs, read_log
-from vinet_lightning.data.streams import Streams, load_streams
-from vinet_lightning.data.topics import TopicMap, load_topic_map
-
-__all__ = [
-    "LogData",
-    "LogWarning",
-    "Streams",
-    "TopicMap",
-    "VINetDataModule",
-    "find_logs",
-    "load_streams",
-    "load_topic_map",
-    "read_log",
-]
+__all__ = ["VINetDataModule"]
 
 
 def __getattr__(name: str) -> Any:

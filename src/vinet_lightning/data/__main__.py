@@ -1,5 +1,6 @@
 """``python -m vinet_lightning.data``: ``prepare`` the sample cache, ``inspect`` or ``repair`` a log,
-``import`` another dataset's layout."""
+``import`` another dataset's layout; each command calls one function of data/, logs/, preprocess/
+(imported on use: ``--help`` stays light)."""
 
 from __future__ import annotations
 
@@ -7,10 +8,8 @@ import argparse
 import json
 import sys
 import time
-from collections import Counter
 
-import numpy as np
-
+from vinet_lightning.atomic import atomic_write_json
 from vinet_lightning.cli import user_errors_exit
 
 __all__ = ["main"]
@@ -98,154 +97,62 @@ def _parser() -> argparse.ArgumentParser:
     return ap
 
 
-def _import(args: argparse.Namespace) -> int:
-    from vinet_lightning.data.importers.borealtc import import_borealtc
-
-    res = import_borealtc(args.src, args.out, force=args.force, partition_s=args.partition_s,
-                          track_m=args.track_m, progress=not args.quiet)  # fmt: skip
-    runs = ", ".join(f"{t} {n}" for t, n in sorted(res.per_terrain.items()))
-    print(f"{args.format}: {res.runs} runs ({runs}); wrote {len(res.written)} logs, skipped "
-          f"{len(res.skipped)} already imported, into {args.out} [{res.seconds:.1f} s]")  # fmt: skip
-    return 0
-
-
 def _cfg(args: argparse.Namespace):
-    from vinet_lightning.data.settings import load_prep_config
+    """The preprocessing settings: the config file with the command line's overrides."""
+    from vinet_lightning.preprocess.settings import load_prep_config
 
-    over: dict = {}
-    if args.topics:
-        over["topics"] = args.topics
-    if args.pairing:
-        over["pairing"] = {"mode": args.pairing}
-    if args.sidecar:
-        over["labels"] = {"sidecar": args.sidecar}
-    if getattr(args, "cache_dir", None):
-        over["cache_dir"] = args.cache_dir
-    if getattr(args, "workers", None):
-        over["workers"] = args.workers
-    return load_prep_config(args.config, **over)
+    over = {
+        "topics": args.topics,
+        "pairing": args.pairing and {"mode": args.pairing},
+        "labels": args.sidecar and {"sidecar": args.sidecar},
+        "cache_dir": getattr(args, "cache_dir", None),
+        "workers": getattr(args, "workers", None),
+    }
+    return load_prep_config(args.config, **{k: v for k, v in over.items() if v})
 
 
 def _prepare(args: argparse.Namespace) -> int:
-    from vinet_lightning.data.cache import build_cache
-    from vinet_lightning.data.splits import SPLITS, SplitSpec, assign_splits
-    from vinet_lightning.terrains import load_catalog
+    from vinet_lightning.data.prepare import prepare
 
     t0 = time.perf_counter()
-    catalog = load_catalog(args.terrains)
-    paper = ["cls5", "cls11"] if catalog.name == "paper" else ["known_unknown", "all_known"]
-    splits = args.split or paper
-    specs = [SplitSpec(n, block_s=args.block_s, guard_s=args.guard_s, seed=args.seed)
-             for n in splits]  # fmt: skip
-    cfg = _cfg(args)
-    cs = build_cache(args.sources, cfg, skip_bad=args.skip_bad)
-    idx = [np.load(e.dir / "index.npy") for e in cs.entries]
-    index = (
-        np.concatenate(idx)
-        if idx
-        else np.zeros(0, dtype=[("t", "f8"), ("terrain", "U32"), ("img", "i8")])
-    )
-    log_id = (
-        np.concatenate([np.full(len(a), i) for i, a in enumerate(idx)]) if idx else np.zeros(0, int)
-    )
-    terrain = index["terrain"].astype(str)
-    cam = index["img"] >= 0  # the datamodule's default modality (both) splits camera samples
-    table: dict = {"logs": len(cs.entries), "built": cs.built, "samples": len(index),
-                   "camera_samples": int(cam.sum()), "cache": str(cs.root),
-                   "fingerprint": cs.fingerprint, "splits": {}, "catalog": catalog.to_dict(),
-                   "imu_only": dict(Counter(terrain[~cam].tolist()))}  # fmt: skip
-    present = Counter(t for t in terrain.tolist() if t)
-    lacking = catalog.lacking(present, args.unlisted, "pass --unlisted drop")
-    table["not_in_catalog"] = lacking
-    for spec in specs:
-        sp = np.full(len(index), -1, dtype=np.int8)
-        sp[cam] = assign_splits(log_id[cam], index["t"][cam], terrain[cam], spec, catalog)
-        table["splits"][spec.name] = {
-            s: dict(Counter(terrain[sp == code].tolist())) for s, code in SPLITS.items()
-        }
-    dropped: Counter = Counter()
-    frames = 0
-    warns = []
-    for e in cs.entries:
-        dropped.update(e.meta["dropped"])
-        frames += e.meta["frames"]
-        warns.extend(e.meta["warnings"])
-    table.update(frames=frames, dropped=dict(dropped), warnings=warns)
-    names = [t for t in catalog.terrains if t in present] + list(lacking)
-    print(f"{len(cs.entries)} logs ({cs.built} built now), {len(index)} samples ({int(cam.sum())} "
-          f"with a patch) from {frames} frames, cache {cs.root}")  # fmt: skip
-    print(f"terrain catalog {catalog.name} ({catalog.source}); splits over samples with a patch; "
-          "imu-only: samples of camera-less logs (IMU models)")  # fmt: skip
-    width = max([16, *(len(n) + 2 for n in names)])
-    hdr = f"{'terrain':<{width}}{'role':<9}{'patch':>7}{'imu-only':>9}" + "".join(
-        f" | {spec.name} " + "".join(f"{s:>6}" for s in SPLITS) for spec in specs
-    )
-    print(hdr)
-    print("-" * len(hdr))
-    for n in names:
-        row = (f"{n:<{width}}{catalog.role(n) or 'MISSING':<9}"
-               f"{int((cam & (terrain == n)).sum()):>7}{int((~cam & (terrain == n)).sum()):>9}")  # fmt: skip
-        for spec in specs:
-            c = table["splits"][spec.name]
-            row += f" | {' ' * len(spec.name)} " + "".join(f"{c[s].get(n, 0):>6}" for s in SPLITS)
-        print(row)
-    if lacking:
-        print(f"not in catalog {catalog.name!r} (left out of every split): "
-              + ", ".join(f"{n} ({c})" for n, c in lacking.items()))  # fmt: skip
-    print(
-        "dropped (frames, or IMU-only anchors): "
-        + (", ".join(f"{k}: {v}" for k, v in sorted(dropped.items())) or "none")
-    )
-    for w in warns[:20]:
-        print(f"warning: {w}")
-    if len(warns) > 20:
-        print(f"... {len(warns) - 20} more warnings (see meta.json of each cache entry)")
+    kw = {k: getattr(args, k) for k in ("terrains", "block_s", "guard_s", "seed", "skip_bad")}
+    res = prepare(args.sources, _cfg(args), splits=args.split, unlisted=args.unlisted, **kw)
+    print(res.text)
     if args.json:
-        from vinet_lightning.atomic import atomic_write_json
-
-        atomic_write_json(args.json, table)
+        atomic_write_json(args.json, res.table)
     print(f"done in {time.perf_counter() - t0:.2f} s")
     return 0
 
 
 def _inspect(args: argparse.Namespace) -> int:
-    from vinet_lightning.data.inspect import contact_sheet, describe_log, format_description
+    from vinet_lightning.logs.inspect import describe_log, format_description
 
     d = describe_log(args.log)
     print(json.dumps(d, indent=1, default=float) if args.json else format_description(d))
     if args.sheet:
-        out = contact_sheet(args.log, _cfg(args), args.sheet, n=args.n)
-        print(f"contact sheet: {out}")
+        from vinet_lightning.preprocess.contact_sheet import contact_sheet
+
+        print(f"contact sheet: {contact_sheet(args.log, _cfg(args), args.sheet, n=args.n)}")
     return 0
 
 
 def _repair(args: argparse.Namespace) -> int:
-    from tqdm import tqdm
+    from vinet_lightning.logs.repair import repair_log_with_bar
 
-    from vinet_lightning.atomic import check_overwrite
-    from vinet_lightning.data.repair import repair_log
-
-    check_overwrite(args.out, args.force)  # before the progress bar
-    with tqdm(total=0, unit="B", unit_scale=True, desc="repair", disable=args.quiet) as bar:
-
-        def progress(done: int, total: int) -> None:
-            bar.total = total
-            bar.n = done
-            bar.refresh()
-
-        res = repair_log(args.log, args.out, force=args.force, progress=progress)
-    for line in res.lost:
-        print(f"lost: {line}")
-    span = (
-        f", log times {res.start_ns / 1e9:.3f} s to {res.end_ns / 1e9:.3f} s"
-        if res.start_ns is not None
-        else ""
-    )
-    print(f"wrote {res.out}: {res.messages} messages on {res.channels} channels{span}, "
-          f"{res.schemas} schemas, {res.metadata} metadata, {res.attachments} attachments")  # fmt: skip
-    n = len(res.lost)
-    print("nothing lost: the log was intact" if res.intact else f"{n} loss{'es' * (n > 1)} above")
+    print(repair_log_with_bar(args.log, args.out, force=args.force, quiet=args.quiet).summary())
     return 0
+
+
+def _import(args: argparse.Namespace) -> int:
+    from vinet_lightning.logs.importers.borealtc import import_borealtc
+
+    kw = {"force": args.force, "partition_s": args.partition_s, "track_m": args.track_m}
+    res = import_borealtc(args.src, args.out, progress=not args.quiet, **kw)
+    print(res.summary(args.format, args.out))
+    return 0
+
+
+COMMANDS = {"prepare": _prepare, "inspect": _inspect, "repair": _repair, "import": _import}
 
 
 @user_errors_exit
@@ -253,16 +160,12 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of ``python -m vinet_lightning.data``."""
     import warnings
 
-    from vinet_lightning.data.reader import LogWarning
+    from vinet_lightning.logs.reader import LogWarning
 
     # log problems are summarised by the commands themselves; no Python warning spam
     warnings.simplefilter("ignore", LogWarning)
     args = _parser().parse_args(argv)
-    if args.cmd == "repair":
-        return _repair(args)
-    if args.cmd == "import":
-        return _import(args)
-    return _prepare(args) if args.cmd == "prepare" else _inspect(args)
+    return COMMANDS[args.cmd](args)
 
 
 if __name__ == "__main__":

@@ -27,9 +27,9 @@ from typing import Any
 import numpy as np
 
 from vinet_lightning.atomic import atomic_path, atomic_write_json
-from vinet_lightning.data.reader import find_logs, log_files
-from vinet_lightning.data.settings import PrepConfig
 from vinet_lightning.errors import LogError, UserError
+from vinet_lightning.logs.reader import find_logs, log_files
+from vinet_lightning.preprocess.settings import PrepConfig
 
 __all__ = ["CacheEntry", "CacheSet", "build_cache", "log_hash"]
 
@@ -119,7 +119,7 @@ def _write_entry(log: str, cfg: PrepConfig, final: str) -> dict[str, Any]:
 
     import cv2
 
-    from vinet_lightning.data.samples import process_log
+    from vinet_lightning.preprocess.samples import process_log
 
     cv2.setNumThreads(1)
     try:
@@ -291,7 +291,7 @@ def _run(jobs: list[tuple[Any, tuple]], workers: int, progress: bool) -> list[di
     else:
         import multiprocessing as mp
 
-        import vinet_lightning.data.samples  # noqa: F401  (imported once, inherited by the forks)
+        import vinet_lightning.preprocess.samples  # noqa: F401  (imported once, inherited by the forks)
 
         # fork: works from any script (no __main__ guard needed); the workers only use numpy,
         # scipy and OpenCV (single-threaded), not the parent's torch thread pools

@@ -24,9 +24,9 @@ from vinet_lightning.data.augment import Augment
 from vinet_lightning.data.cache import CacheSet, build_cache
 from vinet_lightning.data.dataset import CachedBatches, VINetLoader, batch_sampler
 from vinet_lightning.data.labels import LabelTable, load_label_table
-from vinet_lightning.data.settings import load_prep_config, settings_diff
 from vinet_lightning.data.splits import SPLITS, TEST, TRAIN, VAL, SplitSpec, assign_splits
 from vinet_lightning.errors import ConfigError
+from vinet_lightning.preprocess.settings import load_prep_config, settings_diff
 from vinet_lightning.terrains import DEFAULT_CATALOG, TerrainCatalog, load_catalog
 
 __all__ = ["VINetDataModule"]
@@ -284,7 +284,7 @@ class VINetDataModule(L.LightningDataModule):
     @property
     def prep_topics(self):
         """The topic map of the preprocessing config."""
-        from vinet_lightning.data.topics import load_topic_map
+        from vinet_lightning.logs.topics import load_topic_map
 
         return load_topic_map(self.prep.topics)
 

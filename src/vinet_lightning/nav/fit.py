@@ -63,7 +63,7 @@ def excitation_pairs(
 def pairs_from_streams(
     streams, lag_s: float = 0.1, where: str = "log", warnings: list[str] | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
-    """{u, S} pairs from a log's /cmd_pwm and /odom (``vinet_lightning.data.Streams``).
+    """{u, S} pairs from a log's /cmd_pwm and /odom (``vinet_lightning.logs.Streams``).
 
     Messages with NaN/inf are dropped (counted in ``warnings``): one bad message must not cost
     the whole log; the GP's own checks then decide whether enough pairs are left.
@@ -122,7 +122,7 @@ def pairs_from_log(
     """(terrain, u, S) from one excitation log read through ``topics`` (a topic map; default
     ``default``); the terrain comes from ``sidecar`` entries (``labels.load_sidecar``), its
     `vinet_sim` metadata (a single terrain) or else from the terrain topic (the majority)."""
-    from vinet_lightning.data import load_streams
+    from vinet_lightning.logs.streams import load_streams
 
     s = load_streams(path, topics, require=("odom", "pwm"))
     terrain = log_terrain(s, path, "excitation", sidecar)
@@ -159,7 +159,7 @@ def fit_controllers(
     cat = load_catalog(catalog)
     entries = None
     if sidecar:
-        from vinet_lightning.data.labels import load_sidecar
+        from vinet_lightning.logs.semantic import load_sidecar
 
         entries = load_sidecar(sidecar)
     gs = gp_settings or load_gp_settings()

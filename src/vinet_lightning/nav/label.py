@@ -312,12 +312,12 @@ def label_from_logs(
     """eq. (1) from tracking logs: RMSE of /odom against /plan per (terrain, controller);
     controllers that are not known terrains of ``catalog`` (default: the paper's) are refused.
     Another robot's logs: ``topics`` (its topic map), ``sidecar`` (each log's terrain)."""
-    from vinet_lightning.data.labels import load_sidecar
+    from vinet_lightning.logs.semantic import load_sidecar
 
     cat = catalog or load_catalog()
     entries = load_sidecar(sidecar) if sidecar else None
-    from vinet_lightning.data import load_topic_map, read_log
-    from vinet_lightning.data.streams import extract_streams
+    from vinet_lightning.logs import load_topic_map, read_log
+    from vinet_lightning.logs.streams import extract_streams
 
     tmap = load_topic_map(topics or "default")
     wanted = {t for t in tmap.streams().values() if t} | {ACTIVE_TOPIC}

@@ -160,8 +160,8 @@ def main(argv: list[str] | None = None) -> int:
 
     @user_errors_exit
     def run() -> int:
-        from vinet_lightning.data.topics import load_topic_map
         from vinet_lightning.errors import UserError
+        from vinet_lightning.logs.topics import load_topic_map
         from vinet_lightning.runtime.robot_bundle import open_bundle
         from vinet_lightning.runtime.settings import load_runtime_settings
 

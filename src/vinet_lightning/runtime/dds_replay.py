@@ -18,9 +18,9 @@ from pathlib import Path
 
 import numpy as np
 
-from vinet_lightning.data.reader import read_log
-from vinet_lightning.data.streams import extract_streams
-from vinet_lightning.data.topics import TopicMap, load_topic_map
+from vinet_lightning.logs.reader import read_log
+from vinet_lightning.logs.streams import extract_streams
+from vinet_lightning.logs.topics import TopicMap, load_topic_map
 from vinet_lightning.msgs import ros_header
 from vinet_lightning.runtime.dds_bus import DdsBus
 from vinet_lightning.runtime.dds_types import make_message, message_dict

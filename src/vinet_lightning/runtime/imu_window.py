@@ -1,7 +1,7 @@
 """IMU (+PWM) windows at run time: the causal filter fed sample by sample, windows from a ring.
 
 Raw IMU samples are rotated to base_link and pushed through the training pipeline's causal filter
-(:class:`vinet_lightning.data.resample.CausalImuStream`); its grid values go into a ring buffer
+(:class:`vinet_lightning.preprocess.resample.CausalImuStream`); its grid values go into a ring buffer
 sized for one window, PWM messages into another, so a step costs the same at minute 1 and
 minute 60. A window ending at ``t`` is read with the pipeline's own interpolation and hold
 (``interp_grid``, ``hold``, ``window_times``): the same numbers as ``process_log`` with
@@ -14,9 +14,9 @@ import math
 
 import numpy as np
 
-from vinet_lightning.data.resample import CausalImuStream, hold, interp_grid, window_times
-from vinet_lightning.data.samples import rotate_imu
-from vinet_lightning.data.settings import PrepConfig
+from vinet_lightning.preprocess.resample import CausalImuStream, hold, interp_grid, window_times
+from vinet_lightning.preprocess.samples import rotate_imu
+from vinet_lightning.preprocess.settings import PrepConfig
 from vinet_lightning.runtime.ring import Ring
 
 __all__ = ["ImuWindows"]

@@ -192,8 +192,8 @@ class LiveView:
         import cv2
         from foxglove.messages import CompressedImage, Timestamp
 
-        from vinet_lightning.data.images import decode_image
-        from vinet_lightning.data.samples import frame_pose
+        from vinet_lightning.preprocess.images import decode_image
+        from vinet_lightning.preprocess.samples import frame_pose
 
         f = self.frames.get(float(pred.t))
         if f is None:

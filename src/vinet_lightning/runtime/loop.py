@@ -29,8 +29,8 @@ from typing import Any, Protocol
 import numpy as np
 
 from vinet_lightning.control.scheduler import Scheduler
-from vinet_lightning.data.geometry import Camera
-from vinet_lightning.data.samples import frame_patch, frame_pose
+from vinet_lightning.preprocess.geometry import Camera
+from vinet_lightning.preprocess.samples import frame_patch, frame_pose
 from vinet_lightning.runtime.events import EventLog
 from vinet_lightning.runtime.imu_window import ImuWindows
 from vinet_lightning.runtime.latency import Latency

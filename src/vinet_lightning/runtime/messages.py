@@ -1,7 +1,7 @@
 """ROS 2 messages ↔ the loop's numbers, for any message object with the standard field names
 (rclpy's on the robot, rosbags' or mcap_ros2's in tests and replay).
 
-Inputs read the same fields as the training pipeline (``data/streams.py``): IMU accel and gyro,
+Inputs read the same fields as the training pipeline (``logs/streams.py``): IMU accel and gyro,
 odometry pose (yaw from the quaternion) and twist, the PWM fields of the topic map, camera
 models from CameraInfo and /tf_static. Outputs are plain dicts (the CDR writer's form), which
 :func:`fill` copies into a ROS message object.
@@ -14,9 +14,9 @@ from typing import Any
 
 import numpy as np
 
-from vinet_lightning.data.geometry import Camera, StaticTf
-from vinet_lightning.data.streams import yaw_of
+from vinet_lightning.logs.streams import yaw_of
 from vinet_lightning.msgs import ros_header
+from vinet_lightning.preprocess.geometry import Camera, StaticTf
 
 __all__ = [
     "camera_model",

@@ -32,9 +32,9 @@ from typing import Any
 
 import numpy as np
 
-from vinet_lightning.data.geometry import Camera, StaticTf, quat_to_matrix
-from vinet_lightning.data.streams import _getter
-from vinet_lightning.data.topics import STREAM_TYPES, TopicMap
+from vinet_lightning.logs.streams import field_getter
+from vinet_lightning.logs.topics import STREAM_TYPES, TopicMap
+from vinet_lightning.preprocess.geometry import Camera, StaticTf, quat_to_matrix
 from vinet_lightning.runtime import messages as M
 from vinet_lightning.runtime.events import Event, EventLog
 from vinet_lightning.runtime.loop import RuntimeLoop, StepOutput
@@ -62,7 +62,7 @@ def input_types(tmap: TopicMap, image_type: str | None = None,
                 pwm_type: str = "vinet_msgs/msg/TrackPwm",
                 pwm_self: bool | None = None) -> dict[str, tuple[str, str]]:  # fmt: skip
     """stream -> (topic, ROS type) of what the node subscribes to, from the topic map: the
-    first accepted type of each stream (``data/topics.STREAM_TYPES``); the image's is
+    first accepted type of each stream (``logs/topics.STREAM_TYPES``); the image's is
     ``image_type`` or, by ROS convention, CompressedImage for a topic ending in ``compressed``
     and raw Image otherwise; the PWM topic's is ``pwm_type`` (its fields: ``pwm_fields``). The
     PWM topic is left out with ``pwm_self`` (default: when it is the node's own ``/cmd_pwm``):
@@ -139,7 +139,7 @@ class NodeCore:
         self.reference: PathReference | None = None
         self.pose: np.ndarray | None = None
         self.self_pwm = "pwm" not in self.types and bool(tmap.pwm) and rb.pwm_fields > 0
-        self._pwm_get = [_getter(f) for f in tmap.pwm_fields]
+        self._pwm_get = [field_getter(f) for f in tmap.pwm_fields]
         # the model is loaded (and warmed up) now, not when the first messages are waiting
         self._perception = perception or RuntimeLoop(rb, settings, None).perception
         self._imu_buf: deque = deque(maxlen=_IMU_KEEP)

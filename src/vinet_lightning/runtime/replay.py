@@ -17,11 +17,11 @@ from pathlib import Path
 
 import numpy as np
 
-from vinet_lightning.data.reader import read_log
-from vinet_lightning.data.samples import sensor_models
-from vinet_lightning.data.streams import extract_streams, msg_time_ns
-from vinet_lightning.data.topics import TopicMap, load_topic_map
 from vinet_lightning.errors import LogError, UserError
+from vinet_lightning.logs.reader import read_log
+from vinet_lightning.logs.streams import extract_streams, msg_time_ns
+from vinet_lightning.logs.topics import TopicMap, load_topic_map
+from vinet_lightning.preprocess.samples import sensor_models
 from vinet_lightning.runtime.loop import RuntimeLoop, StepOutput
 from vinet_lightning.runtime.perception import Perception
 from vinet_lightning.runtime.robot_bundle import RobotBundle

@@ -11,11 +11,11 @@ from typing import Any
 
 from vinet_lightning.control.controller import TerrainController
 from vinet_lightning.control.scheduler import SchedulerSettings
-from vinet_lightning.data.settings import PrepConfig, prep_config_from_resolved
 from vinet_lightning.deploy.bundle import Bundle, BundleError, load_bundle
 from vinet_lightning.errors import UserError
 from vinet_lightning.perception.backends import warn_once
 from vinet_lightning.perception.spec import PerceptionSpec
+from vinet_lightning.preprocess.settings import PrepConfig, prep_config_from_resolved
 from vinet_lightning.runtime.perception import bundle_spec
 
 __all__ = ["RobotBundle", "open_bundle"]
@@ -80,7 +80,7 @@ def open_bundle(
         warnings.warn(notes[-1], stacklevel=2)
         prep = dataclasses.replace(prep, imu_filter="causal")
     prep = dataclasses.replace(prep, pairing=dataclasses.replace(prep.pairing, mode="same_time"))
-    from vinet_lightning.data.code_digest import code_digest
+    from vinet_lightning.preprocess.code_digest import code_digest
 
     spec = bundle_spec(man, root)  # the one contract: channels, window, pairing, code digest
     skew = spec.skew_note("same_time")

@@ -90,7 +90,7 @@ def make_node(core: NodeCore):
 def main(argv: list[str] | None = None) -> int:
     """``--bundle B [--topics MAP] [--settings YAML]``: spin the node until Ctrl-C."""
     from vinet_lightning.cli import user_errors_exit
-    from vinet_lightning.data.topics import load_topic_map
+    from vinet_lightning.logs.topics import load_topic_map
     from vinet_lightning.runtime.robot_bundle import open_bundle
     from vinet_lightning.runtime.settings import load_runtime_settings
 

@@ -14,11 +14,13 @@ import types
 
 import numpy as np
 
-from vinet_lightning.data.geometry import Camera, StaticTf
-from vinet_lightning.data.streams import yaw_from_quaternions
+from vinet_lightning.logs.streams import yaw_from_quaternions
+from vinet_lightning.preprocess.geometry import Camera, StaticTf
 from vinet_lightning.runtime.loop import Reference, RuntimeLoop, StepOutput
 from vinet_lightning.runtime.robot_bundle import RobotBundle
 from vinet_lightning.runtime.settings import RuntimeSettings
+from vinet_lightning.sim.drivers import Command
+from vinet_lightning.sim.sensors import START_NS, stamp_ns
 
 __all__ = ["RuntimeDriver", "course_reference", "live_camera"]
 
@@ -70,8 +72,6 @@ class RuntimeDriver:
             self.loop.events.sinks.append(self.sink.event)
             self.loop.on_prediction = self.sink.prediction
         if self.say is not None:
-            from vinet_lightning.sim.recorder import START_NS
-
             t0 = START_NS * 1e-9  # the messages' time base: sim time 0
             self.loop.events.sinks.append(lambda ev: self.say(
                 f"t=+{ev.t - t0:7.2f} s  {ev.kind:<18} {ev.detail}"))  # fmt: skip
@@ -80,9 +80,6 @@ class RuntimeDriver:
 
     def command(self, t: float, odom):
         """One control tick: new messages → the loop's step → the PWM to apply."""
-        from vinet_lightning.sim import Command
-        from vinet_lightning.sim.recorder import stamp_ns
-
         live, loop, n = self.live, self.loop, self._n
         ready = live.ready_s()
         if ready >= 0:

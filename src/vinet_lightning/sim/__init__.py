@@ -21,7 +21,7 @@ _EXPORTS = {
     "record": "recorder",
     "RecordResult": "recorder",
     "make_driver": "recorder",
-    "START_NS": "recorder",
+    "START_NS": "sensors",
     "TOPICS": "recorder",
     "Driver": "drivers",
     "Command": "drivers",

@@ -18,7 +18,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from vinet_lightning.sim.simulator import HISTORY_FIELDS
+from vinet_lightning.sim.sensors import (
+    HISTORY_FIELDS,
+    START_NS,
+    encode_jpeg,
+    frame_indices,
+    odom_message,
+    odom_rng,
+    sim_time,
+    stamp_ns,
+    static_transforms,
+)
 
 __all__ = ["LiveFrame", "LiveSensors"]
 
@@ -33,9 +43,7 @@ class LiveFrame:
     @property
     def t(self) -> float:
         """Simulation time (s)."""
-        from vinet_lightning.sim.recorder import START_NS
-
-        return (self.stamp_ns - START_NS) * 1e-9
+        return sim_time(self.stamp_ns)
 
 
 class LiveSensors:
@@ -43,7 +51,6 @@ class LiveSensors:
 
     def __init__(self, sim, n_steps: int, history: list, rows: list) -> None:
         from vinet_lightning.sim.imu import ImuNoise, imu_times
-        from vinet_lightning.sim.recorder import odom_rng
 
         self.sim, self.robot, self.world = sim, sim.robot, sim.world
         self._hist, self._rows = history, rows
@@ -71,9 +78,7 @@ class LiveSensors:
 
     def static_transforms(self) -> list[dict]:
         """The /tf_static TransformStamped dicts (base_link -> camera_optical_frame, imu_link)."""
-        from vinet_lightning.sim.recorder import START_NS, _static_transforms
-
-        return _static_transforms(START_NS, self.robot)
+        return static_transforms(START_NS, self.robot)
 
     # ---- time ----------------------------------------------------------------------------
     def now_s(self) -> float:
@@ -98,7 +103,6 @@ class LiveSensors:
         """IMU up to ``until_s`` (<= ready_s()): stamps (N,) int64 ns, accel (N, 3), gyro (N, 3)
         in imu_link, equal to the recorded /imu/data."""
         from vinet_lightning.sim.imu import make_profiles, simulate_imu
-        from vinet_lightning.sim.recorder import stamp_ns
 
         n_hist = len(self._hist)
         if self._imu_cache is None or self._imu_cache[0] != n_hist:
@@ -116,15 +120,13 @@ class LiveSensors:
     def odom(self, until_s: float) -> tuple[np.ndarray, np.ndarray]:
         """Odometry (/odom) up to ``until_s``: stamps (N,) int64 ns and (N, 8) float64 columns
         x, y, qx, qy, qz, qw (orientation), v, w (twist with the recorded noise)."""
-        from vinet_lightning.sim.recorder import _message, stamp_ns
-
         n_hist = len(self._hist)
         start = len(self._odom) * self._odom_every
         if start < n_hist:
             hist = self._history()
             for i in range(start, n_hist, self._odom_every):
                 ns = stamp_ns(hist["t"][i])
-                m = _message("odom", i, ns, hist, None, None, self.robot, None, self._odom_rng)
+                m = odom_message(ns, hist, i, self.robot, self._odom_rng)
                 p, tw = m["pose"]["pose"], m["twist"]["twist"]
                 q = p["orientation"]
                 self._odom.append(
@@ -139,8 +141,6 @@ class LiveSensors:
     def pwm(self, until_s: float) -> tuple[np.ndarray, np.ndarray]:
         """Applied PWM (/cmd_pwm) up to ``until_s``: stamps (N,) int64 ns, duties (N, 2) as the
         message carries them (vinet_msgs/TrackPwm: float32)."""
-        from vinet_lightning.sim.recorder import stamp_ns
-
         rows = [r for r in self._rows if r[0] <= until_s + 1e-12]
         stamps = np.array([stamp_ns(r[0]) for r in rows], dtype=np.int64)
         duty = np.array([(r[6], r[7]) for r in rows], dtype=np.float32).reshape(-1, 2)
@@ -148,8 +148,6 @@ class LiveSensors:
 
     def frames(self, until_s: float) -> list[LiveFrame]:
         """Every camera frame up to ``until_s``, rendered in order (the recorded JPEG bytes)."""
-        from vinet_lightning.sim.recorder import encode_jpeg, frame_indices, stamp_ns
-
         if not self._hist:
             return []
         now = self.now_s()

@@ -1,4 +1,7 @@
-"""Recording: run a driver in a world and write a ROS 2 MCAP log (the TEAM.md contract)."""
+"""Recording: run a driver in a world and write a ROS 2 MCAP log (topics: :data:`TOPICS`).
+
+The messages are built by :mod:`vinet_lightning.sim.sensors` (shared with the live sensors).
+"""
 
 from __future__ import annotations
 
@@ -24,11 +27,25 @@ from vinet_lightning.sim.drivers import (
     reference_path,
 )
 from vinet_lightning.sim.robot import Robot
-from vinet_lightning.sim.simulator import HISTORY_FIELDS, Rollout, Simulator
+from vinet_lightning.sim.sensors import (
+    HISTORY_FIELDS,
+    START_NS,
+    cmd_vel_message,
+    encode_jpeg,
+    frame_indices,
+    imu_message,
+    odom_message,
+    odom_rng,
+    path_message,
+    pwm_message,
+    seed_for,
+    stamp_ns,
+    static_transforms,
+)
+from vinet_lightning.sim.simulator import Rollout, Simulator
 from vinet_lightning.sim.world import World
 
 __all__ = [
-    "START_NS",
     "TOPICS",
     "RecordResult",
     "RecorderSettings",
@@ -37,7 +54,6 @@ __all__ = [
     "record",
 ]
 
-START_NS = 1_700_000_000 * 10**9  # stamp of t = 0 in every simulated log (log_time == stamp)
 SIM_VERSION = f"vinet_sim/{__version__}"
 TOPICS = {
     "image": ("/camera/image/compressed", "sensor_msgs/msg/CompressedImage"),
@@ -101,18 +117,9 @@ class RecordResult:
     rollout: Rollout | None = None
 
 
-def _seed_for(seed: int, stream: int) -> int:
-    return int(np.random.SeedSequence([seed, stream]).generate_state(1)[0])
-
-
-def odom_rng(seed: int) -> np.random.Generator:
-    """The generator of the recorded odometry twist noise of a log with this seed."""
-    return np.random.default_rng(_seed_for(seed, 7))
-
-
 def make_driver(name: str, robot: Robot, world: World, seed: int, speed: float = 0.4) -> Driver:
     """A built-in driver by name (see DRIVERS); unknown names list the valid ones."""
-    ds = _seed_for(seed, 99)
+    ds = seed_for(seed, 99)
     if name == "wander":
         return WanderDriver(robot, world.bounds, seed=ds)
     if name == "excite":
@@ -123,34 +130,6 @@ def make_driver(name: str, robot: Robot, world: World, seed: int, speed: float =
         path = reference_path(name.split(":", 1)[1], start=world.start)
         return PurePursuitDriver(robot, path, speed=speed)
     raise ConfigError(f"unknown driver {name!r}; valid drivers: {', '.join(DRIVERS)}")
-
-
-def stamp_ns(t: float) -> int:
-    """The log time (ns) of simulation time ``t`` (s)."""
-    return START_NS + int(round(t * 1e9))  # noqa: RUF046 (numpy 1.x round() gives a float)
-
-
-def frame_indices(t_end: float, n_hist: int, robot: Robot) -> list[int]:
-    """History rows of the camera frames of a run whose physics history ends at ``t_end``."""
-    cam_dt = 1.0 / robot.camera.rate_hz
-    n_frames = math.floor(t_end / cam_dt + 1e-9) + 1
-    return [min(round(k * cam_dt * robot.rates.physics_hz), n_hist - 1) for k in range(n_frames)]
-
-
-def encode_jpeg(rgb: np.ndarray, quality: int, index: int = 0) -> bytes:
-    """The CompressedImage payload of a rendered RGB frame (as recorded)."""
-    import cv2
-
-    ok, buf = cv2.imencode(
-        ".jpg", cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR), [cv2.IMWRITE_JPEG_QUALITY, quality]
-    )
-    if not ok:
-        raise RuntimeError(f"JPEG encoding of frame {index} failed")
-    return buf.tobytes()
-
-
-def _yaw_quat(yaw: float) -> dict:
-    return {"x": 0.0, "y": 0.0, "z": math.sin(yaw / 2), "w": math.cos(yaw / 2)}
 
 
 def record(
@@ -316,109 +295,17 @@ def record(
 def _message(key, i, t_ns, hist, ro: Rollout, imu_data, robot: Robot, names, rng):
     """The message dict for one event (camera messages are built by the caller)."""
     if key == "imu":
-        a, g, q = imu_data.accel[i], imu_data.gyro[i], imu_data.quat[i]
-        cfg = robot.imu
-        av = (cfg.accel_noise_density**2) * cfg.rate_hz / 2
-        gv = (cfg.gyro_noise_density**2) * cfg.rate_hz / 2
-        return {
-            "header": ros_header(t_ns, "imu_link"),
-            "orientation": {"x": float(q[0]), "y": float(q[1]), "z": float(q[2]), "w": float(q[3])},
-            "orientation_covariance": [1e-4, 0, 0, 0, 1e-4, 0, 0, 0, 1e-3],
-            "angular_velocity": {"x": float(g[0]), "y": float(g[1]), "z": float(g[2])},
-            "angular_velocity_covariance": [gv, 0, 0, 0, gv, 0, 0, 0, gv],
-            "linear_acceleration": {"x": float(a[0]), "y": float(a[1]), "z": float(a[2])},
-            "linear_acceleration_covariance": [av, 0, 0, 0, av, 0, 0, 0, av],
-        }
+        return imu_message(t_ns, imu_data.accel[i], imu_data.gyro[i], imu_data.quat[i], robot)
     if key == "odom":
-        n = robot.odom
-        v = float(hist["v"][i] + n.v_noise * rng.standard_normal())
-        w = float(hist["w"][i] + n.w_noise * rng.standard_normal())
-        cov_p = [0.0] * 36
-        cov_t = [0.0] * 36
-        for d in range(6):
-            cov_p[7 * d] = 1e-6
-            cov_t[7 * d] = 1e-6
-        cov_t[0], cov_t[35] = n.v_noise**2, n.w_noise**2
-        return {
-            "header": ros_header(t_ns, "odom"),
-            "child_frame_id": "base_link",
-            "pose": {
-                "pose": {
-                    "position": {"x": float(hist["x"][i]), "y": float(hist["y"][i]), "z": 0.0},
-                    "orientation": _yaw_quat(float(hist["yaw"][i])),
-                },
-                "covariance": cov_p,
-            },
-            "twist": {
-                "twist": {
-                    "linear": {"x": v, "y": 0.0, "z": 0.0},
-                    "angular": {"x": 0.0, "y": 0.0, "z": w},
-                },
-                "covariance": cov_t,
-            },
-        }
+        return odom_message(t_ns, hist, i, robot, rng)
     if key == "pwm":
-        return {
-            "header": ros_header(t_ns, "base_link"),
-            "left": float(ro.pwm[i, 0]),
-            "right": float(ro.pwm[i, 1]),
-        }
+        return pwm_message(t_ns, ro.pwm[i, 0], ro.pwm[i, 1])
     if key == "cmd_vel":
-        return {
-            "linear": {"x": float(ro.cmd[i, 0]), "y": 0.0, "z": 0.0},
-            "angular": {"x": 0.0, "y": 0.0, "z": float(ro.cmd[i, 1])},
-        }
+        return cmd_vel_message(ro.cmd[i, 0], ro.cmd[i, 1])
     if key == "terrain":
         return {"data": names[int(hist["terrain"][i])]}
     if key == "plan":
-        return _path_msg(t_ns, ro.plans[i][1])
+        return path_message(t_ns, ro.plans[i][1])
     if key == "tf_static":
-        return {"transforms": _static_transforms(t_ns, robot)}
+        return {"transforms": static_transforms(t_ns, robot)}
     raise UserError(f"internal: no message for {key}")
-
-
-def _path_msg(t_ns: int, plan: np.ndarray) -> dict:
-    """nav_msgs/Path in odom; a (t, x, y) plan stamps each pose at START + t."""
-    xy = plan[:, -2:]
-    times = plan[:, 0] if plan.shape[1] >= 3 else None
-    heading = np.arctan2(np.gradient(xy[:, 1]), np.gradient(xy[:, 0])) if len(xy) > 1 else [0.0]
-    poses = []
-    for k in range(len(xy)):
-        stamp = START_NS + int(round(times[k] * 1e9)) if times is not None else t_ns  # noqa: RUF046 (numpy 1.x round() gives a float)
-        poses.append(
-            {
-                "header": ros_header(stamp, "odom"),
-                "pose": {
-                    "position": {"x": float(xy[k, 0]), "y": float(xy[k, 1]), "z": 0.0},
-                    "orientation": _yaw_quat(float(heading[k])),
-                },
-            }
-        )
-    return {"header": ros_header(t_ns, "odom"), "poses": poses}
-
-
-def _static_transforms(t_ns: int, robot: Robot) -> list[dict]:
-    from vinet_lightning.sim.camera import CameraModel
-
-    cam = CameraModel(robot)
-    qx, qy, qz, qw = cam.quaternion
-    cx, cy, cz = robot.camera.mount_xyz
-    ix, iy, iz = robot.imu.mount_xyz
-    return [
-        {
-            "header": ros_header(t_ns, "base_link"),
-            "child_frame_id": "camera_optical_frame",
-            "transform": {
-                "translation": {"x": cx, "y": cy, "z": cz},
-                "rotation": {"x": qx, "y": qy, "z": qz, "w": qw},
-            },
-        },
-        {
-            "header": ros_header(t_ns, "base_link"),
-            "child_frame_id": "imu_link",
-            "transform": {
-                "translation": {"x": ix, "y": iy, "z": iz},
-                "rotation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0},
-            },
-        },
-    ]

@@ -10,14 +10,13 @@ import numpy as np
 
 from vinet_lightning.errors import UserError
 from vinet_lightning.sim.drivers import Command, Driver, Odom
+from vinet_lightning.sim.live import LiveSensors
 from vinet_lightning.sim.physics import TrackPhysics, terrain_coeffs
 from vinet_lightning.sim.robot import Robot, load_robot
+from vinet_lightning.sim.sensors import HISTORY_FIELDS
 from vinet_lightning.sim.world import World, load_world
 
-__all__ = ["HISTORY_FIELDS", "Rollout", "Simulator", "rollout"]
-
-# Columns of Rollout.history (physics rate): the state at each physics time.
-HISTORY_FIELDS = ("t", "x", "y", "yaw", "v", "w", "vdot", "s_l", "s_r", "v_l", "v_r", "terrain")
+__all__ = ["Rollout", "Simulator", "rollout"]
 
 
 @dataclass
@@ -103,8 +102,6 @@ class Simulator:
             # the driver reads sensor messages while it drives (a camera/IMU classifier in the
             # loop): they come from copies of the sensor generators and from the history so far,
             # so what is recorded afterwards stays as it would be without the hook
-            from vinet_lightning.sim.live import LiveSensors
-
             keep = True
             driver.attach_sensors(LiveSensors(self, n_steps, hist, rows))
         driver.reset(Odom(0.0, phys.x, phys.y, phys.yaw, 0.0, 0.0))

@@ -16,9 +16,9 @@ import pytest
 from mcap_damage import NAMES, chunk_flips, make_original, named
 
 from vinet_lightning.data.__main__ import main
-from vinet_lightning.data.reader import read_log
-from vinet_lightning.data.repair import repair_log
-from vinet_lightning.data.synthetic import SynthLog, write_synthetic_log
+from vinet_lightning.logs.reader import read_log
+from vinet_lightning.logs.repair import repair_log
+from vinet_lightning.testing.synthetic_logs import SynthLog, write_synthetic_log
 
 
 @pytest.fixture(scope="module")

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 import yaml
 
-from vinet_lightning.data.samples import process_log
-from vinet_lightning.data.synthetic import COLOURS, SynthLog, write_synthetic_log
+from vinet_lightning.preprocess.samples import process_log
+from vinet_lightning.testing.synthetic_logs import COLOURS, SynthLog, write_synthetic_log
 
 T0 = 1000.0
 STRIPES = [(-1e9, "concrete"), (2.0, "grass")]  # grass from x = 2 m on
@@ -121,8 +121,8 @@ def test_sidecar_time_ranges_csv(tmp_path, prep):
 
 
 def test_sidecar_overlapping_ranges_rejected(tmp_path):
-    from vinet_lightning.data.labels import load_sidecar
     from vinet_lightning.errors import ConfigError
+    from vinet_lightning.logs.semantic import load_sidecar
 
     side = tmp_path / "labels.csv"
     side.write_text("log,start_s,end_s,terrain\nrun7,0,6,concrete\nrun7,5,,grass\n")

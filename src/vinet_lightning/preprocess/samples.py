@@ -17,7 +17,12 @@ from typing import Any
 
 import numpy as np
 
-from vinet_lightning.data.geometry import (
+from vinet_lightning.errors import LogError
+from vinet_lightning.logs.reader import LogData, read_log
+from vinet_lightning.logs.semantic import load_sidecar
+from vinet_lightning.logs.streams import extract_streams, msg_time_ns
+from vinet_lightning.logs.topics import TopicMap, load_topic_map
+from vinet_lightning.preprocess.geometry import (
     Camera,
     StaticTf,
     arc_point,
@@ -26,14 +31,9 @@ from vinet_lightning.data.geometry import (
     quat_to_matrix,
     warp_patch,
 )
-from vinet_lightning.data.images import decode_image
-from vinet_lightning.data.labels import load_sidecar
-from vinet_lightning.data.reader import LogData, read_log
-from vinet_lightning.data.resample import ImuResampler, hold, window_times
-from vinet_lightning.data.settings import PrepConfig
-from vinet_lightning.data.streams import extract_streams, msg_time_ns
-from vinet_lightning.data.topics import TopicMap, load_topic_map
-from vinet_lightning.errors import LogError
+from vinet_lightning.preprocess.images import decode_image
+from vinet_lightning.preprocess.resample import ImuResampler, hold, window_times
+from vinet_lightning.preprocess.settings import PrepConfig
 
 __all__ = [
     "INDEX_DTYPE",

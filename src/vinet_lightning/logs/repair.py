@@ -17,10 +17,10 @@ from pathlib import Path
 from typing import Any
 
 from vinet_lightning.atomic import atomic_path, check_overwrite
-from vinet_lightning.data.recovery import GoodChunk, McapScan, describe_loss
 from vinet_lightning.errors import LogError, UserError
+from vinet_lightning.logs.recovery import GoodChunk, McapScan, describe_loss
 
-__all__ = ["RepairResult", "repair_log"]
+__all__ = ["RepairResult", "repair_log", "repair_log_with_bar"]
 
 _MSG = struct.Struct("<BQHIQQ")  # opcode, length, channel id, sequence, log time, publish time
 
@@ -44,6 +44,25 @@ class RepairResult:
     def intact(self) -> bool:
         """True when the source had nothing to repair."""
         return not self.lost
+
+    def summary(self) -> str:
+        """What was lost (one line each), what was written, and whether the log was intact."""
+        span = (
+            f", log times {self.start_ns / 1e9:.3f} s to {self.end_ns / 1e9:.3f} s"
+            if self.start_ns is not None
+            else ""
+        )
+        n = len(self.lost)
+        return "\n".join(
+            [f"lost: {line}" for line in self.lost]
+            + [
+                f"wrote {self.out}: {self.messages} messages on {self.channels} channels{span}, "
+                f"{self.schemas} schemas, {self.metadata} metadata, {self.attachments} attachments",
+                "nothing lost: the log was intact"
+                if self.intact
+                else f"{n} loss{'es' * (n > 1)} above",
+            ]
+        )
 
 
 def repair_log(
@@ -183,3 +202,25 @@ class _Copy:
             f"{n} messages on channel id(s) {ids} whose channel or schema definition was lost "
             "with the damaged bytes: dropped"
         )
+
+
+def repair_log_with_bar(
+    src: str | os.PathLike[str],
+    out: str | os.PathLike[str],
+    *,
+    force: bool = False,
+    quiet: bool = False,
+) -> RepairResult:
+    """:func:`repair_log` with a progress bar of the bytes scanned (none when ``quiet``); an
+    existing ``out`` is refused (without ``force``) before the bar appears."""
+    from tqdm import tqdm
+
+    check_overwrite(out, force)
+    with tqdm(total=0, unit="B", unit_scale=True, desc="repair", disable=quiet) as bar:
+
+        def progress(done: int, total: int) -> None:
+            bar.total = total
+            bar.n = done
+            bar.refresh()
+
+        return repair_log(src, out, force=force, progress=progress)

@@ -1,7 +1,7 @@
 """The digest of the code that produces samples: part of every cache fingerprint.
 
 A cache entry is only valid for the code that wrote it. The modules that make samples are found,
-not listed: ``data/samples.py`` (``process_log``) and every ``vinet_lightning`` module it imports,
+not listed: ``preprocess/samples.py`` (``process_log``) and every ``vinet_lightning`` module it imports,
 transitively (reader, streams, resampling, geometry, patches, pairing, labels, topic maps, …).
 Each is hashed as its syntax tree without docstrings, so a change to what the code does rebuilds
 the cache while comments, docstrings and formatting do not.
@@ -17,7 +17,7 @@ from pathlib import Path
 __all__ = ["ROOT_MODULE", "code_digest", "sample_modules"]
 
 #: the module whose code (with its imports) determines the samples
-ROOT_MODULE = "vinet_lightning.data.samples"
+ROOT_MODULE = "vinet_lightning.preprocess.samples"
 _PACKAGE = "vinet_lightning"
 
 

@@ -7,9 +7,9 @@ import re
 import numpy as np
 import pytest
 
-from vinet_lightning.data.reader import LogWarning, find_logs, read_log
-from vinet_lightning.data.synthetic import SynthLog, write_synthetic_log
 from vinet_lightning.errors import LogError
+from vinet_lightning.logs.reader import LogWarning, find_logs, read_log
+from vinet_lightning.testing.synthetic_logs import SynthLog, write_synthetic_log
 
 
 @pytest.fixture(scope="module")

@@ -6,9 +6,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from vinet_lightning.data.resample import DT_INTERVALS, CausalImuStream, ImuResampler
-from vinet_lightning.data.settings import load_prep_config, prep_config_from_resolved
 from vinet_lightning.errors import ConfigError
+from vinet_lightning.preprocess.resample import DT_INTERVALS, CausalImuStream, ImuResampler
+from vinet_lightning.preprocess.settings import load_prep_config, prep_config_from_resolved
 
 
 def _imu(n=3000, seed=0, gap_at=1500):

@@ -10,7 +10,7 @@ from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from vinet_lightning.data.synthetic import SynthLog, write_synthetic_log
+from vinet_lightning.testing.synthetic_logs import SynthLog, write_synthetic_log
 
 
 @dataclass

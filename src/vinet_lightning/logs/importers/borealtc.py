@@ -85,6 +85,14 @@ class ImportResult:
     seconds: float = 0.0
     per_terrain: dict[str, int] = field(default_factory=dict)  # runs per terrain
 
+    def summary(self, fmt: str, out: str | Path) -> str:
+        """One line: runs per terrain, logs written and skipped, into ``out``, and the time."""
+        runs = ", ".join(f"{t} {n}" for t, n in sorted(self.per_terrain.items()))
+        return (
+            f"{fmt}: {self.runs} runs ({runs}); wrote {len(self.written)} logs, skipped "
+            f"{len(self.skipped)} already imported, into {out} [{self.seconds:.1f} s]"
+        )
+
 
 def find_runs(src: str | Path) -> list[Run]:
     """The runs under ``src`` (``<TERRAIN>/imu_XX.csv`` with its ``pro_XX.csv``), sorted.
@@ -193,7 +201,7 @@ def write_run(
     from mcap.writer import CompressionType
     from mcap_ros2.writer import Writer
 
-    from vinet_lightning.msgs import MSGDEFS, ros_header
+    from vinet_lightning.msgs import MSGDEFS, odometry, ros_header
 
     odom = _wheel_odometry(pro["time"], pro["velL"], pro["velR"], track_m)
     ti, tp = imu["time"], pro["time"]
@@ -215,7 +223,6 @@ def write_run(
     }
     eye = [0.0] * 9
     cov_none = [-1.0] + [0.0] * 8
-    odom_cov = [0.0] * 36
     with atomic_path(out) as tmp, tmp.open("wb") as fh:
         writer = Writer(fh, compression=CompressionType.ZSTD)
         schemas = {k: writer.register_msgdef(typ, MSGDEFS[typ]) for k, (_, typ) in TOPICS.items()}
@@ -245,29 +252,7 @@ def write_run(
                 }
             else:
                 x, y, yaw, v, w = (float(a) for a in odom[i])
-                msg = {
-                    "header": ros_header(t_ns, "odom"),
-                    "child_frame_id": "base_link",
-                    "pose": {
-                        "pose": {
-                            "position": {"x": x, "y": y, "z": 0.0},
-                            "orientation": {
-                                "x": 0.0,
-                                "y": 0.0,
-                                "z": math.sin(yaw / 2),
-                                "w": math.cos(yaw / 2),
-                            },
-                        },
-                        "covariance": odom_cov,
-                    },
-                    "twist": {
-                        "twist": {
-                            "linear": {"x": v, "y": 0.0, "z": 0.0},
-                            "angular": {"x": 0.0, "y": 0.0, "z": w},
-                        },
-                        "covariance": odom_cov,
-                    },
-                }
+                msg = odometry(t_ns, x, y, yaw, v, w)
             writer.write_message(
                 TOPICS[key][0], schemas[key], msg, log_time=t_ns, publish_time=t_ns
             )

@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from vinet_lightning.data.samples import process_log
-from vinet_lightning.data.streams import load_streams
+from vinet_lightning.logs.streams import load_streams
+from vinet_lightning.preprocess.samples import process_log
 
 
 def _greenness(s, i):

@@ -17,7 +17,7 @@ from typing import Any
 import cv2
 import numpy as np
 
-from vinet_lightning.msgs import MSGDEFS, ros_header
+from vinet_lightning.msgs import MSGDEFS, odometry, ros_header
 from vinet_lightning.rotations import quat_from_matrix
 
 __all__ = ["COLOURS", "SynthLog", "camera_pose", "render", "write_synthetic_log"]
@@ -176,14 +176,9 @@ def _messages(cfg: SynthLog) -> list[tuple[int, str, str, dict]]:
     t_odom = np.arange(0, cfg.duration_s, 1 / cfg.odom_hz)
     x, y, yaw, v = _pose(cfg, t_odom)
     for i, t in enumerate(t_odom):
-        qz, qw = math.sin(yaw[i] / 2), math.cos(yaw[i] / 2)
-        out.append((ns(t), "odom", "nav_msgs/msg/Odometry", {
-            "header": hdr(t, "odom"), "child_frame_id": "base_link",
-            "pose": {"pose": {"position": {"x": x[i], "y": y[i], "z": 0.0},
-                              "orientation": {"x": 0.0, "y": 0.0, "z": qz, "w": qw}}},
-            "twist": {"twist": {"linear": {"x": float(v[i])},
-                                "angular": {"z": cfg.w if v[i] > 0 else 0.0}}},
-        }))  # fmt: skip
+        w = cfg.w if v[i] > 0 else 0.0
+        msg = odometry(ns(t), x[i], y[i], yaw[i], v[i], w)
+        out.append((ns(t), "odom", "nav_msgs/msg/Odometry", msg))
     if cfg.plan_offset_m is not None:  # a tracking log: the reference the robot followed
         t_plan = np.arange(0, cfg.duration_s, 0.1)
         xp, yp, yawp, _ = _pose(cfg, t_plan)
@@ -309,9 +304,9 @@ def _write_mcap(path: Path, msgs: list, topics: dict, metadata: dict, chunk_size
 def _write_rosbags(path: Path, msgs: list, topics: dict, storage: str) -> None:
     from rosbags.rosbag2 import StoragePlugin, Writer
 
-    from vinet_lightning.data.reader import _typestore
+    from vinet_lightning.logs.reader import typestore
 
-    store = _typestore()
+    store = typestore()
     plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3
     with Writer(path, version=9, storage_plugin=plugin) as w:
         conns: dict[str, Any] = {}

@@ -1,4 +1,4 @@
-"""The BorealTC importer on CSVs cut from the dataset (tests/data/fixtures/borealtc: first 6 s of
+"""The BorealTC importer on CSVs cut from the dataset (tests/logs/fixtures/borealtc: first 6 s of
 run 00 of each terrain), its errors on malformed CSVs, the logs read back through the datamodule
 with 6 / 8 / 10 channels, and a one-fold smoke run of conf/experiment/borealtc.yaml."""
 
@@ -44,7 +44,7 @@ def _copy(tmp_path: Path) -> Path:
 @pytest.fixture(scope="module")
 def imported(tmp_path_factory):
     """The fixture dataset imported as one log per run, and (runs doubled) in 2.9 s partitions."""
-    from vinet_lightning.data.importers.borealtc import import_borealtc
+    from vinet_lightning.logs.importers.borealtc import import_borealtc
 
     root = tmp_path_factory.mktemp("btc")
     runs = import_borealtc(FIXTURES, root / "runs", progress=False)
@@ -58,8 +58,8 @@ def imported(tmp_path_factory):
 
 
 def test_import_writes_one_ros2_log_per_run(imported):
-    from vinet_lightning.data.importers.borealtc import IMU_COLUMNS, read_csv_columns
-    from vinet_lightning.data.streams import load_streams
+    from vinet_lightning.logs.importers.borealtc import IMU_COLUMNS, read_csv_columns
+    from vinet_lightning.logs.streams import load_streams
 
     root, runs, _ = imported
     assert (
@@ -84,8 +84,8 @@ def test_import_writes_one_ros2_log_per_run(imported):
 
 def test_rates_come_from_the_time_column_and_columns_from_the_header(tmp_path):
     """Another dataset in this layout: columns in another order, IMU at 50 Hz."""
-    from vinet_lightning.data.importers.borealtc import import_borealtc
-    from vinet_lightning.data.streams import load_streams
+    from vinet_lightning.logs.importers.borealtc import import_borealtc
+    from vinet_lightning.logs.streams import load_streams
 
     src = tmp_path / "src" / "SNOW"
     src.mkdir(parents=True)
@@ -142,7 +142,7 @@ def _break(src: Path, name: str, fn) -> Path:
     ],
 )  # fmt: skip
 def test_malformed_csv_is_one_error_naming_file_and_line(tmp_path, name, fn, match):
-    from vinet_lightning.data.importers.borealtc import import_borealtc
+    from vinet_lightning.logs.importers.borealtc import import_borealtc
 
     src = _copy(tmp_path)
     _break(src, name, fn)

@@ -10,9 +10,9 @@ import sys
 import pytest
 
 from vinet_lightning.config import repo_root
-from vinet_lightning.data.code_digest import code_digest, sample_modules
+from vinet_lightning.preprocess.code_digest import code_digest, sample_modules
 
-_PRINT = ("from vinet_lightning.data.settings import load_prep_config; "
+_PRINT = ("from vinet_lightning.preprocess.settings import load_prep_config; "
           "import vinet_lightning; print(vinet_lightning.__file__); "
           "print(load_prep_config().fingerprint())")  # fmt: skip
 
@@ -37,14 +37,16 @@ def _fingerprint(tree) -> str:
 
 def test_the_sample_modules_are_found_from_the_imports():
     mods = sample_modules()
-    for name in ("reader", "streams", "resample", "geometry", "samples", "labels", "topics"):
-        assert f"vinet_lightning.data.{name}" in mods
+    for name in ("logs.reader", "logs.streams", "logs.topics", "logs.semantic"):
+        assert f"vinet_lightning.{name}" in mods
+    for name in ("resample", "geometry", "samples"):
+        assert f"vinet_lightning.preprocess.{name}" in mods
     assert "vinet_lightning.data.cache" not in mods and "vinet_lightning.lit.module" not in mods
 
 
 def test_a_code_change_in_a_copy_of_the_tree_changes_the_fingerprint(tree):
     base = _fingerprint(tree)
-    resample = tree / "src/vinet_lightning/data/resample.py"
+    resample = tree / "src/vinet_lightning/preprocess/resample.py"
     text = resample.read_text("utf-8")
     # a comment and a docstring line: same code, same fingerprint
     resample.write_text("# a comment\n" + text.replace('"""', '"""Reworded. ', 1), "utf-8")
@@ -53,6 +55,6 @@ def test_a_code_change_in_a_copy_of_the_tree_changes_the_fingerprint(tree):
     )
     assert _fingerprint(tree) == base
     # a change to what the code does: a new fingerprint (the cache rebuilds)
-    geometry = tree / "src/vinet_lightning/data/geometry.py"
+    geometry = tree / "src/vinet_lightning/preprocess/geometry.py"
     geometry.write_text(geometry.read_text("utf-8") + "\n_EPS = 1e-9\n", "utf-8")
     assert _fingerprint(tree) != base

@@ -22,10 +22,10 @@ from typing import Any
 import numpy as np
 import yaml
 
-from vinet_lightning.data.recovery import GoodChunk, McapScan, describe_loss
 from vinet_lightning.errors import LogError
+from vinet_lightning.logs.recovery import GoodChunk, McapScan, describe_loss
 
-__all__ = ["LogData", "LogWarning", "find_logs", "log_files", "read_log"]
+__all__ = ["LogData", "LogWarning", "find_logs", "log_files", "read_log", "typestore"]
 
 
 class LazyMessages(Sequence):
@@ -337,12 +337,12 @@ def _mcap_decoder(factory: Any, file: Path, ch: Any, schema: Any) -> Any:
         ) from None
     if dec is None:
         raise LogError(f"{file}: topic {ch.topic}: no decoder for {schema.name!r}")
-    from vinet_lightning.data.fastcdr import fast_decoder
+    from vinet_lightning.logs.fastcdr import fast_decoder
 
     return fast_decoder(schema.name, dec)
 
 
-def _typestore() -> Any:
+def typestore() -> Any:
     """ROS 2 Humble types plus this project's messages (for bags without definitions)."""
     from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
@@ -364,7 +364,7 @@ def _read_rosbags(path: Path, kind: str, topics: Collection[str] | None, decode:
 
     data = LogData(path=path, kind=kind)
     try:
-        with AnyReader([path], default_typestore=_typestore()) as reader:
+        with AnyReader([path], default_typestore=typestore()) as reader:
             for conn in reader.connections:
                 data.types.setdefault(conn.topic, conn.msgtype)
                 data.times.setdefault(conn.topic, [])

@@ -11,9 +11,9 @@ from typing import Any
 
 import numpy as np
 
-from vinet_lightning.data.reader import LogData, read_log
-from vinet_lightning.data.topics import STREAM_TYPES, TopicMap, load_topic_map
 from vinet_lightning.errors import LogError
+from vinet_lightning.logs.reader import LogData, read_log
+from vinet_lightning.logs.topics import STREAM_TYPES, TopicMap, load_topic_map
 
 __all__ = [
     "CMD_VEL_COLUMNS",
@@ -23,6 +23,7 @@ __all__ = [
     "PWM_COLUMNS",
     "Streams",
     "extract_streams",
+    "field_getter",
     "load_streams",
     "msg_time_ns",
     "yaw_from_quaternions",
@@ -66,7 +67,7 @@ class Streams:
 
     def semantic(self, sidecar=None):
         """The log's semantic labels (``labels.semantic_labels``: sidecar, topic, metadata)."""
-        from vinet_lightning.data.labels import semantic_labels
+        from vinet_lightning.logs.semantic import semantic_labels
 
         return semantic_labels(self.path, self.t0, self.terrain, self.metadata, sidecar)
 
@@ -133,7 +134,7 @@ def extract_streams(log: LogData, tmap: TopicMap, *, require: Sequence[str] = ()
 
     odom = rows("odom", _odom_row, 6)
     imu = rows("imu", _imu_row, 7)
-    pwm_get = [_getter(f) for f in tmap.pwm_fields]
+    pwm_get = [field_getter(f) for f in tmap.pwm_fields]
 
     def pwm_row(m: Any) -> list[float]:
         try:
@@ -166,7 +167,7 @@ def extract_streams(log: LogData, tmap: TopicMap, *, require: Sequence[str] = ()
 
 def _bulk(log: LogData, topic: str, stream: str, tmap: TopicMap, header: bool) -> np.ndarray | None:
     """The rows of a stream decoded in one numpy pass (fixed-layout types), else None."""
-    from vinet_lightning.data.fastcdr import table
+    from vinet_lightning.logs.fastcdr import table
 
     raw = log.raw.get(topic)
     if not raw or stream not in ("odom", "imu", "pwm", "cmd_vel"):
@@ -290,7 +291,7 @@ def _plan(msgs: list[tuple[int, Any]], header: bool) -> np.ndarray:
 _PART = re.compile(r"^([A-Za-z_]\w*)(?:\[(\d+)\])?$")
 
 
-def _getter(spec: str) -> Any:
+def field_getter(spec: str) -> Any:
     """An accessor for an attribute path like ``left`` or ``data[1]`` or ``cmd.left``."""
     parts = []
     for part in spec.split("."):

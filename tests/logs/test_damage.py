@@ -10,8 +10,8 @@ from collections import Counter
 import pytest
 from mcap_damage import NAMES, cases, chunk_flips, make_original, named
 
-from vinet_lightning.data.reader import LogWarning, read_log
-from vinet_lightning.data.synthetic import SynthLog, write_synthetic_log
+from vinet_lightning.logs.reader import LogWarning, read_log
+from vinet_lightning.testing.synthetic_logs import SynthLog, write_synthetic_log
 
 
 @pytest.fixture(scope="module")

@@ -11,9 +11,9 @@ from pathlib import Path
 from typing import Any
 
 from vinet_lightning.config import conf_path, from_dict, load_yaml
-from vinet_lightning.data.code_digest import code_digest
-from vinet_lightning.data.topics import TopicMap, load_topic_map
 from vinet_lightning.errors import ConfigError
+from vinet_lightning.logs.topics import TopicMap, load_topic_map
+from vinet_lightning.preprocess.code_digest import code_digest
 
 __all__ = ["RUN_TIME_EXEMPT", "LabelSettings", "PairingSettings", "PatchSettings",
            "PrepConfig", "load_prep_config", "prep_config_from_resolved", "setting_at", "settings_diff"]  # fmt: skip
@@ -94,7 +94,7 @@ class PrepConfig:
     def resolved(self) -> dict[str, Any]:
         """Every setting that changes samples, as plain JSON data: the topic map's content (not
         its name), the sidecar's content digest (not its path), and ``code``: the digest of the
-        code that makes samples (``data.code_digest``), so a code change rebuilds the cache.
+        code that makes samples (``preprocess.code_digest``), so a code change rebuilds the cache.
         What :meth:`fingerprint` hashes, and what a VINetDataModule checkpoint carries."""
         d: dict[str, Any] = dataclasses.asdict(self)
         for k in ("cache_dir", "workers"):
