@@ -15,11 +15,9 @@ import itertools
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
-import yaml
-
-from vinet_lightning.config import repo_root
+from vinet_lightning.config import from_dict, load_yaml, repo_root
 from vinet_lightning.errors import ConfigError
 
 __all__ = [
@@ -37,24 +35,6 @@ SEED_KEY = "seed_everything"
 SPLIT_SEED_KEY = "data.init_args.seed"
 COMMANDS = ("fit", "svm")
 PRUNERS = ("none", "median", "percentile", "threshold", "successive_halving", "hyperband")
-_TOP_KEYS = {
-    "description",
-    "base",
-    "profile",
-    "fixed",
-    "choices",
-    "grid",
-    "search",
-    "seeds",
-    "objective",
-    "intermediate",
-    "sampler",
-    "pruner",
-    "retries",
-    "heartbeat",
-    "table",
-    "experiment",
-}
 
 
 @dataclass(frozen=True)
@@ -243,46 +223,122 @@ def find_spec(name_or_path: str) -> Path:
     raise ConfigError(f"sweep spec {name_or_path!r}: no sweeps/{name_or_path}.yaml; known: {known}")
 
 
+# -- the file as written: read through config.from_dict (unknown fields, types: one error naming
+# the file and the field); what the fields mean together is checked in load_spec below
+
+
+@dataclass(frozen=True)
+class _OptionFile:
+    """One option of a choice: ``{config: [...], set: {...}, command: fit|svm}``."""
+
+    config: str | list[str] | None = None
+    set: dict[str, Any] | None = None
+    command: str = "fit"
+
+
+@dataclass(frozen=True)
+class _DistributionFile:
+    """A search dimension: ``{type: float|int|categorical, low, high, log, step, choices}``."""
+
+    type: Literal["float", "int", "categorical"]
+    low: float | str | None = None  # YAML reads 1e-3 (no dot) as a string
+    high: float | str | None = None
+    log: bool = False
+    step: float | None = None
+    choices: list[Any] | None = None
+
+
+@dataclass(frozen=True)
+class _ObjectiveFile:
+    metric: str
+    direction: Literal["maximize", "minimize"] = "maximize"
+
+
+@dataclass(frozen=True)
+class _HeartbeatFile:
+    interval: int = 10
+    grace: int | None = None  # default: 3 intervals
+
+
+@dataclass(frozen=True)
+class _PaperFile:
+    where: dict[str, Any]
+    value: float
+
+
+@dataclass(frozen=True)
+class _TableFile:
+    rows: list[str] | None = None
+    cols: list[str] | None = None
+    metrics: list[str] | None = None
+    labels: dict[str, Any] | None = None
+    paper: list[_PaperFile] | None = None
+    paper_label: str = "paper"
+    caption: str = ""
+
+
+@dataclass(frozen=True)
+class _SpecFile:
+    """The top level of ``sweeps/<name>.yaml`` (see the module docstring)."""
+
+    base: list[str] | None = None
+    description: str | None = None
+    profile: str | None = None
+    fixed: dict[str, Any] | None = None
+    choices: dict[str, dict[str, _OptionFile | None]] | None = None
+    grid: list[dict[str, Any]] | dict[str, Any] | None = None
+    search: dict[str, _DistributionFile] | None = None
+    seeds: list[int] = field(default_factory=lambda: [0])
+    objective: _ObjectiveFile | None = None
+    intermediate: str | None = None
+    sampler: str | dict[str, Any] | None = None
+    pruner: str | dict[str, Any] | None = None
+    retries: int = 1
+    heartbeat: _HeartbeatFile | None = None
+    table: _TableFile | None = None
+    experiment: str | None = None
+
+
 def _err(path: Path, where: str, msg: str) -> ConfigError:
     return ConfigError(f"{path}: {where}: {msg}")
 
 
-def _as_list(path: Path, where: str, value: Any) -> list[Any]:
-    if value is None:
-        return []
-    if not isinstance(value, list):
-        raise _err(path, where, f"expected a list, got {value!r}")
-    return value
-
-
-def _choices(path: Path, raw: Any) -> dict[str, dict[str, Choice]]:
-    if raw is None:
-        return {}
+def _read(path: Path) -> _SpecFile:
+    """The file through ``from_dict``; its errors read ``<file>: <field>: <what is wrong>``."""
+    raw = load_yaml(path)
+    raw = {} if raw is None else raw
     if not isinstance(raw, dict):
-        raise _err(path, "choices", "expected a mapping param -> {label: option}")
+        raise ConfigError(f"{path}: expected a mapping at the top")
+    try:
+        return from_dict(_SpecFile, raw, str(path))
+    except ConfigError as exc:
+        msg = str(exc)
+        head = f"{path}."
+        raise ConfigError(f"{path}: {msg[len(head) :]}" if msg.startswith(head) else msg) from None
+
+
+def _choices(path: Path, raw: dict[str, dict[str, _OptionFile | None]] | None) -> dict:
     out: dict[str, dict[str, Choice]] = {}
-    for name, options in raw.items():
-        if not isinstance(options, dict) or not options:
+    for name, options in (raw or {}).items():
+        if not options:
             raise _err(path, f"choices.{name}", "expected a non-empty mapping label -> option")
         out[name] = {}
         for label, opt in options.items():
-            opt = opt or {}
-            where = f"choices.{name}.{label}"
-            if not isinstance(opt, dict) or set(opt) - {"config", "set", "command"}:
-                raise _err(path, where, "an option has only config: [...], set: {...}, command:")
-            command = opt.get("command", "fit")
-            if command not in COMMANDS:
-                raise _err(path, f"{where}.command", f"{command!r} is not one of {COMMANDS}")
-            config = opt.get("config") or []
-            config = [config] if isinstance(config, str) else _as_list(path, where, config)
-            settings = opt.get("set") or {}
-            if not isinstance(settings, dict):
-                raise _err(path, f"{where}.set", "expected a mapping CLI key -> value")
-            out[name][str(label)] = Choice(tuple(map(str, config)), dict(settings), command)
+            opt = opt or _OptionFile()
+            if opt.command not in COMMANDS:
+                raise _err(
+                    path,
+                    f"choices.{name}.{label}.command",
+                    f"{opt.command!r} is not one of {COMMANDS}",
+                )
+            config = [opt.config] if isinstance(opt.config, str) else opt.config or []
+            out[name][str(label)] = Choice(tuple(config), dict(opt.set or {}), opt.command)
     return out
 
 
-def _grid(path: Path, raw: Any, choices: dict) -> tuple[dict[str, tuple[Any, ...]], ...]:
+def _grid(
+    path: Path, raw: list[dict[str, Any]] | dict[str, Any] | None, choices: dict
+) -> tuple[dict[str, tuple[Any, ...]], ...]:
     if raw is None:
         return ()
     blocks = raw if isinstance(raw, list) else [raw]
@@ -291,7 +347,7 @@ def _grid(path: Path, raw: Any, choices: dict) -> tuple[dict[str, tuple[Any, ...
     out = []
     for i, block in enumerate(blocks):
         where = f"grid[{i}]" if isinstance(raw, list) else "grid"
-        if not isinstance(block, dict) or not block:
+        if not block:
             raise _err(path, where, "empty grid: expected a mapping parameter -> [values]")
         parsed = {}
         for name, values in block.items():
@@ -313,140 +369,115 @@ def _grid(path: Path, raw: Any, choices: dict) -> tuple[dict[str, tuple[Any, ...
     return tuple(out)
 
 
-def _search(path: Path, raw: Any) -> dict[str, Distribution]:
+def _search(path: Path, raw: dict[str, _DistributionFile] | None) -> dict[str, Distribution]:
     if raw is None:
         return {}
-    if not isinstance(raw, dict) or not raw:
+    if not raw:
         raise _err(path, "search", "expected a mapping CLI key -> distribution")
     out = {}
     for name, d in raw.items():
         where = f"search.{name}"
-        if not isinstance(d, dict) or d.get("type") not in ("float", "int", "categorical"):
-            raise _err(path, where, "expected {type: float|int|categorical, ...}")
-        if d["type"] == "categorical":
-            choices = d.get("choices") or []
-            if not choices:
+        if d.type == "categorical":
+            if not d.choices:
                 raise _err(path, where, "empty choices")
-            out[name] = Distribution("categorical", choices=tuple(choices))
+            out[name] = Distribution("categorical", choices=tuple(d.choices))
             continue
         try:
-            low, high = float(d["low"]), float(d["high"])
-        except (KeyError, TypeError, ValueError):
+            low, high = float(d.low), float(d.high)  # type: ignore[arg-type]
+        except (TypeError, ValueError):
             raise _err(path, where, "needs numeric low and high") from None
         if not low < high:
             raise _err(path, where, f"empty range: low {low} >= high {high}")
-        log = bool(d.get("log", False))
-        if log and low <= 0:
+        if d.log and low <= 0:
             raise _err(path, where, "log: true needs low > 0")
-        step = d.get("step")
-        out[name] = Distribution(d["type"], low, high, log, None if step is None else float(step))
+        out[name] = Distribution(d.type, low, high, d.log, d.step)
     return out
 
 
-def _table(path: Path, raw: Any, params: list[str]) -> TableSpec:
-    raw = raw or {}
-    if not isinstance(raw, dict):
-        raise _err(path, "table", "expected a mapping")
-    rows = tuple(raw.get("rows") or [])
-    cols = tuple(raw.get("cols") or [])
+def _table(path: Path, raw: _TableFile | None, params: list[str]) -> TableSpec:
+    raw = raw or _TableFile()
+    rows = tuple(raw.rows or [])
+    cols = tuple(raw.cols or [])
     for name in rows + cols:
         if name not in params:
             raise _err(path, "table", f"{name!r} is not a parameter of the sweep ({params})")
     if not rows and not cols:
         rows = tuple(p for p in params)
-    paper = []
-    for i, entry in enumerate(raw.get("paper") or []):
-        if not isinstance(entry, dict) or "value" not in entry or "where" not in entry:
-            raise _err(path, f"table.paper[{i}]", "expected {where: {param: value}, value: x}")
-        paper.append({"where": dict(entry["where"]), "value": float(entry["value"])})
     return TableSpec(
         rows=rows,
         cols=cols,
-        metrics=tuple(raw.get("metrics") or []),
-        labels={str(k): str(v) for k, v in (raw.get("labels") or {}).items()},
-        paper=tuple(paper),
-        paper_label=str(raw.get("paper_label", "paper")),
-        caption=str(raw.get("caption", "")),
+        metrics=tuple(raw.metrics or []),
+        labels={str(k): str(v) for k, v in (raw.labels or {}).items()},
+        paper=tuple({"where": dict(e.where), "value": e.value} for e in raw.paper or []),
+        paper_label=raw.paper_label,
+        caption=raw.caption,
     )
+
+
+def _named(raw: str | dict[str, Any] | None, default: str) -> dict[str, Any]:
+    """``sampler``/``pruner``: a type name or ``{type: ..., <its options>}``."""
+    return {"type": raw} if isinstance(raw, str) else dict(raw or {"type": default})
 
 
 def load_spec(name_or_path: str | Path) -> SweepSpec:
     """Read and schema-check a spec (``smoke`` or ``sweeps/smoke.yaml``); ConfigError if wrong."""
     path = find_spec(str(name_or_path))
-    try:
-        raw = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{path}: not valid YAML ({exc})") from None
-    if not isinstance(raw, dict):
-        raise ConfigError(f"{path}: expected a mapping at the top")
-    unknown = set(raw) - _TOP_KEYS
-    if unknown:
-        raise ConfigError(f"{path}: unknown keys {sorted(unknown)}; known: {sorted(_TOP_KEYS)}")
-    base = tuple(str(b) for b in _as_list(path, "base", raw.get("base")))
+    raw = _read(path)
+    base = tuple(raw.base or ())
     if not base:
         raise _err(
             path, "base", "give the training --config fragments (e.g. conf/experiment/cls5.yaml)"
         )
-    choices = _choices(path, raw.get("choices"))
-    grid = _grid(path, raw.get("grid"), choices)
-    search = _search(path, raw.get("search"))
+    choices = _choices(path, raw.choices)
+    grid = _grid(path, raw.grid, choices)
+    search = _search(path, raw.search)
     if bool(grid) == bool(search):
         raise _err(path, "grid/search", "give exactly one of grid (cells) or search (a sampler)")
     for name in search:
         if name in choices:
             raise _err(path, f"search.{name}", "choices are for grid sweeps")
-    seeds = tuple(int(s) for s in _as_list(path, "seeds", raw.get("seeds", [0])))
+    seeds = tuple(raw.seeds)
     if not seeds:
         raise _err(path, "seeds", "give at least one seed")
-    obj = raw.get("objective") or {}
-    if not isinstance(obj, dict) or not obj.get("metric"):
+    if raw.objective is None:
         raise _err(path, "objective", "expected {metric: val/acc, direction: maximize}")
-    direction = str(obj.get("direction", "maximize"))
-    if direction not in ("maximize", "minimize"):
-        raise _err(path, "objective.direction", f"{direction!r}: maximize or minimize")
-    pruner = raw.get("pruner") or {"type": "none"}
-    pruner = {"type": pruner} if isinstance(pruner, str) else dict(pruner)
+    pruner = _named(raw.pruner, "none")
     if pruner.get("type") not in PRUNERS:
         raise _err(path, "pruner.type", f"{pruner.get('type')!r} is not one of {PRUNERS}")
-    sampler = raw.get("sampler") or {"type": "grid" if grid else "tpe"}
-    sampler = {"type": sampler} if isinstance(sampler, str) else dict(sampler)
+    sampler = _named(raw.sampler, "grid" if grid else "tpe")
     if grid and sampler.get("type") != "grid":
         raise _err(path, "sampler", "a grid sweep uses sampler: grid (cells are enqueued)")
     if search and sampler.get("type") not in ("tpe", "random"):
         raise _err(path, "sampler.type", "tpe or random for a search")
-    hb = raw.get("heartbeat") or {}
-    interval = int(hb.get("interval", 10))
-    grace = int(hb.get("grace", 3 * interval))
+    hb = raw.heartbeat or _HeartbeatFile()
+    interval = hb.interval
+    grace = 3 * interval if hb.grace is None else hb.grace
     if interval <= 0 or grace <= interval:
         raise _err(path, "heartbeat", "interval > 0 and grace > interval (seconds)")
     params = [n for b in grid for n in b] or list(search)
-    fixed = raw.get("fixed") or {}
-    if not isinstance(fixed, dict):
-        raise _err(path, "fixed", "expected a mapping CLI key -> value")
-    metric = str(obj["metric"])
-    table = _table(path, raw.get("table"), list(dict.fromkeys(params)))
+    metric = raw.objective.metric
+    table = _table(path, raw.table, list(dict.fromkeys(params)))
     if not table.metrics:
         table = TableSpec(**{**vars(table), "metrics": (metric,)})
-    profile = raw.get("profile")
     return SweepSpec(
         name=path.stem,
         path=path,
-        description=str(raw.get("description", "")).strip(),
+        description=(raw.description or "").strip(),
         base=base,
-        profile=None if profile in (None, "", "none") else str(profile),
-        fixed={str(k): v for k, v in fixed.items()},
+        profile=None if raw.profile in (None, "", "none") else raw.profile,
+        fixed={str(k): v for k, v in (raw.fixed or {}).items()},
         choices=choices,
         grid=grid,
         search=search,
         seeds=seeds,
         metric=metric,
-        direction=direction,
-        intermediate=raw.get("intermediate"),
+        direction=raw.objective.direction,
+        intermediate=raw.intermediate,
         sampler=sampler,
         pruner=pruner,
-        retries=int(raw.get("retries", 1)),
+        retries=raw.retries,
         heartbeat_interval=interval,
         grace_period=grace,
         table=table,
-        experiment=str(raw.get("experiment") or f"sweep-{path.stem}"),
+        experiment=raw.experiment or f"sweep-{path.stem}",
     )
