@@ -4,6 +4,7 @@ and reading it changes nothing in the log."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from vinet_lightning.sim import START_NS, load_robot, load_world, make_driver, record
 
@@ -11,11 +12,11 @@ from vinet_lightning.sim import START_NS, load_robot, load_world, make_driver, r
 class Peek:
     """A built-in driver that, when ``wants_sensors``, snapshots the live streams at ``at_s``."""
 
-    def __init__(self, wants: bool, at_s: float = 2.5) -> None:
+    def __init__(self, wants: bool, at_s: float = 2.5, every_tick: bool = False) -> None:
         world, robot = load_world("transition"), load_robot()
         self.inner = make_driver("wander", robot, world, seed=5)
         self.name = "wander"
-        self.wants_sensors, self.at_s = wants, at_s
+        self.wants_sensors, self.at_s, self.every_tick = wants, at_s, every_tick
         self.snap = None
 
     def attach_sensors(self, live) -> None:
@@ -25,6 +26,10 @@ class Peek:
         self.inner.reset(state)
 
     def command(self, t, odom):
+        if self.every_tick and self.snap is None and self.live.ready_s() >= 0:
+            ready = self.live.ready_s()  # read at every tick, as the runtime's driver does
+            for stream in (self.live.imu, self.live.odom, self.live.pwm, self.live.frames):
+                stream(ready)
         if self.wants_sensors and self.snap is None and t >= self.at_s - 1e-9:
             ready = self.live.ready_s()
             self.snap = {
@@ -38,11 +43,14 @@ class Peek:
         return self.inner.command(t, odom)
 
 
-def test_live_streams_equal_the_recorded_log(tmp_path):
+@pytest.mark.parametrize("every_tick", [False, True], ids=["once", "every_tick"])
+def test_live_streams_equal_the_recorded_log(tmp_path, every_tick):
+    """Read once at 2.5 s, or at every tick (the streams then grow by each tick's new rows
+    only: the IMU stream's recursions carry over), the values are the recorded ones, bit for bit."""
     from vinet_lightning.logs.reader import read_log
     from vinet_lightning.logs.streams import load_streams
 
-    peek, plain = Peek(True), Peek(False)
+    peek, plain = Peek(True, every_tick=every_tick), Peek(False)
     a, b = tmp_path / "peek.mcap", tmp_path / "plain.mcap"
     record("transition", a, duration_s=3.5, seed=5, driver=peek)
     record("transition", b, duration_s=3.5, seed=5, driver=plain)

@@ -109,3 +109,29 @@ def test_roughness_classes_separate_below_12_hz_when_wandering():
     for smoother, rougher in itertools.pairwise(ROUGHNESS_CLASSES):
         top = max(energy[t] for t in smoother)
         assert top * 1.5 < min(energy[t] for t in rougher), (smoother, rougher, energy)
+
+
+def test_the_stream_over_a_growing_history_equals_the_whole_run_bit_for_bit():
+    """ImuStream (the live sensors' IMU) fed a history that grows in uneven steps gives the very
+    samples simulate_imu gives over the whole run, including across a terrain transition."""
+    from vinet_lightning.sim import make_driver
+    from vinet_lightning.sim.imu import ImuNoise, ImuStream, imu_times
+
+    sim = Simulator("transition", seed=4, camera=False)
+    driver = make_driver("wander", sim.robot, sim.world, seed=4)
+    ro = sim.run(driver, 6.0, keep_history=True)
+    hist = {k: ro.history[:, i] for i, k in enumerate(HISTORY_FIELDS)}
+    n = len(imu_times(hist["t"][-1], sim.robot.imu.rate_hz))
+    noise = ImuNoise.draw(n, np.random.default_rng(9))
+    profiles = make_profiles(sim.world, sim.robot, np.random.default_rng(3))
+    whole = simulate_imu(hist, sim.world, sim.robot, profiles, None, noise=noise)
+    assert len(set(hist["terrain"].tolist())) > 1  # the run crosses a transition
+    stream = ImuStream(sim.world, sim.robot, profiles, noise)
+    parts, end, rng = [], 1, np.random.default_rng(0)
+    while end < len(ro.history):
+        end = min(len(ro.history), end + int(rng.integers(1, 40)))
+        cut = {k: v[:end] for k, v in hist.items()}
+        parts.append(stream.advance(cut, final=end == len(ro.history)))
+    for field in ("t", "accel", "gyro", "quat"):
+        got = np.concatenate([getattr(p, field) for p in parts])
+        assert np.array_equal(got, getattr(whole, field)), field

@@ -67,7 +67,17 @@ class LiveSensors:
         self._odom_rng = odom_rng(sim.seed)
         self._odom: list[tuple] = []  # (stamp ns, x, y, qx, qy, qz, qw, v, w)
         self._odom_every = max(1, round(rates.physics_hz / rates.odom_hz))
-        self._imu_cache: tuple[int, tuple] | None = None
+        # everything grows by the new rows of each tick only (a run calls these at every tick)
+        self._arr = np.zeros((n_steps + 2, len(HISTORY_FIELDS)))
+        self._n_arr = 0
+        self._imu = None  # sim.imu.ImuStream, made on the first call
+        self._imu_t = np.zeros(0)
+        self._imu_ns = np.zeros(0, dtype=np.int64)
+        self._imu_acc, self._imu_gyr = np.zeros((0, 3)), np.zeros((0, 3))
+        self._odom_ns, self._odom_vals = np.zeros(0, dtype=np.int64), np.zeros((0, 8))
+        self._pwm_t, self._pwm_ns = np.zeros(0), np.zeros(0, dtype=np.int64)
+        self._pwm_duty = np.zeros((0, 2))
+        self._imu_n_hist = 0  # history rows the IMU stream has seen
 
     # ---- static sensor description -------------------------------------------------------
     def camera_info(self) -> dict:
@@ -95,27 +105,38 @@ class LiveSensors:
         return float(t[-2]) if len(t) >= 2 else -1.0
 
     def _history(self) -> dict[str, np.ndarray]:
-        arr = np.asarray(self._hist, dtype=float)
+        """The physics history so far as columns (views of one array grown by the new rows)."""
+        n = len(self._hist)
+        if n > self._n_arr:
+            if n > len(self._arr):
+                grown = np.zeros((max(n, 2 * len(self._arr)), self._arr.shape[1]))
+                grown[: self._n_arr] = self._arr[: self._n_arr]
+                self._arr = grown
+            self._arr[self._n_arr : n] = np.asarray(self._hist[self._n_arr : n], dtype=float)
+            self._n_arr = n
+        arr = self._arr[:n]
         return {k: arr[:, i] for i, k in enumerate(HISTORY_FIELDS)}
 
     # ---- streams -------------------------------------------------------------------------
     def imu(self, until_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """IMU up to ``until_s`` (<= ready_s()): stamps (N,) int64 ns, accel (N, 3), gyro (N, 3)
         in imu_link, equal to the recorded /imu/data."""
-        from vinet_lightning.sim.imu import make_profiles, simulate_imu
+        from vinet_lightning.sim.imu import ImuStream, make_profiles
 
-        n_hist = len(self._hist)
-        if self._imu_cache is None or self._imu_cache[0] != n_hist:
-            if self._profiles is None:
-                self._profiles = make_profiles(self.world, self.robot, self._rngs["profile"])
-            d = simulate_imu(
-                self._history(), self.world, self.robot, self._profiles, None, noise=self._noise
-            )
-            stamps = np.array([stamp_ns(t) for t in d.t], dtype=np.int64)
-            self._imu_cache = (n_hist, (d.t, stamps, d.accel, d.gyro))
-        t, stamps, accel, gyro = self._imu_cache[1]
-        k = int(np.searchsorted(t, min(until_s, self.ready_s()) + 1e-9, side="right"))
-        return stamps[:k], accel[:k], gyro[:k]
+        if self._imu is None:
+            self._profiles = make_profiles(self.world, self.robot, self._rngs["profile"])
+            self._imu = ImuStream(self.world, self.robot, self._profiles, self._noise)
+        if len(self._hist) > self._imu_n_hist:
+            self._imu_n_hist = len(self._hist)
+            d = self._imu.advance(self._history())  # the samples that became final
+            if len(d.t):
+                self._imu_t = np.concatenate([self._imu_t, d.t])
+                stamps = np.array([stamp_ns(t) for t in d.t], dtype=np.int64)
+                self._imu_ns = np.concatenate([self._imu_ns, stamps])
+                self._imu_acc = np.concatenate([self._imu_acc, d.accel])
+                self._imu_gyr = np.concatenate([self._imu_gyr, d.gyro])
+        k = int(np.searchsorted(self._imu_t, min(until_s, self.ready_s()) + 1e-9, side="right"))
+        return self._imu_ns[:k], self._imu_acc[:k], self._imu_gyr[:k]
 
     def odom(self, until_s: float) -> tuple[np.ndarray, np.ndarray]:
         """Odometry (/odom) up to ``until_s``: stamps (N,) int64 ns and (N, 8) float64 columns
@@ -123,7 +144,7 @@ class LiveSensors:
         n_hist = len(self._hist)
         start = len(self._odom) * self._odom_every
         if start < n_hist:
-            hist = self._history()
+            hist, n_old = self._history(), len(self._odom)
             for i in range(start, n_hist, self._odom_every):
                 ns = stamp_ns(hist["t"][i])
                 m = odom_message(ns, hist, i, self.robot, self._odom_rng)
@@ -133,18 +154,30 @@ class LiveSensors:
                     (ns, p["position"]["x"], p["position"]["y"], q["x"], q["y"], q["z"], q["w"],
                      tw["linear"]["x"], tw["angular"]["z"])
                 )  # fmt: skip
-        stamps = np.array([r[0] for r in self._odom], dtype=np.int64)
-        vals = np.array([r[1:] for r in self._odom], dtype=np.float64).reshape(-1, 8)
-        k = int(np.searchsorted(stamps, stamp_ns(until_s), side="right"))
-        return stamps[:k], vals[:k]
+            new = self._odom[n_old:]
+            self._odom_ns = np.concatenate(
+                [self._odom_ns, np.array([r[0] for r in new], dtype=np.int64)]
+            )
+            self._odom_vals = np.concatenate(
+                [self._odom_vals, np.array([r[1:] for r in new], dtype=np.float64).reshape(-1, 8)]
+            )
+        k = int(np.searchsorted(self._odom_ns, stamp_ns(until_s), side="right"))
+        return self._odom_ns[:k], self._odom_vals[:k]
 
     def pwm(self, until_s: float) -> tuple[np.ndarray, np.ndarray]:
         """Applied PWM (/cmd_pwm) up to ``until_s``: stamps (N,) int64 ns, duties (N, 2) as the
         message carries them (vinet_msgs/TrackPwm: float32)."""
-        rows = [r for r in self._rows if r[0] <= until_s + 1e-12]
-        stamps = np.array([stamp_ns(r[0]) for r in rows], dtype=np.int64)
-        duty = np.array([(r[6], r[7]) for r in rows], dtype=np.float32).reshape(-1, 2)
-        return stamps, duty.astype(np.float64)
+        n_old = len(self._pwm_ns)
+        if len(self._rows) > n_old:  # rows are appended in time order
+            new = self._rows[n_old:]
+            self._pwm_ns = np.concatenate(
+                [self._pwm_ns, np.array([stamp_ns(r[0]) for r in new], dtype=np.int64)]
+            )
+            duty = np.array([(r[6], r[7]) for r in new], dtype=np.float32).reshape(-1, 2)
+            self._pwm_duty = np.concatenate([self._pwm_duty, duty.astype(np.float64)])
+            self._pwm_t = np.concatenate([self._pwm_t, np.array([r[0] for r in new], float)])
+        k = int(np.searchsorted(self._pwm_t, until_s + 1e-12, side="right"))
+        return self._pwm_ns[:k], self._pwm_duty[:k]
 
     def frames(self, until_s: float) -> list[LiveFrame]:
         """Every camera frame up to ``until_s``, rendered in order (the recorded JPEG bytes)."""
