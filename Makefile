@@ -28,7 +28,7 @@ $(STAMP): pyproject.toml
 setup: $(STAMP)  ## create .venv and install the package with its stack (idempotent)
 
 test: setup  ## the fast test suite (under ~15 min on 2 cores)
-	$(PY) -m pytest -q -m "not slow" -p no:cacheprovider
+	$(PY) -m pytest -q -m "not slow" -p no:cacheprovider --durations=25
 
 test-slow: setup  ## the slow tests (long simulations, full trainings, DDP)
 	$(PY) -m pytest -q -m "slow" -p no:cacheprovider
@@ -69,7 +69,7 @@ demo: setup  ## the main job end to end on simulated data (into $(DEMO)/, about 
 	$(PY) -m vinet_lightning.registry register --ckpt $(DEMO)/runs/cls5/checkpoints/best.ckpt --controllers $(DEMO)/controllers
 	$(PY) -m vinet_lightning.registry promote vinet latest --alias champion --policy conf/registry/demo_policy.yaml
 	$(PY) -m vinet_lightning.registry show vinet@champion
-	@echo "== 8/10 deploy: the champion's robot bundle (TorchScript, .pt2, ONNX + controllers) -> $(DEMO)/dist, verified"
+	@echo "== 8/10 deploy: the champion's robot bundle (TorchScript + controllers + compiled NMPC; --formats adds onnx, pt2) -> $(DEMO)/dist, verified"
 	$(PY) -m vinet_lightning.deploy --model vinet@champion --out $(DEMO)/dist --force
 	$(PY) -m vinet_lightning.deploy verify $$(ls -td $(DEMO)/dist/vinet-v*/ | head -1)
 	@echo "== 9/10 navigate mulch -> soil -> artificial grass: the on-robot runtime from the verified bundle (and the oracle) vs single-terrain controllers"
