@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import re
 import time
 from pathlib import Path
 
@@ -159,18 +160,25 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    ap.add_argument("--datasets", nargs="+", required=True, help="folders under --root")
+    ap.add_argument("--datasets", nargs="*", default=[], help="folders under --root")
     ap.add_argument("--root", default="out/coupling")
     ap.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
     ap.add_argument("--out", default="sweeps/results/coupling-frozen/frozen.json")
+    ap.add_argument("--merge", nargs="*", default=[],
+                    help="earlier result files of this script: their datasets are taken as they "
+                    "are (listed first), only --datasets are computed")  # fmt: skip
     args = ap.parse_args(argv)
 
     from vinet_lightning.provenance import write_result
 
     t0 = time.perf_counter()
-    lite0 = _lite0_pooled()
+    lite0 = _lite0_pooled() if args.datasets else None
     out = Path(args.out)
     res: dict = {}
+    for path in args.merge:
+        import json
+
+        res.update(json.loads(Path(path).read_text())["results"])
     for name in args.datasets:
         cache: dict = {}
         res[name] = {}
@@ -186,6 +194,8 @@ def main(argv=None) -> int:
         sd = float(np.std(g, ddof=1)) if k > 1 else math.nan
         res[name]["gain"] = {"values": g, "mean": float(np.mean(g)),
                              "ci95": _t95(k) * sd / math.sqrt(k) if k > 1 else math.nan}  # fmt: skip
+        _write(out, res, args, t0, write_result)
+    if not args.datasets:
         _write(out, res, args, t0, write_result)
     print(f"wrote {out} ({time.perf_counter() - t0:.0f} s)")
     return 0
@@ -220,7 +230,102 @@ def _write(out: Path, res: dict, args, t0: float, write_result) -> None:
         if "gain" in r:
             g = r["gain"]
             md.append(f"| {name} | {g['mean']:+.3f} | ± {g['ci95']:.3f} | {len(g['values'])} |")
+    md += ["", *_predictions(res)]
     out.with_suffix(".md").write_text("\n".join(md) + "\n")
+    _plot_gain(res, out.with_name(out.stem + "_gain.png"))
+
+
+def _gain(res: dict, rho: str):
+    for name, r in res.items():
+        m = re.search(r"rho([0-9.]*[0-9])", name)
+        if m and m.group(1) == rho and "gain" in r:
+            return r["gain"]
+    return None
+
+
+def _predictions(res: dict) -> list[str]:
+    """sweeps/coupling.yaml's predictions P1-P5 beside what this variant measured (the
+    predictions are about VINet; here the fusion is a linear head on frozen features)."""
+    out = ["## Predictions of sweeps/coupling.yaml beside this variant's outcome", "",
+           "The predictions speak of VINet pre-trained; these rows use the frozen-feature linear "
+           "heads above, so they test the same question with a different fusion.", ""]  # fmt: skip
+    g = {r: _gain(res, r) for r in ("0", "0.5", "1")}
+    perm = next((r["gain"] for n, r in res.items() if "permuted" in n and "gain" in r), None)
+
+    def fmt(x):
+        return f"{x['mean']:+.3f} ± {x['ci95']:.3f}" if x else "not run"
+
+    cases = [("rho 0", g["0"]), ("permuted", perm)]
+    ran = [(k, v) for k, v in cases if v]
+    verdict = "undecided (not run)"
+    if ran:
+        inside = [abs(v["mean"]) < 0.05 for _, v in ran]
+        verdict = "confirmed" if all(inside) else "refuted"
+        if len(ran) < len(cases):
+            verdict += " for " + ", ".join(k for k, _ in ran) + "; the rest not run"
+    out.append(f"- P1 (|G| < 0.05 under permuted and at rho 0): {verdict} — G(rho 0) "
+               f"{fmt(g['0'])}, G(permuted) {fmt(perm)}.")  # fmt: skip
+    if all(g.values()):
+        a, b, c = (g[r]["mean"] for r in ("1", "0.5", "0"))
+        verdict = "confirmed" if a > b > c else "refuted"
+        out.append(f"- P2 (G(1) > G(0.5) > G(0)): {verdict} for this variant — G(1) {fmt(g['1'])}, "
+                   f"G(0.5) {fmt(g['0.5'])}, G(0) {fmt(g['0'])} (95 % intervals over seeds; "
+                   "differences inside them are on par).")  # fmt: skip
+    else:
+        out.append("- P2: undecided (not every rho ran).")
+    out.append("- P3 (pre-training helps only where rho > 0): undecided — no scratch cells ran.")
+    imu = {}
+    for name, r in res.items():
+        if name.startswith("paper_rho"):
+            imu[name] = [v["imu"]["acc_unknown"] for k, v in r.items() if k != "gain"]
+    if len(imu) > 1:
+        means = {k: float(np.mean(v)) for k, v in imu.items()}
+        spread = max(means.values()) - min(means.values())
+        noise = max(float(np.std(v)) for v in imu.values())
+        same = spread <= max(noise, 1e-9)
+        out.append(f"- P4 (IMU the same in every condition of a catalog): "
+                   f"{'confirmed' if same else 'refuted'} — IMU unknown acc "
+                   + ", ".join(f"{k} {v:.3f}" for k, v in means.items())
+                   + f" (spread {spread:.3f}, largest seed std {noise:.3f}).")  # fmt: skip
+    else:
+        out.append("- P4: undecided (fewer than two conditions of one catalog ran).")
+    out.append("- P5 (authored between rho 0 and rho 1): undecided — authored did not run.")
+    return out
+
+
+def _plot_gain(res: dict, path: Path) -> None:
+    """G against rho (material datasets paper_rho<r>) with 95 % intervals over seeds; the
+    authored and permuted datasets as separate points at the left."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    pts = []
+    for name, r in res.items():
+        if "gain" not in r:
+            continue
+        g = r["gain"]
+        ci = g["ci95"] if math.isfinite(g["ci95"]) else 0.0
+        rho = re.search(r"rho([0-9.]*[0-9])", name)
+        if rho:
+            pts.append((float(rho.group(1)), g["mean"], ci, name, "C0"))
+        else:
+            pts.append((-0.25 if "permuted" in name else -0.15, g["mean"], ci, name, "C1"))
+    if not pts:
+        return
+    fig, ax = plt.subplots(figsize=(5, 3.2))
+    for x, y, ci, name, c in pts:
+        ax.errorbar([x], [y], yerr=[ci], fmt="o", color=c, capsize=3)
+        ax.annotate(name.removeprefix("paper_"), (x, y), textcoords="offset points",
+                    xytext=(4, 4), fontsize=7)  # fmt: skip
+    ax.axhline(0.0, color="0.6", lw=0.8)
+    ax.set_xlabel("rho (material coupling); left: authored / permuted")
+    ax.set_ylabel("G = acc(fusion) - max(IMU, image)")
+    ax.set_title("Fusion gain on unknown terrains (frozen Lite0, linear heads)", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
 
 
 if __name__ == "__main__":
