@@ -3,7 +3,7 @@
 At each control tick the predictor looks whether a camera frame has become usable (every stream
 final up to its time: :meth:`vinet_lightning.sim.live.LiveSensors.ready_s`); if so it builds that
 frame's sample from the messages received so far with the training pipeline's own code
-(:func:`vinet_lightning.data.samples.run_time_sample`: patch from odometry v, ω and heading,
+(:func:`vinet_lightning.preprocess.samples.run_time_sample`: patch from odometry v, ω and heading,
 IMU resampled to ``imu_rate_hz`` through the anti-aliasing filter, PWM held, window ``D``,
 ``same_time`` pairing: the window ends at the frame's time) and runs it through the one
 inference path (:class:`vinet_lightning.perception.Perception` on the checkpoint's
@@ -34,14 +34,14 @@ from typing import Any
 
 import numpy as np
 
-from vinet_lightning.data.code_digest import code_digest
 from vinet_lightning.errors import UserError
 
 # the loader lives with the LightningModule (lit/), so that registry/ and deploy/ use it too
 from vinet_lightning.lit.checkpoint import load_vinet_checkpoint
-from vinet_lightning.models.raw_input import RawInputVINet
-from vinet_lightning.perception import Perception, PerceptionSpec
+from vinet_lightning.perception import PerceptionSpec
 from vinet_lightning.perception.backends import warn_once
+from vinet_lightning.perception.eager import eager_perception
+from vinet_lightning.preprocess.code_digest import code_digest
 
 __all__ = ["VINetPredictor", "load_vinet_checkpoint"]
 
@@ -50,14 +50,14 @@ IMAGE_TYPE = "sensor_msgs/msg/CompressedImage"
 
 def _resolve_prep(path: Path, trained: dict | None, prep):
     """(PrepConfig to use at run time, where it came from) — see the module docstring."""
-    from vinet_lightning.data.settings import (
+    from vinet_lightning.errors import ConfigError
+    from vinet_lightning.preprocess.settings import (
         RUN_TIME_EXEMPT,
         load_prep_config,
         prep_config_from_resolved,
         setting_at,
         settings_diff,
     )  # fmt: skip
-    from vinet_lightning.errors import ConfigError
 
     if trained is None:
         given = "--prep" if prep is not None else "conf/data/default.yaml"
@@ -134,8 +134,7 @@ class VINetPredictor:
             warn_once(f"--ckpt {self.ckpt}: {note}")
         # the one inference path: the raw-input model (normalisation and patch conversion
         # inside, as in the robot bundle) on the checkpoint's spec
-        raw = RawInputVINet(self.module.net, self.spec.imu_mean, self.spec.imu_std)
-        self.perception = Perception.eager(self.spec, raw)
+        self.perception = eager_perception(self.spec, self.module.net)
         self.keep_inputs = keep_inputs
         self.threads = threads
         self._torch = torch
@@ -166,7 +165,7 @@ class VINetPredictor:
     # ---- wiring --------------------------------------------------------------------------
     def attach_sensors(self, live) -> None:
         """Start of a run: the sensors, the camera model and IMU mounting from /tf_static."""
-        from vinet_lightning.data.topics import load_topic_map
+        from vinet_lightning.logs.topics import load_topic_map
         from vinet_lightning.runtime.sim_driver import live_camera
 
         self.cam, r_bi = live_camera(live, load_topic_map(self.prep.topics).base_frame)
@@ -197,8 +196,8 @@ class VINetPredictor:
 
     def streams(self, until_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """odom (N, 6), imu (N, 7), pwm (N, 3) received up to ``until_s``, as the log reader's
-        :class:`~vinet_lightning.data.streams.Streams` arrays (times in seconds)."""
-        from vinet_lightning.data.streams import yaw_from_quaternions
+        :class:`~vinet_lightning.logs.streams.Streams` arrays (times in seconds)."""
+        from vinet_lightning.logs.streams import yaw_from_quaternions
 
         live = self.live
         o_ns, o = live.odom(until_s)
@@ -212,7 +211,7 @@ class VINetPredictor:
 
     def sample_at(self, frame, until_s: float):
         """The run-time sample of one live frame from the streams up to ``until_s``."""
-        from vinet_lightning.data.samples import run_time_sample
+        from vinet_lightning.preprocess.samples import run_time_sample
 
         odom, imu, pwm = self.streams(until_s)
         msg = types.SimpleNamespace(format="jpeg", data=frame.jpeg)
