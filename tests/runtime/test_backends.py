@@ -4,6 +4,8 @@ batch 8 and batch 1), and a backend whose format the bundle lacks is one clear e
 
 from __future__ import annotations
 
+import shutil
+
 import numpy as np
 import pytest
 
@@ -71,3 +73,24 @@ def test_a_backend_the_bundle_lacks_says_how_to_build_it(robot_bundle):
         assert f"deploy build --formats torchscript {fmt}" in msg
     with pytest.raises(UserError, match=r"--backend 'tflite' is not one of torchscript"):
         bundle_perception(robot_bundle, "tflite")
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(shutil.which("g++") is None, reason="AOTInductor needs a C++ compiler")
+def test_pt2_prefers_a_loadable_aoti_package_and_falls_back_from_a_foreign_one(exported, tmp_path):
+    from vinet_lightning.deploy import export as ex
+    from vinet_lightning.perception import Perception
+
+    spec, eager, files, image, imu = exported
+    pkg = ex.export_aoti(files["pt2"], tmp_path / "model.aoti.pt2")
+    per = Perception.from_files(spec, {**files, "pt2_aoti": pkg}, "pt2", threads=1)
+    for b in (8, 1):
+        assert (
+            np.abs(per.predict(image[:b], imu[:b]) - eager.predict(image[:b], imu[:b])).max() <= TOL
+        )
+    foreign = tmp_path / "foreign.aoti.pt2"  # what another machine's package is here: unloadable
+    foreign.write_bytes(b"PK\x05\x06" + bytes(18))
+    with pytest.warns(UserWarning, match=r"does not load here .* running the exported program"):
+        per = Perception.from_files(spec, {**files, "pt2_aoti": foreign}, "pt2", threads=1)
+    assert np.abs(per.predict(image, imu) - eager.predict(image, imu)).max() <= TOL
+    assert ex.run_aoti(foreign, image, imu) is None  # verify: "cannot be checked here"

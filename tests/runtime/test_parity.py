@@ -1,7 +1,7 @@
 """The runtime's inputs equal the training pipeline's: replaying a log gives, for every frame,
 the patch and IMU+PWM window that ``process_log`` caches with the checkpoint's own preprocessing
 (its pairing replaced by ``same_time``, the only one the robot can compute; the bundle says so),
-bit for bit; every perception backend gives eager PyTorch's probabilities on the same inputs."""
+bit for bit; the bundle's perception gives eager PyTorch's probabilities on the same inputs."""
 
 from __future__ import annotations
 
@@ -65,17 +65,15 @@ def test_the_spec_travels_identically_and_the_skew_is_noted(robot_bundle, ckpt_s
     assert any("pairing: nearest" in n for n in man["notes"])
 
 
-@pytest.mark.parametrize("backend", ["torchscript", "onnxruntime", "pt2"])
-def test_every_backend_matches_eager(robot_bundle, backend):
-    """The bundle's parity inputs (raw uint8 patches, raw IMU windows) through each backend of
-    the one Perception give the eager model's probabilities (stored at build) to 1e-5."""
+def test_the_bundles_backend_matches_eager(robot_bundle):
+    """The bundle's parity inputs (raw uint8 patches, raw IMU windows) through the one Perception
+    on the bundle's format (TorchScript, the default build) give the eager model's probabilities
+    (stored at build) to 1e-5; the other backends: tests/runtime/test_backends.py."""
     from vinet_lightning.perception import Perception
     from vinet_lightning.runtime.perception import bundle_spec
 
+    backend = "torchscript"
     man = robot_bundle.manifest
-    fmt = {"torchscript": "torchscript", "onnxruntime": "onnx", "pt2": "pt2"}[backend]
-    if fmt not in man["formats"]:
-        pytest.skip(f"the bundle has no {fmt} model ({man['parity'].get(fmt)})")
     ref = np.load(robot_bundle.bundle.path("perception/parity.npz"))
     formats = {k: robot_bundle.bundle.path(v) for k, v in man["formats"].items()}
     per = Perception.from_files(bundle_spec(man, robot_bundle.bundle.root), formats, backend)
