@@ -28,7 +28,7 @@ def _record(fold: int, seed: int, **changes) -> dict:
          "fold": fold, "seed": seed, "tag": "nested", "class_names": ["A", "B"],
          "confusion": [[3, 1], [0, 4]], "acc": 0.875, "test_windows": 8, "train_windows": 20,
          "val_windows": 2, "best_epoch": 0, "val_acc": 0.5, "epochs": 8, "lr": 1e-3,
-         "filters": 16, "wall_s": 1.0, "chosen": "f16e8",
+         "filters": 16, "wall_s": 1.0, "chosen": "f16e8", "inner_folds": 2,
          "candidates": {"f16e8": {"filters": 16, "epochs": 8}, "f32e12": {"filters": 32, "epochs": 12}}}  # fmt: skip
     r.update(changes)
     return r
@@ -39,6 +39,12 @@ def test_report_refuses_a_row_whose_seeds_disagree(tmp_path, capsys):
     runs = tmp_path / "runs"
     runs.mkdir()
     recs = [_record(0, 0), _record(0, 1), _record(1, 0, filters=32, epochs=12, chosen="f32e12")]
+    for fold, best in ((0, "f16e8"), (1, "f32e12")):  # the inner folds that make those choices
+        for j in range(2):
+            for cand in ("f16e8", "f32e12"):
+                recs.append({"kind": "inner", "protocol": "protocol", "setting": "protocol",
+                             "model": "spectral", "channels": 10, "outer_fold": fold, "fold": j,
+                             "candidate": cand, "acc": 0.9 if cand == best else 0.8})  # fmt: skip
     for i, r in enumerate(recs):
         (runs / f"r{i}.json").write_text(json.dumps(r))
     # folds may pick different candidates: the row is reported
@@ -86,11 +92,12 @@ def test_nested_protocol_on_fixture_partitions(imported, tmp_path, capsys):  # n
     assert {r["seed"] for r in recs} == {0, 1} and all(r["chosen"] == ch["chosen"] for r in recs)
     assert recs[0]["filters"] == {"small": 4, "big": 8}[ch["chosen"]]
     # resumable: a rerun trains nothing and rewrites nothing
-    stamps = {p: p.stat().st_mtime_ns for p in runs.glob("*.json")}
+    files = [*runs.glob("*.json"), choice]  # the choice record too: a resume keeps the first
+    stamps = {p: p.stat().st_mtime_ns for p in files}
     capsys.readouterr()
     assert bench.main(argv) == 0
     assert "done already" in capsys.readouterr().out
-    assert {p: p.stat().st_mtime_ns for p in runs.glob("*.json")} == stamps
+    assert {p: p.stat().st_mtime_ns for p in files} == stamps
     assert bench.main(["report", "--out", str(out)]) == 0
     (row,) = json.loads((out / "results.json").read_text())["rows"]
     assert row["seeds"] == [0, 1] and row["folds"] == [0, 0]
