@@ -87,7 +87,9 @@ def test_ipopt_and_sqpmethod_agree():
 
 
 def test_function_save_load_round_trip(tmp_path):
-    s = NMPCSettings(horizon=10)
+    # a generous time budget: on a loaded CPU a first solve over 25 ms is an over_budget fault
+    # (zero input), which is not what this round trip checks
+    s = NMPCSettings(horizon=10, time_budget_s=60.0)
     mpc = NMPC(s).setup()
     mpc.save(tmp_path / "nmpc.casadi")
     back = NMPC.load(tmp_path / "nmpc.casadi", s)

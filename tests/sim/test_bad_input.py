@@ -187,7 +187,8 @@ def test_bad_duration_is_a_user_error(tmp_path):
 def test_conf_override_folder_is_used_and_checked(tmp_path, monkeypatch):
     """VINET_CONF points at another conf/ (how a user swaps robot.yaml); its errors name it."""
     conf = tmp_path / "conf"
-    shutil.copytree(conf_path("sim"), conf / "sim")
+    for part in ("sim", "terrains"):  # the terrain catalogs are read from it too
+        shutil.copytree(conf_path(part), conf / part)
     (conf / "sim" / "robot.yaml").write_text("rates: {odom_hz: -50}\n")
     monkeypatch.setenv("VINET_CONF", str(conf))
     with pytest.raises(ConfigError) as e:
