@@ -13,6 +13,8 @@ import pytest
 import torch
 
 
+# slow (make test-slow): compiling against libtorch took 111 s + 65 s of fixture under load
+@pytest.mark.slow
 @pytest.mark.skipif(shutil.which("g++") is None, reason="no C++ compiler (apt-get install g++)")
 def test_cpp_program_matches_python(bundle, tmp_path):
     src = files("vinet_lightning.deploy").joinpath("cpp/vinet_scores.cpp")
