@@ -62,8 +62,9 @@ class DdsBus:
     """One DDS participant with ROS 2 named readers and writers (``reader``/``writer`` by ROS
     topic and type), and a wait set over the readers."""
 
-    def __init__(self, domain_id: int = 0, interface: str = "lo",
-                 peers: tuple[str, ...] = ("127.0.0.1",)) -> None:  # fmt: skip
+    def __init__(
+        self, domain_id: int = 0, interface: str = "lo", peers: tuple[str, ...] = ("127.0.0.1",)
+    ) -> None:
         from cyclonedds.core import DDSException, WaitSet
         from cyclonedds.domain import Domain, DomainParticipant
 
@@ -76,9 +77,11 @@ class DdsBus:
             self.dp = DomainParticipant(domain_id)
         except DDSException as exc:
             where = "CYCLONEDDS_URI" if self.config is None else f"interface {interface!r}"
-            raise UserError(f"Cyclone DDS: cannot create a participant on domain {domain_id} "
-                            f"({where}): {exc}; check the interface name (`ip link`) or the "
-                            "configuration") from None  # fmt: skip
+            raise UserError(
+                f"Cyclone DDS: cannot create a participant on domain {domain_id} "
+                f"({where}): {exc}; check the interface name (`ip link`) or the "
+                "configuration"
+            ) from None
         self.domain_id = domain_id
         self.ws = WaitSet(self.dp)
         self.readers: dict[str, Any] = {}

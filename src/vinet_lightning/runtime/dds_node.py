@@ -38,8 +38,9 @@ _FIRST = {"cmd_pwm": 0, "cmd_vel": 1}  # write order of a tick's messages
 class DdsNode:
     """The node core on a DDS bus: :meth:`spin` until ``stop()`` returns true or ``duration``."""
 
-    def __init__(self, core: NodeCore, bus: DdsBus,
-                 on_step: Callable[[Any, list], None] | None = None) -> None:  # fmt: skip
+    def __init__(
+        self, core: NodeCore, bus: DdsBus, on_step: Callable[[Any, list], None] | None = None
+    ) -> None:
         """``on_step(out, msgs)``: called after each tick's messages are published (live view)."""
         self.core, self.bus, self.on_step = core, bus, on_step
         for s, (topic, typ) in core.inputs().items():
@@ -64,8 +65,9 @@ class DdsNode:
             try:
                 samples = self.bus.take(s)
             except Exception as exc:  # undeserializable data: counted, the node goes on
-                core.events.add(now_ns * 1e-9, "bad_message",
-                                f"{core.types[s][0]}: cannot deserialize: {exc}")  # fmt: skip
+                core.events.add(
+                    now_ns * 1e-9, "bad_message", f"{core.types[s][0]}: cannot deserialize: {exc}"
+                )
                 continue
             if samples and len(self.decode_s) < _KEEP:
                 self.decode_s.append((time.perf_counter() - t1) / len(samples))
@@ -127,28 +129,51 @@ class DdsNode:
 
 def _parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
-        prog="python -m vinet_lightning.runtime.dds_node", description=__doc__,
+        prog="python -m vinet_lightning.runtime.dds_node",
+        description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog="example, next to a ROS 2 system on this machine (ROS_DOMAIN_ID=0,\n"
-               "RMW_IMPLEMENTATION=rmw_cyclonedds_cpp):\n"
-               "  python -m vinet_lightning.runtime.dds_node --bundle dist/vinet-v1 --live 8765\n",
-    )  # fmt: skip
+        "RMW_IMPLEMENTATION=rmw_cyclonedds_cpp):\n"
+        "  python -m vinet_lightning.runtime.dds_node --bundle dist/vinet-v1 --live 8765\n",
+    )
     ap.add_argument("--bundle", required=True, help="robot bundle folder or .tar.gz (deploy's)")
-    ap.add_argument("--topics", help="topic map (conf/data/topics/<name>.yaml or a path); "
-                    "default: the bundle's")  # fmt: skip
-    ap.add_argument("--domain", type=int, default=int(os.environ.get("ROS_DOMAIN_ID", "0") or 0),
-                    help="DDS domain = ROS_DOMAIN_ID (default: $ROS_DOMAIN_ID or 0)")  # fmt: skip
-    ap.add_argument("--interface", default="lo", help="network interface to bind (default lo: "
-                    "this machine only); ignored when CYCLONEDDS_URI is set")  # fmt: skip
-    ap.add_argument("--peer", action="append", default=[], metavar="ADDR",
-                    help="unicast discovery peer (repeatable; default 127.0.0.1)")  # fmt: skip
-    ap.add_argument("--image-type", choices=["sensor_msgs/msg/CompressedImage",
-                                             "sensor_msgs/msg/Image"],
-                    help="the camera topic's type (default: by its name, …/compressed)")  # fmt: skip
+    ap.add_argument(
+        "--topics", help="topic map (conf/data/topics/<name>.yaml or a path); default: the bundle's"
+    )
+    ap.add_argument(
+        "--domain",
+        type=int,
+        default=int(os.environ.get("ROS_DOMAIN_ID", "0") or 0),
+        help="DDS domain = ROS_DOMAIN_ID (default: $ROS_DOMAIN_ID or 0)",
+    )
+    ap.add_argument(
+        "--interface",
+        default="lo",
+        help="network interface to bind (default lo: "
+        "this machine only); ignored when CYCLONEDDS_URI is set",
+    )
+    ap.add_argument(
+        "--peer",
+        action="append",
+        default=[],
+        metavar="ADDR",
+        help="unicast discovery peer (repeatable; default 127.0.0.1)",
+    )
+    ap.add_argument(
+        "--image-type",
+        choices=["sensor_msgs/msg/CompressedImage", "sensor_msgs/msg/Image"],
+        help="the camera topic's type (default: by its name, …/compressed)",
+    )
     ap.add_argument("--settings", help="runtime settings YAML (default conf/runtime/default.yaml)")
     ap.add_argument("--duration", type=float, help="stop after this many seconds (default: Ctrl-C)")
-    ap.add_argument("--live", nargs="?", const=8765, type=int, metavar="PORT",
-                    help="serve the live Foxglove view on 127.0.0.1:PORT (default 8765)")  # fmt: skip
+    ap.add_argument(
+        "--live",
+        nargs="?",
+        const=8765,
+        type=int,
+        metavar="PORT",
+        help="serve the live Foxglove view on 127.0.0.1:PORT (default 8765)",
+    )
     ap.add_argument("--json", metavar="FILE", help="at exit: counts, latency and DDS timings")
     ap.add_argument("--quiet", action="store_true", help="no event lines")
     return ap
@@ -181,9 +206,13 @@ def main(argv: list[str] | None = None) -> int:
         node = DdsNode(core, bus, on_step=live.node_step(core) if live else None)
         stopping = []
         signal.signal(signal.SIGTERM, lambda *a: stopping.append(1))
-        print(f"dds node on domain {args.domain} ({'CYCLONEDDS_URI' if bus.config is None else args.interface}): "
-              + ", ".join(f"{t} [{ty}]" for t, ty in core.inputs().values()) + " -> "
-              + ", ".join(t for t, _ in OUTPUTS.values()), flush=True)  # fmt: skip
+        print(
+            f"dds node on domain {args.domain} ({'CYCLONEDDS_URI' if bus.config is None else args.interface}): "
+            + ", ".join(f"{t} [{ty}]" for t, ty in core.inputs().values())
+            + " -> "
+            + ", ".join(t for t, _ in OUTPUTS.values()),
+            flush=True,
+        )
         try:
             node.spin(args.duration, stop=lambda: bool(stopping))
         except KeyboardInterrupt:
@@ -209,13 +238,25 @@ def _summary(node: DdsNode, path: str | None) -> None:
         a = np.asarray(x, float)
         if not len(a):
             return {"n": 0}
-        return {"n": len(a), "p50_ms": float(np.percentile(a, 50) * 1e3),
-                "p99_ms": float(np.percentile(a, 99) * 1e3), "max_ms": float(a.max() * 1e3)}  # fmt: skip
+        return {
+            "n": len(a),
+            "p50_ms": float(np.percentile(a, 50) * 1e3),
+            "p99_ms": float(np.percentile(a, 99) * 1e3),
+            "max_ms": float(a.max() * 1e3),
+        }
 
-    dds = {"wire": pct(node.wire_s), "decode": pct(node.decode_s), "take": pct(node.take_s),
-           "pwm": pct(node.pwm_s), "publish": pct(node.publish_s)}  # fmt: skip
-    print(f"\n{node.ticks} ticks; events: "
-          + (", ".join(f"{k} {v}" for k, v in sorted(counts.items())) or "none"), flush=True)  # fmt: skip
+    dds = {
+        "wire": pct(node.wire_s),
+        "decode": pct(node.decode_s),
+        "take": pct(node.take_s),
+        "pwm": pct(node.pwm_s),
+        "publish": pct(node.publish_s),
+    }
+    print(
+        f"\n{node.ticks} ticks; events: "
+        + (", ".join(f"{k} {v}" for k, v in sorted(counts.items())) or "none"),
+        flush=True,
+    )
     for k, v in dds.items():
         if v["n"]:
             print(f"dds {k:<8} n {v['n']:>6}  p50 {v['p50_ms']:.3f} ms  p99 {v['p99_ms']:.3f} ms")

@@ -67,20 +67,36 @@ def reference_path(odom: np.ndarray, frame_id: str = "odom") -> dict:
     """nav_msgs/Path (dict) of odometry rows t, x, y, yaw, …, each pose stamped with its time."""
     poses = []
     for t, x, y, yaw, *_ in odom:
-        poses.append({"header": ros_header(round(t * 1e9), frame_id), "pose": {
-            "position": {"x": float(x), "y": float(y), "z": 0.0},
-            "orientation": {"x": 0.0, "y": 0.0, "z": float(np.sin(yaw / 2)),
-                            "w": float(np.cos(yaw / 2))}}})  # fmt: skip
+        poses.append(
+            {
+                "header": ros_header(round(t * 1e9), frame_id),
+                "pose": {
+                    "position": {"x": float(x), "y": float(y), "z": 0.0},
+                    "orientation": {
+                        "x": 0.0,
+                        "y": 0.0,
+                        "z": float(np.sin(yaw / 2)),
+                        "w": float(np.cos(yaw / 2)),
+                    },
+                },
+            }
+        )
     return {"header": ros_header(round(odom[0, 0] * 1e9), frame_id), "poses": poses}
 
 
 def publish_log(
-    log_path: str | Path, topics: str | Path | TopicMap | None = None,
-    out_topics: str | Path | TopicMap | None = None, domain_id: int = 0, rate: float = 1.0,
-    wait_s: float = 10.0, blackout: dict[str, tuple[float, float]] | None = None,
-    say: Callable[[str], None] | None = print, bus: DdsBus | None = None,
-    wait_for: tuple[str, ...] = ("imu", "odom"), duration_s: float | None = None,
-) -> PublishResult:  # fmt: skip
+    log_path: str | Path,
+    topics: str | Path | TopicMap | None = None,
+    out_topics: str | Path | TopicMap | None = None,
+    domain_id: int = 0,
+    rate: float = 1.0,
+    wait_s: float = 10.0,
+    blackout: dict[str, tuple[float, float]] | None = None,
+    say: Callable[[str], None] | None = print,
+    bus: DdsBus | None = None,
+    wait_for: tuple[str, ...] = ("imu", "odom"),
+    duration_s: float | None = None,
+) -> PublishResult:
     """Publish ``log_path`` (topics read by ``topics``, published under ``out_topics``, default
     the same) on DDS domain ``domain_id``; ``blackout`` {camera|imu: (start, end)} s from the
     log's start silences a sensor (the replay's drill); ``duration_s``: only the log's first
@@ -113,14 +129,18 @@ def publish_log(
     while any(bus.matched(k) == 0 for k in need) and time.monotonic() < deadline:
         time.sleep(0.02)
     if say:
-        say(f"publishing {log_path} on domain {bus.domain_id}: "
-            + ", ".join(f"{getattr(tout, s)} ({bus.matched(s)} reader(s))" for s in bus.writers))  # fmt: skip
+        say(
+            f"publishing {log_path} on domain {bus.domain_id}: "
+            + ", ".join(f"{getattr(tout, s)} ({bus.matched(s)} reader(s))" for s in bus.writers)
+        )
     t0_ns = items[0][0]
     res = PublishResult(t_log0=t0_ns * 1e-9, rate=rate)
     res.t_wall0 = time.time() + 0.2
     dt_ns = round(res.t_wall0 * 1e9) - t0_ns
-    black = {("image" if k == "camera" else k): (res.t_log0 + a, res.t_log0 + b)
-             for k, (a, b) in (blackout or {}).items()}  # fmt: skip
+    black = {
+        ("image" if k == "camera" else k): (res.t_log0 + a, res.t_log0 + b)
+        for k, (a, b) in (blackout or {}).items()
+    }
     plan = None
     if tout.plan:
         plan = make_message(

@@ -118,13 +118,22 @@ def dds_type(ros_type: str) -> type:
     name = _full(ros_type)
     defs = _definitions()
     if name not in defs:
-        raise ValueError(f"no definition of {name} in vinet_lightning.msgs (known: "
-                         f"{', '.join(sorted(MSGDEFS))})")  # fmt: skip
+        raise ValueError(
+            f"no definition of {name} in vinet_lightning.msgs (known: {', '.join(sorted(MSGDEFS))})"
+        )
     ann: dict[str, Any] = {}
     for fname, base, size, is_msg in defs[name]:
-        el: Any = dds_type(base) if is_msg else (
-            str if base in ("string", "wstring") else bool if base == "bool"
-            else getattr(T, _PRIMS[base]))  # fmt: skip
+        el: Any = (
+            dds_type(base)
+            if is_msg
+            else (
+                str
+                if base in ("string", "wstring")
+                else bool
+                if base == "bool"
+                else getattr(T, _PRIMS[base])
+            )
+        )
         if size is not None:
             if size.startswith("<="):
                 el = T.sequence[el, int(size[2:])]

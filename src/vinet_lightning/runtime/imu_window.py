@@ -39,8 +39,14 @@ class ImuWindows:
         self.r_bi = r_bi if cfg.rotate_imu_to_base else None
         self.k = pwm_fields
         self._span_s = (cfg.window - 1) / cfg.imu_rate_hz + lag_s
-        self.stream = CausalImuStream(cfg.imu_rate_hz, cfg.max_imu_gap_s, cfg.filter_order,
-                                      cfg.cutoff_ratio, keep_finished=False, emit=self._emit)  # fmt: skip
+        self.stream = CausalImuStream(
+            cfg.imu_rate_hz,
+            cfg.max_imu_gap_s,
+            cfg.filter_order,
+            cfg.cutoff_ratio,
+            keep_finished=False,
+            emit=self._emit,
+        )
         self.grid: Ring | None = None
         self.pwm = Ring(_PWM_KEEP, 1 + pwm_fields)
         self.t_imu = -math.inf  # newest raw IMU time
@@ -83,8 +89,12 @@ class ImuWindows:
         if not self.covers(t_end):
             return "imu_pending"
         s = self.stream
-        times = window_times(np.array([t_end], dtype=np.float64), self.cfg.window,
-                             self.cfg.imu_rate_hz, centred=False)  # fmt: skip
+        times = window_times(
+            np.array([t_end], dtype=np.float64),
+            self.cfg.window,
+            self.cfg.imu_rate_hz,
+            centred=False,
+        )
         if times[0, 0] < s.t0 or math.floor((times[0, 0] - s.t0) / s.dt) < self.grid.base:
             return "imu_gap"
         win = interp_grid(self.grid.view(), self.grid.base, s.t0, s.dt, s.n, times)

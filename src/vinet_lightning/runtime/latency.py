@@ -56,6 +56,8 @@ class Latency:
         """The summary as a text table."""
         rows = [f"{'stage':<11} {'n':>6} {'p50 ms':>8} {'p99 ms':>8} {'max ms':>8} {'share':>6}"]
         for st, s in self.summary().items():
-            rows.append(f"{st:<11} {s['n']:>6} {s['p50_ms']:>8.3f} {s['p99_ms']:>8.3f} "
-                        f"{s['max_ms']:>8.3f} {s['share'] * 100:>5.1f}%")  # fmt: skip
+            rows.append(
+                f"{st:<11} {s['n']:>6} {s['p50_ms']:>8.3f} {s['p99_ms']:>8.3f} "
+                f"{s['max_ms']:>8.3f} {s['share'] * 100:>5.1f}%"
+            )
         return "\n".join(rows)

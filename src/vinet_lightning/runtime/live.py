@@ -35,13 +35,30 @@ CHANNELS = {
     "/live/scene": "foxglove.SceneUpdate",
     "/live/status": "vinet.Status",
 }
-_PROB_SCHEMA = {"type": "object", "title": "vinet.Probabilities", "properties": {
-    "t": {"type": "number"}, "terrain": {"type": "string"}, "confidence": {"type": "number"},
-    "probabilities": {"type": "object", "additionalProperties": {"type": "number"}}}}  # fmt: skip
-_STATUS_SCHEMA = {"type": "object", "title": "vinet.Status", "properties": {
-    "t": {"type": "number"}, "mode": {"type": "string"}, "active": {"type": "string"},
-    "status": {"type": "string"}, "v": {"type": "number"}, "w": {"type": "number"},
-    "left": {"type": "number"}, "right": {"type": "number"}}}  # fmt: skip
+_PROB_SCHEMA = {
+    "type": "object",
+    "title": "vinet.Probabilities",
+    "properties": {
+        "t": {"type": "number"},
+        "terrain": {"type": "string"},
+        "confidence": {"type": "number"},
+        "probabilities": {"type": "object", "additionalProperties": {"type": "number"}},
+    },
+}
+_STATUS_SCHEMA = {
+    "type": "object",
+    "title": "vinet.Status",
+    "properties": {
+        "t": {"type": "number"},
+        "mode": {"type": "string"},
+        "active": {"type": "string"},
+        "status": {"type": "string"},
+        "v": {"type": "number"},
+        "w": {"type": "number"},
+        "left": {"type": "number"},
+        "right": {"type": "number"},
+    },
+}
 _FRAMES = 8  # frames remembered until their prediction comes
 _PATH = 4000  # executed poses kept
 
@@ -53,8 +70,14 @@ def _ns(t: float) -> int:
 class LiveView:
     """The Foxglove server and its channels; ``attach(loop)`` to a RuntimeLoop."""
 
-    def __init__(self, rb: Any, port: int = 8765, host: str = "127.0.0.1",
-                 say: Callable[[str], None] | None = print, realtime: bool = False) -> None:  # fmt: skip
+    def __init__(
+        self,
+        rb: Any,
+        port: int = 8765,
+        host: str = "127.0.0.1",
+        say: Callable[[str], None] | None = print,
+        realtime: bool = False,
+    ) -> None:
         """``realtime``: pace the loop's steps at wall-clock rate (a replay runs faster)."""
         import foxglove
         from foxglove.channels import CompressedImageChannel, SceneUpdateChannel
@@ -62,19 +85,24 @@ class LiveView:
         self.rb, self.realtime = rb, realtime
         self.ctx = foxglove.Context()
         try:
-            self.server = foxglove.start_server(name="vinet_lightning runtime", host=host,
-                                                port=port, context=self.ctx)  # fmt: skip
+            self.server = foxglove.start_server(
+                name="vinet_lightning runtime", host=host, port=port, context=self.ctx
+            )
         except Exception as exc:  # the SDK's error for a taken port or a bad host
-            raise UserError(f"--live {port}: cannot serve on {host}:{port} ({exc}); pick another "
-                            "port (--live PORT, 0 = any free one) or stop what uses it") from None  # fmt: skip
+            raise UserError(
+                f"--live {port}: cannot serve on {host}:{port} ({exc}); pick another "
+                "port (--live PORT, 0 = any free one) or stop what uses it"
+            ) from None
         self.port = self.server.port
         self.url = f"ws://{host}:{self.port}"
         self.ch_img = CompressedImageChannel("/live/camera", context=self.ctx)
-        self.ch_prob = foxglove.Channel("/live/probabilities", message_encoding="json",
-                                        schema=_PROB_SCHEMA, context=self.ctx)  # fmt: skip
+        self.ch_prob = foxglove.Channel(
+            "/live/probabilities", message_encoding="json", schema=_PROB_SCHEMA, context=self.ctx
+        )
         self.ch_scene = SceneUpdateChannel("/live/scene", context=self.ctx)
-        self.ch_status = foxglove.Channel("/live/status", message_encoding="json",
-                                          schema=_STATUS_SCHEMA, context=self.ctx)  # fmt: skip
+        self.ch_status = foxglove.Channel(
+            "/live/status", message_encoding="json", schema=_STATUS_SCHEMA, context=self.ctx
+        )
         self.frames: OrderedDict[float, tuple] = OrderedDict()
         self.path: deque = deque(maxlen=_PATH)
         self.published = {k: 0 for k in CHANNELS}
@@ -151,9 +179,19 @@ class LiveView:
     def publish(self, loop: Any, out: Any, x0: Any) -> None:
         """One step's view: status, scene, and the prediction's frame and probabilities."""
         ns = _ns(out.t)
-        self.ch_status.log({"t": out.t, "mode": out.mode, "active": out.active,
-                            "status": out.status, "v": float(out.u[0]), "w": float(out.u[1]),
-                            "left": float(out.pwm[0]), "right": float(out.pwm[1])}, log_time=ns)  # fmt: skip
+        self.ch_status.log(
+            {
+                "t": out.t,
+                "mode": out.mode,
+                "active": out.active,
+                "status": out.status,
+                "v": float(out.u[0]),
+                "w": float(out.u[1]),
+                "left": float(out.pwm[0]),
+                "right": float(out.pwm[1]),
+            },
+            log_time=ns,
+        )
         self.published["/live/status"] += 1
         if x0 is not None:
             self.path.append((float(x0[0]), float(x0[1])))
@@ -161,9 +199,15 @@ class LiveView:
         p = out.prediction
         if p is not None:
             probs = {c: float(v) for c, v in zip(self.rb.class_names, p.probabilities)}
-            self.ch_prob.log({"t": p.t, "terrain": p.terrain or "", "confidence": float(p.confidence)
-                              if math.isfinite(p.confidence) else -1.0,
-                              "probabilities": probs}, log_time=ns)  # fmt: skip
+            self.ch_prob.log(
+                {
+                    "t": p.t,
+                    "terrain": p.terrain or "",
+                    "confidence": float(p.confidence) if math.isfinite(p.confidence) else -1.0,
+                    "probabilities": probs,
+                },
+                log_time=ns,
+            )
             self.published["/live/probabilities"] += 1
             if loop is not None:
                 self._image(loop, p, ns)
@@ -174,16 +218,37 @@ class LiveView:
         ts = fm.Timestamp(sec=ns // 1_000_000_000, nsec=ns % 1_000_000_000)
 
         def line(pts, rgba, width):
-            return fm.LinePrimitive(type=fm.LinePrimitiveLineType.LineStrip, thickness=width,
-                                 scale_invariant=True,
-                                 points=[fm.Point3(x=x, y=y, z=0.0) for x, y in pts],
-                                 color=fm.Color(r=rgba[0], g=rgba[1], b=rgba[2], a=rgba[3]))  # fmt: skip
+            return fm.LinePrimitive(
+                type=fm.LinePrimitiveLineType.LineStrip,
+                thickness=width,
+                scale_invariant=True,
+                points=[fm.Point3(x=x, y=y, z=0.0) for x, y in pts],
+                color=fm.Color(r=rgba[0], g=rgba[1], b=rgba[2], a=rgba[3]),
+            )
 
-        ents = [fm.SceneEntity(timestamp=ts, frame_id="odom", id="executed",
-                            lines=[line(list(self.path), (0.2, 0.6, 1.0, 1.0), 2.0)])]  # fmt: skip
+        ents = [
+            fm.SceneEntity(
+                timestamp=ts,
+                frame_id="odom",
+                id="executed",
+                lines=[line(list(self.path), (0.2, 0.6, 1.0, 1.0), 2.0)],
+            )
+        ]
         if out.plan is not None:
-            ents.append(fm.SceneEntity(timestamp=ts, frame_id="odom", id="plan", lines=[
-                line([(float(a), float(b)) for a, b, _ in out.plan], (1.0, 0.5, 0.0, 1.0), 3.0)]))  # fmt: skip
+            ents.append(
+                fm.SceneEntity(
+                    timestamp=ts,
+                    frame_id="odom",
+                    id="plan",
+                    lines=[
+                        line(
+                            [(float(a), float(b)) for a, b, _ in out.plan],
+                            (1.0, 0.5, 0.0, 1.0),
+                            3.0,
+                        )
+                    ],
+                )
+            )
         self.ch_scene.log(fm.SceneUpdate(entities=ents), log_time=ns)
         self.published["/live/scene"] += 1
 
@@ -211,14 +276,20 @@ class LiveView:
             cv2.polylines(img, [uv.reshape(-1, 1, 2)], True, (0, 255, 255), 2, cv2.LINE_AA)
         label = f"{pred.terrain or 'NaN'} {pred.confidence:.2f}"
         cv2.putText(img, label, (4, 16), cv2.FONT_HERSHEY_SIMPLEX, 0.45, (0, 0, 0), 3, cv2.LINE_AA)
-        cv2.putText(img, label, (4, 16), cv2.FONT_HERSHEY_SIMPLEX, 0.45, (255, 255, 255), 1,
-                    cv2.LINE_AA)  # fmt: skip
+        cv2.putText(
+            img, label, (4, 16), cv2.FONT_HERSHEY_SIMPLEX, 0.45, (255, 255, 255), 1, cv2.LINE_AA
+        )
         ok, buf = cv2.imencode(".jpg", img, [cv2.IMWRITE_JPEG_QUALITY, 85])
         if ok:
-            self.ch_img.log(CompressedImage(timestamp=Timestamp(sec=ns // 1_000_000_000,
-                                                                nsec=ns % 1_000_000_000),
-                                            frame_id="camera", data=buf.tobytes(), format="jpeg"),
-                            log_time=ns)  # fmt: skip
+            self.ch_img.log(
+                CompressedImage(
+                    timestamp=Timestamp(sec=ns // 1_000_000_000, nsec=ns % 1_000_000_000),
+                    frame_id="camera",
+                    data=buf.tobytes(),
+                    format="jpeg",
+                ),
+                log_time=ns,
+            )
             self.published["/live/camera"] += 1
 
     def close(self) -> None:

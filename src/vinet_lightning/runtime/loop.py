@@ -88,9 +88,13 @@ class RuntimeLoop:
     """Feed ``on_imu``/``on_odom``/``on_pwm``/``on_frame`` as messages arrive; call ``step``."""
 
     def __init__(
-        self, rb: RobotBundle, settings: RuntimeSettings, r_bi: np.ndarray | None = None,
-        perception: Perception | None = None, keep_samples: bool = False,
-    ) -> None:  # fmt: skip
+        self,
+        rb: RobotBundle,
+        settings: RuntimeSettings,
+        r_bi: np.ndarray | None = None,
+        perception: Perception | None = None,
+        keep_samples: bool = False,
+    ) -> None:
         self.rb, self.settings = rb, settings
         self.cfg = rb.prep
         if perception is None:  # the manifest's spec on settings.backend, warmed up

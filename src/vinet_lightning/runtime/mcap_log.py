@@ -65,23 +65,24 @@ class McapSink:
         tmp = self._stack.enter_context(atomic_path(self.path))
         fh = self._stack.enter_context(tmp.open("wb"))
         self._w = Writer(fh, compression=CompressionType.ZSTD)
-        self._schemas = {k: self._w.register_msgdef(typ, MSGDEFS[typ])
-                         for k, (_, typ) in TOPICS.items()}  # fmt: skip
+        self._schemas = {
+            k: self._w.register_msgdef(typ, MSGDEFS[typ]) for k, (_, typ) in TOPICS.items()
+        }
         return self
 
     def __exit__(self, *exc: Any) -> None:
         try:
             if exc[0] is None:
-                self._w.add_metadata("runtime", {k: json.dumps(v) for k, v in
-                                                 self.metadata.items()})  # fmt: skip
+                self._w.add_metadata(
+                    "runtime", {k: json.dumps(v) for k, v in self.metadata.items()}
+                )
                 self._w.finish()
         finally:
             self._stack.__exit__(*exc)
 
     def _write(self, key: str, t: float, msg: dict) -> None:
         ns = _ns(t)
-        self._w.write_message(TOPICS[key][0], self._schemas[key], msg, log_time=ns,
-                              publish_time=ns)  # fmt: skip
+        self._w.write_message(TOPICS[key][0], self._schemas[key], msg, log_time=ns, publish_time=ns)
 
     def prediction(self, pred) -> None:
         """A perception output (``runtime.perception.Prediction``)."""
@@ -97,5 +98,6 @@ class McapSink:
 
     def event(self, ev) -> None:
         """A runtime event (``runtime.events.Event``)."""
-        self._write("events", ev.t, {"data": json.dumps({"t": ev.t, "kind": ev.kind,
-                                                         "detail": ev.detail})})  # fmt: skip
+        self._write(
+            "events", ev.t, {"data": json.dumps({"t": ev.t, "kind": ev.kind, "detail": ev.detail})}
+        )

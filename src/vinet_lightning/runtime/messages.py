@@ -52,8 +52,13 @@ def imu_sample(msg: Any) -> np.ndarray:
 def odom_sample(msg: Any) -> tuple[float, float, float, float, float]:
     """nav_msgs/Odometry → x, y, yaw, v (linear.x), ω (angular.z)."""
     p, tw = msg.pose.pose, msg.twist.twist
-    return (float(p.position.x), float(p.position.y), float(yaw_of(p.orientation)),
-            float(tw.linear.x), float(tw.angular.z))  # fmt: skip
+    return (
+        float(p.position.x),
+        float(p.position.y),
+        float(yaw_of(p.orientation)),
+        float(tw.linear.x),
+        float(tw.angular.z),
+    )
 
 
 def camera_model(info: Any, tf: StaticTf, base_frame: str = "base_link") -> Camera:
@@ -61,8 +66,14 @@ def camera_model(info: Any, tf: StaticTf, base_frame: str = "base_link") -> Came
     m = tf.lookup(str(info.header.frame_id), base_frame)
     if m is None:
         raise ValueError(f"no transform {base_frame} -> {info.header.frame_id} in /tf_static")
-    return Camera(int(info.width), int(info.height), np.asarray(info.k, float).reshape(3, 3),
-                  np.asarray(info.d, float), m[:3, :3], m[:3, 3])  # fmt: skip
+    return Camera(
+        int(info.width),
+        int(info.height),
+        np.asarray(info.k, float).reshape(3, 3),
+        np.asarray(info.d, float),
+        m[:3, :3],
+        m[:3, 3],
+    )
 
 
 def imu_rotation(frame_id: str, tf: StaticTf, base_frame: str = "base_link") -> np.ndarray | None:
@@ -91,22 +102,27 @@ def path_reference_rows(msg: Any) -> np.ndarray:
 def prediction_message(pred: Any, class_names: list[str], frame_id: str = "base_link") -> dict:
     """vinet_msgs/TerrainPrediction of a ``runtime.perception.Prediction``."""
     k = class_names.index(pred.terrain) if pred.terrain else -1
-    return {"header": ros_header(_ns(pred.t), frame_id), "terrain": pred.terrain or "",
-            "class_index": k, "confidence": float(pred.confidence),
-            "class_names": list(class_names),
-            "probabilities": [float(p) for p in pred.probabilities]}  # fmt: skip
+    return {
+        "header": ros_header(_ns(pred.t), frame_id),
+        "terrain": pred.terrain or "",
+        "class_index": k,
+        "confidence": float(pred.confidence),
+        "class_names": list(class_names),
+        "probabilities": [float(p) for p in pred.probabilities],
+    }
 
 
 def twist_message(u: Any) -> dict:
     """geometry_msgs/Twist of u = [v, ω]."""
-    return {"linear": {"x": float(u[0]), "y": 0.0, "z": 0.0},
-            "angular": {"x": 0.0, "y": 0.0, "z": float(u[1])}}  # fmt: skip
+    return {
+        "linear": {"x": float(u[0]), "y": 0.0, "z": 0.0},
+        "angular": {"x": 0.0, "y": 0.0, "z": float(u[1])},
+    }
 
 
 def track_pwm_message(t: float, pwm: tuple[float, float], frame_id: str = "base_link") -> dict:
     """vinet_msgs/TrackPwm (signed duty per track)."""
-    return {"header": ros_header(_ns(t), frame_id), "left": float(pwm[0]),
-            "right": float(pwm[1])}  # fmt: skip
+    return {"header": ros_header(_ns(t), frame_id), "left": float(pwm[0]), "right": float(pwm[1])}
 
 
 def path_message(t: float, states: Any, frame_id: str) -> dict:
@@ -114,9 +130,20 @@ def path_message(t: float, states: Any, frame_id: str) -> dict:
     hdr = ros_header(_ns(t), frame_id)
     poses = []
     for x, y, th in states:
-        poses.append({"header": hdr, "pose": {
-            "position": {"x": float(x), "y": float(y), "z": 0.0},
-            "orientation": {"x": 0.0, "y": 0.0, "z": math.sin(th / 2), "w": math.cos(th / 2)}}})  # fmt: skip
+        poses.append(
+            {
+                "header": hdr,
+                "pose": {
+                    "position": {"x": float(x), "y": float(y), "z": 0.0},
+                    "orientation": {
+                        "x": 0.0,
+                        "y": 0.0,
+                        "z": math.sin(th / 2),
+                        "w": math.cos(th / 2),
+                    },
+                },
+            }
+        )
     return {"header": hdr, "poses": poses}
 
 

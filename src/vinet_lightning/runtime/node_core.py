@@ -58,9 +58,12 @@ _IMU_KEEP = 4096  # IMU samples kept while the mounts are unknown (20 s at 200 H
 _ODOM_KEEP = 256
 
 
-def input_types(tmap: TopicMap, image_type: str | None = None,
-                pwm_type: str = "vinet_msgs/msg/TrackPwm",
-                pwm_self: bool | None = None) -> dict[str, tuple[str, str]]:  # fmt: skip
+def input_types(
+    tmap: TopicMap,
+    image_type: str | None = None,
+    pwm_type: str = "vinet_msgs/msg/TrackPwm",
+    pwm_self: bool | None = None,
+) -> dict[str, tuple[str, str]]:
     """stream -> (topic, ROS type) of what the node subscribes to, from the topic map: the
     first accepted type of each stream (``logs/topics.STREAM_TYPES``); the image's is
     ``image_type`` or, by ROS convention, CompressedImage for a topic ending in ``compressed``
@@ -75,8 +78,11 @@ def input_types(tmap: TopicMap, image_type: str | None = None,
         if not topic or (s == "pwm" and pwm_self):
             continue
         if s == "image":
-            typ = image_type or ("sensor_msgs/msg/CompressedImage" if topic.rstrip("/")
-                                 .endswith("compressed") else "sensor_msgs/msg/Image")  # fmt: skip
+            typ = image_type or (
+                "sensor_msgs/msg/CompressedImage"
+                if topic.rstrip("/").endswith("compressed")
+                else "sensor_msgs/msg/Image"
+            )
             if typ not in STREAM_TYPES["image"]:
                 from vinet_lightning.errors import ConfigError
 
@@ -116,10 +122,16 @@ class NodeCore:
     of (output key, message dict) to publish (:data:`OUTPUTS`). Never raises on a message."""
 
     def __init__(
-        self, rb: RobotBundle, settings: RuntimeSettings, tmap: TopicMap,
-        image_type: str | None = None, log: Callable[[str], None] | None = None,
-        mount_wait_s: float = 1.0, perception: Any = None, pwm_self: bool | None = None,
-    ) -> None:  # fmt: skip
+        self,
+        rb: RobotBundle,
+        settings: RuntimeSettings,
+        tmap: TopicMap,
+        image_type: str | None = None,
+        log: Callable[[str], None] | None = None,
+        mount_wait_s: float = 1.0,
+        perception: Any = None,
+        pwm_self: bool | None = None,
+    ) -> None:
         """``pwm_self``: the loop's PWM input is what the node publishes, not a topic (default:
         when the topic map's PWM topic is the node's own /cmd_pwm); see :func:`input_types`."""
         self.rb, self.settings, self.tmap = rb, settings, tmap
@@ -152,8 +164,10 @@ class NodeCore:
         for n in rb.notes:
             self.log(f"note: {n}")
         if self.self_pwm:
-            self.log(f"note: {tmap.pwm} is this node's own output: the loop's PWM input is what "
-                     "it publishes")  # fmt: skip
+            self.log(
+                f"note: {tmap.pwm} is this node's own output: the loop's PWM input is what "
+                "it publishes"
+            )
 
     # -- inputs ----------------------------------------------------------------------------
     def inputs(self) -> dict[str, tuple[str, str]]:
@@ -237,12 +251,16 @@ class NodeCore:
                     self.r_bi = m[:3, :3]
                 elif tm.imu_extrinsics is not None and waited.get("imu"):
                     self.r_bi = quat_to_matrix(*tm.imu_extrinsics.quat_xyzw)
-                    self.log(f"note: no transform {tm.base_frame} -> {self.imu_frame} on "
-                             f"{tm.tf_static}: the topic map's imu_extrinsics")  # fmt: skip
+                    self.log(
+                        f"note: no transform {tm.base_frame} -> {self.imu_frame} on "
+                        f"{tm.tf_static}: the topic map's imu_extrinsics"
+                    )
                 else:
-                    why.append(f"IMU mount: no transform {tm.base_frame} -> {self.imu_frame} on "
-                               f"{tm.tf_static} (publish it, or set imu_extrinsics in the topic "
-                               "map)")  # fmt: skip
+                    why.append(
+                        f"IMU mount: no transform {tm.base_frame} -> {self.imu_frame} on "
+                        f"{tm.tf_static} (publish it, or set imu_extrinsics in the topic "
+                        "map)"
+                    )
         if self.cam is None and "image" in self.types:
             why += self._camera(waited)
         return why
@@ -260,13 +278,17 @@ class NodeCore:
             k, d = np.asarray(ci.k, float).reshape(3, 3), np.asarray(ci.d, float)
             frame = self.cam_frame or ""
         else:
-            return [f"camera model: no CameraInfo on {tm.camera_info} (or camera_intrinsics in "
-                    "the topic map)"]  # fmt: skip
+            return [
+                f"camera model: no CameraInfo on {tm.camera_info} (or camera_intrinsics in "
+                "the topic map)"
+            ]
         m = self.tf.lookup(frame, tm.base_frame) if frame else None
         if m is None:
             if tm.camera_extrinsics is None or not waited.get("image", waited.get("camera_info")):
-                return [f"camera mount: no transform {tm.base_frame} -> {frame or '(camera)'} on "
-                        f"{tm.tf_static} (publish it, or set camera_extrinsics in the topic map)"]  # fmt: skip
+                return [
+                    f"camera mount: no transform {tm.base_frame} -> {frame or '(camera)'} on "
+                    f"{tm.tf_static} (publish it, or set camera_extrinsics in the topic map)"
+                ]
             e = tm.camera_extrinsics
             mb = np.eye(4)
             mb[:3, :3], mb[:3, 3] = quat_to_matrix(*e.quat_xyzw), e.xyz
@@ -290,7 +312,8 @@ class NodeCore:
                 self._odom_t if self._odom_t > -math.inf else 0.0, [0.0] * self.rb.pwm_fields
             )
         loop.on_prediction = lambda p: self.outbox.append(
-            ("prediction", M.prediction_message(p, self.rb.class_names)))  # fmt: skip
+            ("prediction", M.prediction_message(p, self.rb.class_names))
+        )
 
     # -- the control tick ------------------------------------------------------------------
     def tick(self, now: float) -> tuple[StepOutput | None, list[tuple[str, dict]]]:
@@ -305,8 +328,11 @@ class NodeCore:
         elif now - self._odom_fresh >= self.settings.sensor_timeout_s:
             if not self._odom_stale:
                 self._odom_stale = True
-                self.events.add(now, "odom_stale",
-                                f"{self.tmap.odom}: no new stamp for {now - self._odom_fresh:.2f} s")  # fmt: skip
+                self.events.add(
+                    now,
+                    "odom_stale",
+                    f"{self.tmap.odom}: no new stamp for {now - self._odom_fresh:.2f} s",
+                )
             why.append("odometry stale")
         elif self._odom_stale:
             self._odom_stale = False
@@ -327,8 +353,12 @@ class NodeCore:
             if self.self_pwm:
                 self.loop.on_pwm(now, list(out.pwm))
         t0 = lat.start() if lat is not None else 0.0
-        msgs = [*self.outbox, ("cmd_pwm", M.track_pwm_message(now, out.pwm)),
-                ("cmd_vel", M.twist_message(out.u)), ("active", {"data": out.active})]  # fmt: skip
+        msgs = [
+            *self.outbox,
+            ("cmd_pwm", M.track_pwm_message(now, out.pwm)),
+            ("cmd_vel", M.twist_message(out.u)),
+            ("active", {"data": out.active}),
+        ]
         if out.plan is not None:
             msgs.append(("plan", M.path_message(now, out.plan, "odom")))
         self.outbox = []
@@ -348,5 +378,6 @@ class NodeCore:
 
     def _event(self, ev: Event) -> None:
         self.log(f"{ev.kind} {ev.detail}".rstrip())
-        self.outbox.append(("events", {"data": json.dumps({"t": ev.t, "kind": ev.kind,
-                                                           "detail": ev.detail})}))  # fmt: skip
+        self.outbox.append(
+            ("events", {"data": json.dumps({"t": ev.t, "kind": ev.kind, "detail": ev.detail})})
+        )

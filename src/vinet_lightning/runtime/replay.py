@@ -64,18 +64,26 @@ def _blackout(spec: dict[str, tuple[float, float]] | None) -> dict[str, tuple[fl
     spec = dict(spec or {})
     for k, (a, b) in spec.items():
         if k not in SENSORS or not a < b:
-            raise UserError(f"--blackout {k}:{a}:{b}: need a sensor of {', '.join(SENSORS)} "
-                            "and START < END (seconds from the log's start)")  # fmt: skip
+            raise UserError(
+                f"--blackout {k}:{a}:{b}: need a sensor of {', '.join(SENSORS)} "
+                "and START < END (seconds from the log's start)"
+            )
     return spec
 
 
 def replay(
-    rb: RobotBundle, log_path: str | Path, settings: RuntimeSettings,
-    topics: str | Path | TopicMap | None = None, out: str | Path | None = None,
-    say: Callable[[str], None] | None = print, blackout: dict | None = None,
-    perception: Perception | None = None, keep_samples: bool = False, keep_steps: bool = True,
+    rb: RobotBundle,
+    log_path: str | Path,
+    settings: RuntimeSettings,
+    topics: str | Path | TopicMap | None = None,
+    out: str | Path | None = None,
+    say: Callable[[str], None] | None = print,
+    blackout: dict | None = None,
+    perception: Perception | None = None,
+    keep_samples: bool = False,
+    keep_steps: bool = True,
     prepare: Callable[[RuntimeLoop], None] | None = None,
-) -> ReplayResult:  # fmt: skip
+) -> ReplayResult:
     """Run the loop over one log (see module docstring); ``out``: write the MCAP output log.
     ``prepare`` is called with the loop before the first message (e.g. to set a fault drill)."""
     log_path = Path(log_path)
@@ -90,8 +98,10 @@ def replay(
     order = np.argsort(t_frames, kind="stable")
     img_type = log.types.get(tmap.image, "") if frames else ""
     if st.pwm.shape[1] - 1 != rb.pwm_fields:
-        raise LogError(f"{log_path}: topic {tmap.pwm}: {st.pwm.shape[1] - 1} PWM field(s), the "
-                       f"model takes {rb.pwm_fields} (pwm_fields in the topic map)")  # fmt: skip
+        raise LogError(
+            f"{log_path}: topic {tmap.pwm}: {st.pwm.shape[1] - 1} PWM field(s), the "
+            f"model takes {rb.pwm_fields} (pwm_fields in the topic map)"
+        )
     loop = RuntimeLoop(rb, settings, r_bi, perception=perception, keep_samples=keep_samples)
     if prepare is not None:
         prepare(loop)
@@ -110,8 +120,9 @@ def replay(
     imu = st.imu[imu_keep]
     frame_keep = order[~silent("camera", t_frames[order])] if len(frames) else order
     if say:
-        loop.events.sinks.append(lambda ev: say(f"t=+{ev.t - t_begin:7.2f} s  {ev.kind:<18} "
-                                                f"{ev.detail}"))  # fmt: skip
+        loop.events.sinks.append(
+            lambda ev: say(f"t=+{ev.t - t_begin:7.2f} s  {ev.kind:<18} {ev.detail}")
+        )
     n_steps = math.floor((t_end - t_begin) * rb.control_hz) + 1
     i_imu = i_odom = i_pwm = i_frame = 0
     sink = None
@@ -160,10 +171,13 @@ def replay(
         for c, b in zip(loop.controllers.values(), budgets):
             c.nmpc.settings.time_budget_s = b
         if sink is not None:
-            sink.metadata = {"log": str(log_path), "bundle": str(rb.bundle.root),
-                             "counts": dict(loop.events.counts),
-                             "latency": loop.latency.summary(),
-                             "switches": loop.scheduler.history}  # fmt: skip
+            sink.metadata = {
+                "log": str(log_path),
+                "bundle": str(rb.bundle.root),
+                "counts": dict(loop.events.counts),
+                "latency": loop.latency.summary(),
+                "switches": loop.scheduler.history,
+            }
             exc = (None, None, None) if ok else (RuntimeError, RuntimeError("replay failed"), None)
             sink.__exit__(*exc)
             res.out = Path(out) if ok else None

@@ -54,8 +54,10 @@ class RobotBundle:
 
 def _need(man: dict, key: str, where: Path) -> Any:
     if key not in man or man[key] is None:
-        raise BundleError(f"{where / 'manifest.json'}: no `{key}`; rebuild the bundle with "
-                          "`python -m vinet_lightning.deploy`")  # fmt: skip
+        raise BundleError(
+            f"{where / 'manifest.json'}: no `{key}`; rebuild the bundle with "
+            "`python -m vinet_lightning.deploy`"
+        )
     return man[key]
 
 
@@ -91,15 +93,19 @@ def open_bundle(
     if code_note:
         notes.append(code_note)
     if ((man.get("model") or {}).get("net") or {}).get("modality") == "imu":
-        notes.append("an IMU-only model: the loop still predicts at camera frames (a frame "
-                     "triggers each prediction), so the robot needs its camera running")  # fmt: skip
+        notes.append(
+            "an IMU-only model: the loop still predicts at camera frames (a frame "
+            "triggers each prediction), so the robot needs its camera running"
+        )
     classes = list(_need(man, "class_names", root))
     nav = dict(_need(man, "navigation", root))
     dirs = dict(_need(man, "controllers", root))
     missing = sorted({nav[c] for c in classes} - set(dirs))
     if missing:
-        raise BundleError(f"{root / 'manifest.json'}: navigation names controllers "
-                          f"{', '.join(missing)} that the bundle does not hold")  # fmt: skip
+        raise BundleError(
+            f"{root / 'manifest.json'}: navigation names controllers "
+            f"{', '.join(missing)} that the bundle does not hold"
+        )
     try:
         controllers = {t: TerrainController.load(root / d) for t, d in dirs.items()}
     except UserError as exc:
@@ -109,13 +115,16 @@ def open_bundle(
     fields = {f.name for f in dataclasses.fields(SchedulerSettings)}
     scheduler = SchedulerSettings(**{k: v for k, v in sched.items() if k in fields})
     if scheduler.fallback not in controllers:
-        raise BundleError(f"{root / 'manifest.json'}: scheduler.fallback {scheduler.fallback!r} "
-                          f"is not one of its controllers {', '.join(controllers)}")  # fmt: skip
+        raise BundleError(
+            f"{root / 'manifest.json'}: scheduler.fallback {scheduler.fallback!r} "
+            f"is not one of its controllers {', '.join(controllers)}"
+        )
     rates = man.get("rates") or {}
     ts = next(iter(controllers.values())).nmpc.settings.ts
     control_hz = float(rates.get("control_hz") or 1.0 / ts)
-    return RobotBundle(b, prep, classes, nav, controllers, scheduler, control_hz,
-                       spec.imu_channels, notes, spec)  # fmt: skip
+    return RobotBundle(
+        b, prep, classes, nav, controllers, scheduler, control_hz, spec.imu_channels, notes, spec
+    )
 
 
 def _use_compiled_nmpc(entry: dict | None, root: Path, controllers: dict, notes: list[str]) -> None:
@@ -126,8 +135,10 @@ def _use_compiled_nmpc(entry: dict | None, root: Path, controllers: dict, notes:
     from vinet_lightning.control.nmpc_compiled import host_target, load_compiled
 
     if not str(entry.get("target", "")).startswith(host_target()):
-        notes.append(f"the compiled NMPC is for {entry.get('target')}, this machine is "
-                     f"{host_target()}: using the portable solver")  # fmt: skip
+        notes.append(
+            f"the compiled NMPC is for {entry.get('target')}, this machine is "
+            f"{host_target()}: using the portable solver"
+        )
         return
     try:
         solver = load_compiled(root / entry["library"])

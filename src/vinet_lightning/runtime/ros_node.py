@@ -40,11 +40,12 @@ def make_node(core: NodeCore):
         DurabilityPolicy,
         QoSProfile,
         ReliabilityPolicy,
-        qos_profile_sensor_data,  # fmt: skip
+        qos_profile_sensor_data,
     )
 
-    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.TRANSIENT_LOCAL)  # fmt: skip
+    latched = QoSProfile(
+        depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
+    )
     pose_stamped = ros_class("geometry_msgs/msg/PoseStamped")
 
     class RuntimeNode(Node):
@@ -52,11 +53,16 @@ def make_node(core: NodeCore):
             super().__init__("vinet_runtime")
             core.log = lambda s: self.get_logger().info(s)
             for stream, (topic, typ) in core.inputs().items():
-                qos = qos_profile_sensor_data if stream in _SENSORS else (
-                    latched if stream == "tf_static" else 10)  # fmt: skip
+                qos = (
+                    qos_profile_sensor_data
+                    if stream in _SENSORS
+                    else (latched if stream == "tf_static" else 10)
+                )
                 self.create_subscription(ros_class(typ), topic, self._cb(stream), qos)
-            self.pubs = {k: (self.create_publisher(ros_class(t), topic, 10), ros_class(t))
-                         for k, (topic, t) in OUTPUTS.items()}  # fmt: skip
+            self.pubs = {
+                k: (self.create_publisher(ros_class(t), topic, 10), ros_class(t))
+                for k, (topic, t) in OUTPUTS.items()
+            }
             self.create_timer(1.0 / core.rb.control_hz, self._tick)
             self.create_timer(1.0, self._check_types)
             self._reported: set[str] = set()
@@ -74,9 +80,11 @@ def make_node(core: NodeCore):
                 have = graph.get(topic, [])
                 if have and typ not in have and topic not in self._reported:
                     self._reported.add(topic)
-                    core.events.add(self._now(), "wrong_type",
-                                    f"{topic}: published as {', '.join(have)}, the topic map "
-                                    f"says {typ}")  # fmt: skip
+                    core.events.add(
+                        self._now(),
+                        "wrong_type",
+                        f"{topic}: published as {', '.join(have)}, the topic map says {typ}",
+                    )
 
         def _tick(self) -> None:
             _, msgs = core.tick(self._now())
@@ -94,8 +102,9 @@ def main(argv: list[str] | None = None) -> int:
     from vinet_lightning.runtime.robot_bundle import open_bundle
     from vinet_lightning.runtime.settings import load_runtime_settings
 
-    ap = argparse.ArgumentParser(prog="python -m vinet_lightning.runtime.ros_node",
-                                 description=__doc__)  # fmt: skip
+    ap = argparse.ArgumentParser(
+        prog="python -m vinet_lightning.runtime.ros_node", description=__doc__
+    )
     ap.add_argument("--bundle", required=True)
     ap.add_argument("--topics", help="topic map (default: the bundle's)")
     ap.add_argument("--settings", help="runtime settings YAML")

@@ -33,13 +33,22 @@ def live_camera(live, base: str = "base_link") -> tuple[Camera, np.ndarray | Non
     tf = StaticTf()
     for tr in live.static_transforms():
         x, q = tr["transform"]["translation"], tr["transform"]["rotation"]
-        tf.add(tr["header"]["frame_id"], tr["child_frame_id"], (x["x"], x["y"], x["z"]),
-               (q["x"], q["y"], q["z"], q["w"]))  # fmt: skip
+        tf.add(
+            tr["header"]["frame_id"],
+            tr["child_frame_id"],
+            (x["x"], x["y"], x["z"]),
+            (q["x"], q["y"], q["z"], q["w"]),
+        )
     ci = live.camera_info()
     m = tf.lookup("camera_optical_frame", base)
-    cam = Camera(int(ci["width"]), int(ci["height"]),
-                 np.array(tuple(ci["k"]), float).reshape(3, 3),
-                 np.array(tuple(ci["d"]), float), m[:3, :3], m[:3, 3])  # fmt: skip
+    cam = Camera(
+        int(ci["width"]),
+        int(ci["height"]),
+        np.array(tuple(ci["k"]), float).reshape(3, 3),
+        np.array(tuple(ci["d"]), float),
+        m[:3, :3],
+        m[:3, 3],
+    )
     m_bi = tf.lookup(base, "imu_link")
     return cam, (m_bi[:3, :3] if m_bi is not None else None)
 
@@ -49,8 +58,15 @@ class RuntimeDriver:
 
     wants_sensors = True
 
-    def __init__(self, rb: RobotBundle, settings: RuntimeSettings, reference: Reference,
-                 name: str = "runtime", sink=None, say=None) -> None:  # fmt: skip
+    def __init__(
+        self,
+        rb: RobotBundle,
+        settings: RuntimeSettings,
+        reference: Reference,
+        name: str = "runtime",
+        sink=None,
+        say=None,
+    ) -> None:
         """``sink``: a ``runtime.mcap_log.McapSink`` for every step, prediction and event;
         ``say``: a print function for the events as they happen."""
         self.rb, self.settings, self.reference, self.name = rb, settings, reference, name
@@ -73,8 +89,9 @@ class RuntimeDriver:
             self.loop.on_prediction = self.sink.prediction
         if self.say is not None:
             t0 = START_NS * 1e-9  # the messages' time base: sim time 0
-            self.loop.events.sinks.append(lambda ev: self.say(
-                f"t=+{ev.t - t0:7.2f} s  {ev.kind:<18} {ev.detail}"))  # fmt: skip
+            self.loop.events.sinks.append(
+                lambda ev: self.say(f"t=+{ev.t - t0:7.2f} s  {ev.kind:<18} {ev.detail}")
+            )
         self.steps = []
         self._n = {"imu": 0, "odom": 0, "pwm": 0, "frames": 0}
 
