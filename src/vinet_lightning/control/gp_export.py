@@ -28,8 +28,12 @@ VARIANCES = ("none", "exact", "lowrank")
 MEAN_TOL_F32 = 1e-4
 MEAN_TOL_F64 = 1e-9
 #: variance, relative to σ_f², against the float64 GP's (low-rank: the truncation's error too)
-VAR_TOL_REL = {("exact", "float32"): 1e-3, ("lowrank", "float32"): 1e-2,
-               ("exact", "float64"): 1e-9, ("lowrank", "float64"): 1e-2}  # fmt: skip
+VAR_TOL_REL = {
+    ("exact", "float32"): 1e-3,
+    ("lowrank", "float32"): 1e-2,
+    ("exact", "float64"): 1e-9,
+    ("lowrank", "float64"): 1e-2,
+}
 
 
 def _lowrank(g, rank: int) -> np.ndarray:
@@ -74,8 +78,9 @@ def torch_gp_module(gp: TerrainGP, variance: str = "none", rank: int = 128, dtyp
             self.register_buffer("xs", torch.as_tensor(xs, dtype=dtype))
             inv_ls = np.stack([1.0 / g.length_scales for g in sides])  # (2, d)
             self.register_buffer("inv_ls", torch.as_tensor(inv_ls, dtype=dtype))
-            self.register_buffer("alpha", torch.as_tensor(np.stack([g.alpha for g in sides]),
-                                                          dtype=dtype))  # fmt: skip
+            self.register_buffer(
+                "alpha", torch.as_tensor(np.stack([g.alpha for g in sides]), dtype=dtype)
+            )
             self.register_buffer(
                 "scalars",
                 torch.as_tensor(np.array([[g.signal_var, g.mean] for g in sides]), dtype=dtype),
@@ -155,13 +160,17 @@ def export_torchscript(
     if variance == "lowrank":
         figs["rank"] = int(module.factors.shape[2])
     if not figs["mean_max_abs_diff"] <= figs["mean_tolerance"]:
-        raise UserError(f"{gp.terrain}: the exported GP mean differs from the fitted GP by "
-                        f"{figs['mean_max_abs_diff']:.3e} PWM (> {figs['mean_tolerance']:g})")  # fmt: skip
+        raise UserError(
+            f"{gp.terrain}: the exported GP mean differs from the fitted GP by "
+            f"{figs['mean_max_abs_diff']:.3e} PWM (> {figs['mean_tolerance']:g})"
+        )
     rel = figs.get("variance_max_rel_diff")
     if rel is not None and not rel <= figs["variance_tolerance_rel"]:
-        raise UserError(f"{gp.terrain}: the {variance} GP variance differs from float64 by "
-                        f"{rel:.3e} of σ_f² (> {figs['variance_tolerance_rel']:g}); use a larger "
-                        "rank or the exact variance")  # fmt: skip
+        raise UserError(
+            f"{gp.terrain}: the {variance} GP variance differs from float64 by "
+            f"{rel:.3e} of σ_f² (> {figs['variance_tolerance_rel']:g}); use a larger "
+            "rank or the exact variance"
+        )
     with atomic_path(path) as tmp, warnings.catch_warnings():
         warnings.simplefilter("ignore", FutureWarning)
         torch.jit.save(module, str(tmp))

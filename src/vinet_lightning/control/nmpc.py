@@ -320,15 +320,20 @@ class NMPC:
         try:
             if self._compiled is not None:
                 z = self._zeros
-                res = self._compiled.call([guess.ravel(), p, self._lbx, self._ubx, -self._dub,
-                                           self._dub, z, z])  # fmt: skip
+                res = self._compiled.call(
+                    [guess.ravel(), p, self._lbx, self._ubx, -self._dub, self._dub, z, z]
+                )
                 sol = {"x": np.array(res[0], dtype=float)}  # a copy: res is the solver's buffer
                 ok = self._feasible(sol["x"].ravel())
             else:
                 sol = self._solver(
-                    x0=guess.ravel(), p=p, lbx=self._lbx, ubx=self._ubx, lbg=-self._dub,
+                    x0=guess.ravel(),
+                    p=p,
+                    lbx=self._lbx,
+                    ubx=self._ubx,
+                    lbg=-self._dub,
                     ubg=self._dub,
-                )  # fmt: skip
+                )
                 ok = bool(self._solver.stats().get("success", False))
         except RuntimeError:
             sol, ok = None, False
@@ -353,8 +358,11 @@ class NMPC:
         if not np.isfinite(x).all():
             return False
         du = np.diff(np.concatenate([self._u_prev, x]).reshape(-1, 2), axis=0).ravel()
-        return bool(np.all(x >= self._lbx - tol) and np.all(x <= self._ubx + tol)
-                    and np.all(np.abs(du) <= self._dub + tol))  # fmt: skip
+        return bool(
+            np.all(x >= self._lbx - tol)
+            and np.all(x <= self._ubx + tol)
+            and np.all(np.abs(du) <= self._dub + tol)
+        )
 
     def _shifted_plan(self) -> np.ndarray:
         assert self._plan is not None

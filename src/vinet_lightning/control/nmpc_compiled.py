@@ -49,9 +49,14 @@ class CompiledSolver:
 
     def describe(self) -> dict[str, object]:
         """What the manifest records."""
-        return {"function": SYMBOL, "qpsol": QPSOL, "compiler": self.compiler,
-                "compiler_version": self.version, "target": self.target,
-                "flags": list(self.flags)}  # fmt: skip
+        return {
+            "function": SYMBOL,
+            "qpsol": QPSOL,
+            "compiler": self.compiler,
+            "compiler_version": self.version,
+            "target": self.target,
+            "flags": list(self.flags),
+        }
 
 
 def find_compiler(cc: str | None = None) -> str | None:
@@ -73,12 +78,16 @@ def compile_solver(settings: NMPCSettings, out_dir: Path, cc: str | None = None)
     and its first error lines when that fails."""
     compiler = find_compiler(cc)
     if compiler is None:
-        raise UserError(f"no C compiler {cc or os.environ.get('CC') or 'cc'!r} here for the "
-                        "compiled NMPC; install one (apt install gcc), name it with --cc, or "
-                        "build with --no-compile-nmpc")  # fmt: skip
+        raise UserError(
+            f"no C compiler {cc or os.environ.get('CC') or 'cc'!r} here for the "
+            "compiled NMPC; install one (apt install gcc), name it with --cc, or "
+            "build with --no-compile-nmpc"
+        )
     if settings.solver != "sqpmethod":
-        raise UserError(f"the compiled NMPC is generated for sqpmethod, not {settings.solver}; "
-                        "build with --no-compile-nmpc")  # fmt: skip
+        raise UserError(
+            f"the compiled NMPC is generated for sqpmethod, not {settings.solver}; "
+            "build with --no-compile-nmpc"
+        )
     out_dir.mkdir(parents=True, exist_ok=True)
     src = out_dir / f"{FUNCTION}.c"
     lib = out_dir / f"{FUNCTION}.so"
@@ -93,23 +102,36 @@ def compile_solver(settings: NMPCSettings, out_dir: Path, cc: str | None = None)
             os.chdir(cwd)
         shutil.move(str(Path(td) / name), src)
     inc, libdir = _casadi_dirs()
-    version = subprocess.run([*shlex.split(compiler), "--version"], capture_output=True,
-                             text=True).stdout.splitlines()[:1]  # fmt: skip
-    target = subprocess.run([*shlex.split(compiler), "-dumpmachine"], capture_output=True,
-                            text=True).stdout.strip()  # fmt: skip
+    version = subprocess.run(
+        [*shlex.split(compiler), "--version"], capture_output=True, text=True
+    ).stdout.splitlines()[:1]
+    target = subprocess.run(
+        [*shlex.split(compiler), "-dumpmachine"], capture_output=True, text=True
+    ).stdout.strip()
     h = hashlib.sha256(src.read_bytes())
     h.update(repr((compiler, version, target, CFLAGS)).encode())
     cached = _cache_dir() / f"{h.hexdigest()[:32]}.so"
     if cached.is_file():
         shutil.copyfile(cached, lib)
     else:
-        cmd = [*shlex.split(compiler), *CFLAGS, str(src), "-o", str(lib), f"-I{inc}",
-               f"-L{libdir}", "-l:libdaqpstat.a", "-lm"]  # fmt: skip
+        cmd = [
+            *shlex.split(compiler),
+            *CFLAGS,
+            str(src),
+            "-o",
+            str(lib),
+            f"-I{inc}",
+            f"-L{libdir}",
+            "-l:libdaqpstat.a",
+            "-lm",
+        ]
         run = subprocess.run(cmd, capture_output=True, text=True)
         if run.returncode != 0:
             err = "\n".join(run.stderr.strip().splitlines()[:5])
-            raise UserError(f"{compiler}: compiling the NMPC solver failed:\n{err}\n(build with "
-                            "--no-compile-nmpc to ship the portable solver only)")  # fmt: skip
+            raise UserError(
+                f"{compiler}: compiling the NMPC solver failed:\n{err}\n(build with "
+                "--no-compile-nmpc to ship the portable solver only)"
+            )
         try:
             from vinet_lightning.atomic import atomic_path
 
@@ -147,8 +169,9 @@ class CompiledNMPCSolver:
             fn = getattr(lib, SYMBOL)
             int_size = getattr(lib, f"{FUNCTION}_casadi_int_size")()
         except (OSError, AttributeError) as exc:
-            raise UserError(f"{library}: the compiled NMPC cannot be loaded here "
-                            f"({str(exc).strip()})") from None  # fmt: skip
+            raise UserError(
+                f"{library}: the compiled NMPC cannot be loaded here ({str(exc).strip()})"
+            ) from None
         cint = {4: ctypes.c_int32, 8: ctypes.c_int64}[int_size]
         dptr = ctypes.POINTER(ctypes.c_double)
         sizes = [cint() for _ in range(4)]
@@ -176,8 +199,13 @@ class CompiledNMPCSolver:
         if self._mem < 0:  # the generated code holds one working memory per loaded library
             raise UserError(f"{library}: the compiled NMPC has no free working memory")
         fn.restype = ctypes.c_int
-        fn.argtypes = [ctypes.POINTER(dptr), ctypes.POINTER(dptr), ctypes.POINTER(cint),
-                       ctypes.POINTER(ctypes.c_double), ctypes.c_int]  # fmt: skip
+        fn.argtypes = [
+            ctypes.POINTER(dptr),
+            ctypes.POINTER(dptr),
+            ctypes.POINTER(cint),
+            ctypes.POINTER(ctypes.c_double),
+            ctypes.c_int,
+        ]
         self._fn, self._lib = fn, lib
 
     def call(self, args) -> list[np.ndarray]:

@@ -94,8 +94,17 @@ class VINetConfig:
             raise ConfigError(f"modality_dropout: must be in [0, 1), got {self.modality_dropout}")
         if not 0.0 < self.sample_rate <= 1.0:
             raise ConfigError(f"sample_rate: f_s must be in (0, 1], got {self.sample_rate}")
-        for name in ("patch_size", "window", "shared_dim", "attn_dim", "imu_hidden", "head_hidden",
-                     "spectral_hop", "spectral_filters", "spectral_blocks"):  # fmt: skip
+        for name in (
+            "patch_size",
+            "window",
+            "shared_dim",
+            "attn_dim",
+            "imu_hidden",
+            "head_hidden",
+            "spectral_hop",
+            "spectral_filters",
+            "spectral_blocks",
+        ):
             value = getattr(self, name)
             if value is not None and value < 1:
                 raise ConfigError(f"{name}: must be a positive integer, got {value}")

@@ -52,9 +52,14 @@ class VINet(nn.Module):
             )
         if c.uses_imu and c.imu_encoder == "spectral":
             self.imu_branch = SpectralIMUEncoder(
-                c.imu_dims, c.window, c.spectral_frame, c.spectral_hop, c.spectral_filters,
-                c.spectral_blocks, c.shared_dim,
-            )  # fmt: skip
+                c.imu_dims,
+                c.window,
+                c.spectral_frame,
+                c.spectral_hop,
+                c.spectral_filters,
+                c.spectral_blocks,
+                c.shared_dim,
+            )
         elif c.uses_imu:
             self.imu_branch = IMUBranch(
                 c.imu_dims, c.window, c.kept_steps, c.attn_dim, c.imu_hidden, c.shared_dim

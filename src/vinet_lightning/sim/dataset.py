@@ -236,9 +236,22 @@ def plan_logs(prof: DatasetProfile) -> list[LogSpec]:
                 i += 1
                 rel = f"{_KIND_DIR[g.kind]}/{w}_s{seed:04d}.mcap"
                 specs.append(
-                    LogSpec(rel, w, g.kind, seed, g.duration_s, g.driver, g.camera, g.imu,
-                            prof.coupling, float(prof.rho), prof.appearance, prof.seed, pool)
-                )  # fmt: skip
+                    LogSpec(
+                        rel,
+                        w,
+                        g.kind,
+                        seed,
+                        g.duration_s,
+                        g.driver,
+                        g.camera,
+                        g.imu,
+                        prof.coupling,
+                        float(prof.rho),
+                        prof.appearance,
+                        prof.seed,
+                        pool,
+                    )
+                )
     return specs
 
 

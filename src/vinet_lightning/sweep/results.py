@@ -153,9 +153,13 @@ def _grid_table(spec: SweepSpec, rows: list[Row], latex: bool) -> list[list[str]
     for ck in ckeys:
         suffix = ""
         if spec.table.cols:
-            suffix = " (" + ", ".join(
-                f"{_label(spec, p)} {_fmt_value(v, latex)}" for p, v in zip(spec.table.cols, ck)
-            ) + ")"  # fmt: skip
+            suffix = (
+                " ("
+                + ", ".join(
+                    f"{_label(spec, p)} {_fmt_value(v, latex)}" for p, v in zip(spec.table.cols, ck)
+                )
+                + ")"
+            )
         header += [f"{_label(spec, m)}{suffix}" for m in _metrics(spec)]
         header.append(f"seeds{suffix}")
         if has_paper:
@@ -249,8 +253,14 @@ def _csv(spec: SweepSpec, study: optuna.Study, rows: list[Row]) -> str:
         w.writerow(["trial", "state", *spec.search, *_metrics(spec)])
         for t in study.get_trials(deepcopy=False):
             m = t.user_attrs.get("metrics") or {}
-            w.writerow([t.number, t.state.name, *(t.params.get(p) for p in spec.search),
-                        *(m.get(k) for k in _metrics(spec))])  # fmt: skip
+            w.writerow(
+                [
+                    t.number,
+                    t.state.name,
+                    *(t.params.get(p) for p in spec.search),
+                    *(m.get(k) for k in _metrics(spec)),
+                ]
+            )
         return buf.getvalue()
     names = list(dict.fromkeys(p for r in rows for p in r.params))
     head = [*names, "seeds_done", "seeds_planned", "failed", "pruned"]
@@ -262,8 +272,11 @@ def _csv(spec: SweepSpec, study: optuna.Study, rows: list[Row]) -> str:
         line += [r.done, r.planned, r.failed, r.pruned]
         for m in _metrics(spec):
             mean, std = _mean_std(r.values[m])
-            line += ["" if mean is None else f"{mean:.6f}", "" if std is None else f"{std:.6f}",
-                     json.dumps([round(v, 6) for v in r.values[m]])]  # fmt: skip
+            line += [
+                "" if mean is None else f"{mean:.6f}",
+                "" if std is None else f"{std:.6f}",
+                json.dumps([round(v, 6) for v in r.values[m]]),
+            ]
         w.writerow([*line, "" if r.paper is None else r.paper])
     return buf.getvalue()
 

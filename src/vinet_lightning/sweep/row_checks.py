@@ -43,8 +43,14 @@ def trial_settings(
         elif flag not in skip:
             settings[flag[2:]] = value
     g = git_state()
-    return {"command": command, "configs": configs, "cli": settings, "seed": seed,
-            "commit": g["commit"], "dirty": g["dirty"]}  # fmt: skip
+    return {
+        "command": command,
+        "configs": configs,
+        "cli": settings,
+        "seed": seed,
+        "commit": g["commit"],
+        "dirty": g["dirty"],
+    }
 
 
 def _groups(study: optuna.Study) -> dict[str, list[optuna.trial.FrozenTrial]]:
@@ -73,12 +79,23 @@ def check_rows(study: optuna.Study, spec: SweepSpec) -> None:
 def write_provenance(study: optuna.Study, spec: SweepSpec, out_dir: Path) -> Path:
     """``out_dir/provenance.json``: the spec, and per completed trial its seed, commit, settings."""
     trials = {
-        str(t.number): {"group": t.user_attrs.get("group"), "label": t.user_attrs.get("label"),
-                        **(t.user_attrs.get(SETTINGS_ATTR) or {"settings": "not recorded"})}
-        for ts in _groups(study).values() for t in ts
-    }  # fmt: skip
-    body = {"study": study.study_name, "spec": str(spec.path),
-            "spec_fingerprint": study.user_attrs.get("spec_fingerprint"), "trials": trials}  # fmt: skip
-    return write_result(Path(out_dir) / "provenance.json", body,
-                        args={"spec": str(spec.path), "study": study.study_name},
-                        data=str(study.user_attrs.get("spec_fingerprint")))  # fmt: skip
+        str(t.number): {
+            "group": t.user_attrs.get("group"),
+            "label": t.user_attrs.get("label"),
+            **(t.user_attrs.get(SETTINGS_ATTR) or {"settings": "not recorded"}),
+        }
+        for ts in _groups(study).values()
+        for t in ts
+    }
+    body = {
+        "study": study.study_name,
+        "spec": str(spec.path),
+        "spec_fingerprint": study.user_attrs.get("spec_fingerprint"),
+        "trials": trials,
+    }
+    return write_result(
+        Path(out_dir) / "provenance.json",
+        body,
+        args={"spec": str(spec.path), "study": study.study_name},
+        data=str(study.user_attrs.get("spec_fingerprint")),
+    )

@@ -79,8 +79,11 @@ def _sources_missing(ns: Any) -> list[str]:
     except (KeyError, TypeError, AttributeError):
         return []
     items = sources if isinstance(sources, (list, tuple)) else [sources]
-    return [str(s) for s in items if isinstance(s, str) and not any(c in s for c in "*?[")
-            and not Path(s).exists()]  # fmt: skip
+    return [
+        str(s)
+        for s in items
+        if isinstance(s, str) and not any(c in s for c in "*?[") and not Path(s).exists()
+    ]
 
 
 @functools.lru_cache(maxsize=1)
