@@ -33,14 +33,20 @@ def _parser() -> argparse.ArgumentParser:
         epilog=EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    ap.add_argument("--tracking-uri", metavar="URI", help="MLflow store (default $MLFLOW_TRACKING_URI or "
-                    "sqlite:///registry/mlflow.db)")  # fmt: skip
+    ap.add_argument(
+        "--tracking-uri",
+        metavar="URI",
+        help="MLflow store (default $MLFLOW_TRACKING_URI or sqlite:///registry/mlflow.db)",
+    )
     sub = ap.add_subparsers(dest="cmd", required=True)
-    r = sub.add_parser("register", help="make a model version from a run, checkpoint or sweep",
-                       description="Register a training run (its checkpoint artifact), a "
-                       "checkpoint file, or a sweep's best trial as a new version, with the "
-                       "controller bundle; refuses a bundle that lacks a class the model "
-                       "predicts or was fitted for another terrain catalog.")  # fmt: skip
+    r = sub.add_parser(
+        "register",
+        help="make a model version from a run, checkpoint or sweep",
+        description="Register a training run (its checkpoint artifact), a "
+        "checkpoint file, or a sweep's best trial as a new version, with the "
+        "controller bundle; refuses a bundle that lacks a class the model "
+        "predicts or was fitted for another terrain catalog.",
+    )
     src = r.add_mutually_exclusive_group()
     src.add_argument(
         "--run",
@@ -54,14 +60,24 @@ def _parser() -> argparse.ArgumentParser:
         "--ckpt", metavar="FILE", help="checkpoint file (alone, or the --run's own file)"
     )
     r.add_argument("--best", action="store_true", help="with --study: the best trial")
-    r.add_argument("--storage", metavar="URL", help="Optuna storage URL (default $OPTUNA_STORAGE or "
-                   "sqlite:///registry/optuna.db)")  # fmt: skip
-    r.add_argument("--controllers", metavar="DIR", help="controller bundle (python -m vinet_lightning.nav fit "
-                   "--out DIR): one vinet_controller/1 directory per navigation class")  # fmt: skip
+    r.add_argument(
+        "--storage",
+        metavar="URL",
+        help="Optuna storage URL (default $OPTUNA_STORAGE or sqlite:///registry/optuna.db)",
+    )
+    r.add_argument(
+        "--controllers",
+        metavar="DIR",
+        help="controller bundle (python -m vinet_lightning.nav fit "
+        "--out DIR): one vinet_controller/1 directory per navigation class",
+    )
     r.add_argument("--name", default="vinet", help="registered model name (default vinet)")
-    p = sub.add_parser("promote", help="set an alias on a version, if the policy allows it",
-                       description="Check the version against the policy's rules for the alias "
-                       "(printed), then set the alias; --force records an override.")  # fmt: skip
+    p = sub.add_parser(
+        "promote",
+        help="set an alias on a version, if the policy allows it",
+        description="Check the version against the policy's rules for the alias "
+        "(printed), then set the alias; --force records an override.",
+    )
     p.add_argument("name", help="registered model name, e.g. vinet")
     p.add_argument("version", help="version number, or latest (the newest)")
     p.add_argument("--alias", required=True, help="champion, candidate, …")
@@ -108,16 +124,22 @@ def main(argv: list[str] | None = None) -> int:
                 raise UserError("register: pass --run RUN_ID, --ckpt FILE or --study NAME --best")
             made = register(store, run_id=args.run, ckpt=args.ckpt, **kw)
         ctl = ", ".join(made.bundle.terrains) if made.bundle else "none"
-        print(f"registered {made.name} version {made.version} (run {made.run_id or 'none'}, "
-              f"classes {', '.join(made.card.class_names)}, controllers {ctl}) in "
-              f"{made.seconds:.1f} s")  # fmt: skip
+        print(
+            f"registered {made.name} version {made.version} (run {made.run_id or 'none'}, "
+            f"classes {', '.join(made.card.class_names)}, controllers {ctl}) in "
+            f"{made.seconds:.1f} s"
+        )
         for note in made.bundle.notes if made.bundle else []:
             print(f"  note: {note}")
         if not made.bundle:
-            print("  note: no controllers: this version cannot drive a robot; policies that "
-                  "require controllers refuse it")  # fmt: skip
-        print(f"  promote it: python -m vinet_lightning.registry promote {made.name} "
-              f"{made.version} --alias candidate")  # fmt: skip
+            print(
+                "  note: no controllers: this version cannot drive a robot; policies that "
+                "require controllers refuse it"
+            )
+        print(
+            f"  promote it: python -m vinet_lightning.registry promote {made.name} "
+            f"{made.version} --alias candidate"
+        )
     elif args.cmd == "promote":
         from vinet_lightning.registry.promote import promote
 

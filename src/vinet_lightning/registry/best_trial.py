@@ -50,8 +50,12 @@ def register_best_trial(
             f"--study {study}: best trial {best.number} has no user attr mlflow_run_id (not run "
             "by `python -m vinet_lightning.sweep`?); register its run with --run RUN_ID"
         )
-    extra = {"optuna.study": study, "optuna.trial": str(best.number),
-             "optuna.value": f"{best.value:.6g}", "optuna.storage": _safe_url(url)}  # fmt: skip
+    extra = {
+        "optuna.study": study,
+        "optuna.trial": str(best.number),
+        "optuna.value": f"{best.value:.6g}",
+        "optuna.storage": _safe_url(url),
+    }
     extra.update(kwargs.pop("extra_tags", None) or {})
     return register(store, run_id=run_id, extra_tags=extra, **kwargs)
 

@@ -182,7 +182,11 @@ def copy_bundle(info: BundleInfo, dst: Path, card: ModelCard) -> Path:
     if src.is_file():
         shutil.copy2(src, dst / "controllers.json")
     else:
-        index = {"format": BUNDLE_FORMAT, "catalog": card.catalog, "terrains": info.terrains,
-                 "note": "written by the registry for a bundle without controllers.json"}  # fmt: skip
+        index = {
+            "format": BUNDLE_FORMAT,
+            "catalog": card.catalog,
+            "terrains": info.terrains,
+            "note": "written by the registry for a bundle without controllers.json",
+        }
         (dst / "controllers.json").write_text(json.dumps(index, indent=2) + "\n", "utf-8")
     return dst

@@ -87,8 +87,12 @@ def _catalog(section: dict, dm: dict, classes: list[str], where: str) -> tuple[d
         "registry records a catalog of its classes (retrain to embed the real one)",
         stacklevel=3,
     )
-    return {"name": "classes_of_checkpoint", "known": list(classes), "unknown": [],
-            "nav_only": []}, "assumed: the checkpoint's classes"  # fmt: skip
+    return {
+        "name": "classes_of_checkpoint",
+        "known": list(classes),
+        "unknown": [],
+        "nav_only": [],
+    }, "assumed: the checkpoint's classes"
 
 
 def _label_map(dm: dict, catalog: dict, where: str) -> dict[str, str]:
@@ -103,8 +107,9 @@ def _label_map(dm: dict, catalog: dict, where: str) -> dict[str, str]:
     try:
         labels = load_label_table(table).labels
     except UserError as exc:
-        warnings.warn(f"{where}: no label map in it and its label table is unreadable ({exc})",
-                      stacklevel=3)  # fmt: skip
+        warnings.warn(
+            f"{where}: no label map in it and its label table is unreadable ({exc})", stacklevel=3
+        )
         return {}
     known = set(catalog.get("known", ()))
     return {str(k): str(v) for k, v in labels.items() if k not in known}

@@ -102,8 +102,9 @@ def load_policy(path: str | Path | None = None) -> Policy:
             raise ConfigError(f"{where}: rules are a mapping ({', '.join(_KEYS)})")
         extra = sorted(set(rules) - set(_KEYS))
         if extra:
-            raise ConfigError(f"{where}: unknown rule(s) {', '.join(extra)}; valid: "
-                              f"{', '.join(_KEYS)}")  # fmt: skip
+            raise ConfigError(
+                f"{where}: unknown rule(s) {', '.join(extra)}; valid: {', '.join(_KEYS)}"
+            )
         rmse = rules.get("tracking_rmse_max_m")
         if rmse is not None and (isinstance(rmse, bool) or not isinstance(rmse, (int, float))):
             raise ConfigError(f"{where}.tracking_rmse_max_m: {rmse!r} is not a number (metres)")
@@ -154,8 +155,15 @@ def evaluate(
         for t in controllers:
             rule = f"tracking RMSE of {t} on {t} <= {bound:g} m"
             if t not in tracking_rmse:
-                out.append(Check(rule, "missing", None, "controllers.json has no tracking_rmse "
-                                 "for it (refit with a nav fit that measures it)"))  # fmt: skip
+                out.append(
+                    Check(
+                        rule,
+                        "missing",
+                        None,
+                        "controllers.json has no tracking_rmse "
+                        "for it (refit with a nav fit that measures it)",
+                    )
+                )
             else:
                 v = tracking_rmse[t]
                 out.append(Check(rule, f"{v:.4g} m", v <= bound))

@@ -40,8 +40,11 @@ def promote(
     else:
         tags = mv.tags
         controllers = [t for t in tags.get("controllers", "none").split(",") if t and t != "none"]
-        rmse = {k[len("tracking_rmse.") :]: float(v) for k, v in tags.items()
-                if k.startswith("tracking_rmse.")}  # fmt: skip
+        rmse = {
+            k[len("tracking_rmse.") :]: float(v)
+            for k, v in tags.items()
+            if k.startswith("tracking_rmse.")
+        }
         classes = [c for c in tags.get("classes", "").split(",") if c]
         checks = evaluate(rules, version_metrics(store, mv), classes, controllers, rmse)
         say(f"policy {pol.source}, alias {alias!r}, {name} version {mv.version}:")
@@ -69,10 +72,16 @@ def promote(
         stamp = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
         if missing or failed:
             why = "; ".join(f"{c.rule}: {c.value}" for c in (*failed, *missing))
-            client.set_model_version_tag(name, mv.version, f"promote.forced.{alias}",
-                                         f"{why} (by {_user()} at {stamp})"[:5000])  # fmt: skip
-            say(f"FORCED past {len(failed) + len(missing)} rule(s): recorded as tag "
-                f"promote.forced.{alias}")  # fmt: skip
+            client.set_model_version_tag(
+                name,
+                mv.version,
+                f"promote.forced.{alias}",
+                f"{why} (by {_user()} at {stamp})"[:5000],
+            )
+            say(
+                f"FORCED past {len(failed) + len(missing)} rule(s): recorded as tag "
+                f"promote.forced.{alias}"
+            )
         client.set_registered_model_alias(name, alias, mv.version)
         client.set_model_version_tag(name, mv.version, f"promoted.{alias}", stamp)
     moved = f" (was version {previous})" if previous and str(previous) != str(mv.version) else ""

@@ -111,8 +111,11 @@ def _config_from_checkpoint(ckpt: Path, dst: Path) -> Path:
 
 
 def _metrics(run) -> dict[str, float]:
-    return {k: float(v) for k, v in sorted(run.data.metrics.items())
-            if k.startswith(_TAG_METRICS) and "loss" not in k}  # fmt: skip
+    return {
+        k: float(v)
+        for k, v in sorted(run.data.metrics.items())
+        if k.startswith(_TAG_METRICS) and "loss" not in k
+    }
 
 
 def _tags(card: ModelCard, run, bundle: BundleInfo | None, extra: dict[str, str]) -> dict[str, str]:
@@ -206,13 +209,19 @@ def _pip_requirements() -> list[str]:
 
     import vinet_lightning
 
-    return [f"vinet_lightning=={vinet_lightning.__version__}", f"torch=={torch.__version__.split('+')[0]}",
-            f"lightning=={lightning.__version__}", f"timm=={timm.__version__}",
-            f"mlflow=={mlflow.__version__}", f"numpy=={numpy.__version__}"]  # fmt: skip
+    return [
+        f"vinet_lightning=={vinet_lightning.__version__}",
+        f"torch=={torch.__version__.split('+')[0]}",
+        f"lightning=={lightning.__version__}",
+        f"timm=={timm.__version__}",
+        f"mlflow=={mlflow.__version__}",
+        f"numpy=={numpy.__version__}",
+    ]
 
 
-def _stage(card: ModelCard, weights: Path, spec, configs: list[Path], bundle: BundleInfo | None,
-           tmp: Path) -> dict[str, str]:  # fmt: skip
+def _stage(
+    card: ModelCard, weights: Path, spec, configs: list[Path], bundle: BundleInfo | None, tmp: Path
+) -> dict[str, str]:
     """Lay out the version's artifacts under ``tmp``: {artifact name: local path}; the model is
     the weights-only copy of the checkpoint (:func:`weights_only_checkpoint`) and its spec."""
     from vinet_lightning.atomic import atomic_write_json
@@ -229,11 +238,13 @@ def _stage(card: ModelCard, weights: Path, spec, configs: list[Path], bundle: Bu
     atomic_write_json(s / "vinet.json", card_d)
     atomic_write_json(s / "catalog.json", card.catalog)
     atomic_write_json(s / "class_names.json", card.class_names)
-    atomic_write_json(s / "label_map.json", {"label_table": card.label_table,
-                                             "label_map": card.label_map})  # fmt: skip
-    atomic_write_json(s / "normalization.json", {"imu_channels": card.imu_channels,
-                                                 "imu_mean": card.imu_mean,
-                                                 "imu_std": card.imu_std})  # fmt: skip
+    atomic_write_json(
+        s / "label_map.json", {"label_table": card.label_table, "label_map": card.label_map}
+    )
+    atomic_write_json(
+        s / "normalization.json",
+        {"imu_channels": card.imu_channels, "imu_mean": card.imu_mean, "imu_std": card.imu_std},
+    )
     arts = {
         "checkpoint": s / "model.ckpt",
         "config": s / "config",
@@ -258,8 +269,10 @@ def _smoke_predict(ckpt: Path, card: ModelCard):
 
     m = VINetPyfunc().load(str(ckpt))
     p, d = m.spec.patch_px, m.spec.window
-    batch = {"image": np.zeros((2, 3, p, p), np.uint8),
-             "imu": np.tile(np.asarray(card.imu_mean, np.float32), (2, d, 1))}  # fmt: skip
+    batch = {
+        "image": np.zeros((2, 3, p, p), np.uint8),
+        "imu": np.tile(np.asarray(card.imu_mean, np.float32), (2, d, 1)),
+    }
     try:
         out = m.predict(None, batch)
     except Exception as exc:
@@ -344,8 +357,7 @@ def register(
     return made
 
 
-def _create(store: Store, name: str, card: ModelCard, run, bundle, arts, tags, spec
-            ) -> Registered:  # fmt: skip
+def _create(store: Store, name: str, card: ModelCard, run, bundle, arts, tags, spec) -> Registered:
     """The store writes: logged model + artifacts, then the version; undone on any failure."""
     import mlflow
     from mlflow.entities import LoggedModelStatus
@@ -364,9 +376,12 @@ def _create(store: Store, name: str, card: ModelCard, run, bundle, arts, tags, s
     try:
         with mlflow_errors(f"register {name}", store.uri):
             lm = client.create_logged_model(
-                exp_id, name=name, source_run_id=run_id, model_type="vinet",
+                exp_id,
+                name=name,
+                source_run_id=run_id,
+                model_type="vinet",
                 tags={"checkpoint_sha256": card.checkpoint_sha256, "registered_model": name},
-            )  # fmt: skip
+            )
             model_id = lm.model_id
             with warnings.catch_warnings():  # no input example: the signature is given
                 warnings.simplefilter("ignore", UserWarning)
@@ -388,9 +403,13 @@ def _create(store: Store, name: str, card: ModelCard, run, bundle, arts, tags, s
                 if exc.error_code != "RESOURCE_ALREADY_EXISTS":
                     raise
             mv = client.create_model_version(
-                name, f"models:/{model_id}", run_id=run_id, tags=tags,
-                description=_description(card, run, bundle), model_id=model_id,
-            )  # fmt: skip
+                name,
+                f"models:/{model_id}",
+                run_id=run_id,
+                tags=tags,
+                description=_description(card, run, bundle),
+                model_id=model_id,
+            )
             version = mv.version
             # the logged model's page links to its version (what mlflow.register_model does)
             link = [{"name": name, "version": str(version)}]

@@ -110,8 +110,11 @@ def _download(store: Store, uri: str, dst: str) -> Path:
 
     with mlflow_errors(uri, store.uri):
         mlflow.set_tracking_uri(store.uri)
-        return Path(mlflow.artifacts.download_artifacts(artifact_uri=uri, dst_path=dst,
-                                                        tracking_uri=store.uri))  # fmt: skip
+        return Path(
+            mlflow.artifacts.download_artifacts(
+                artifact_uri=uri, dst_path=dst, tracking_uri=store.uri
+            )
+        )
 
 
 def version_card(store: Store, mv) -> dict[str, Any]:
@@ -135,8 +138,9 @@ class FetchedVersion:
     card: dict[str, Any]
 
 
-def fetch_version(ref: str, dst: str | Path | None = None,
-                  tracking_uri: str | None = None) -> FetchedVersion:  # fmt: skip
+def fetch_version(
+    ref: str, dst: str | Path | None = None, tracking_uri: str | None = None
+) -> FetchedVersion:
     """Download version ``ref`` (``vinet@champion``, ``vinet/3``) into ``dst`` (a new temp
     folder by default): the MLflow model directory, whose ``artifacts/`` hold ``model.ckpt``,
     ``controllers/<terrain>/`` and the card files."""
@@ -148,12 +152,22 @@ def fetch_version(ref: str, dst: str | Path | None = None,
     arts = root / "artifacts"
     ckpt = arts / "model.ckpt"
     if not ckpt.is_file():
-        raise UserError(f"{mv.name}/{mv.version}: no artifacts/model.ckpt in {root}; the version "
-                        "was not made by `python -m vinet_lightning.registry register`")  # fmt: skip
+        raise UserError(
+            f"{mv.name}/{mv.version}: no artifacts/model.ckpt in {root}; the version "
+            "was not made by `python -m vinet_lightning.registry register`"
+        )
     card = json.loads((arts / "vinet.json").read_text("utf-8"))
     ctl = arts / "controllers"
-    return FetchedVersion(mv.name, str(mv.version), mv.run_id, list(mv.aliases or []), root,
-                          ckpt, ctl if ctl.is_dir() else None, card)  # fmt: skip
+    return FetchedVersion(
+        mv.name,
+        str(mv.version),
+        mv.run_id,
+        list(mv.aliases or []),
+        root,
+        ckpt,
+        ctl if ctl.is_dir() else None,
+        card,
+    )
 
 
 _LIST_METRICS = ("test/acc_unknown", "test/acc", "val/acc", "val/balanced_acc")
@@ -169,8 +183,9 @@ def format_list(store: Store, name: str | None = None) -> str:
     lines = []
     for rm in models:
         with mlflow_errors(f"registered model {rm.name!r}", store.uri):
-            versions = sorted(client.search_model_versions(f"name = '{rm.name}'"),
-                              key=lambda v: int(v.version))  # fmt: skip
+            versions = sorted(
+                client.search_model_versions(f"name = '{rm.name}'"), key=lambda v: int(v.version)
+            )
         aliases: dict[str, list[str]] = {}
         for a, v in (rm.aliases or {}).items():
             aliases.setdefault(str(v), []).append(a)
@@ -180,14 +195,16 @@ def format_list(store: Store, name: str | None = None) -> str:
         for mv in versions:
             m = version_metrics(store, mv)
             ctl = mv.tags.get("controllers", "none")
-            rows.append([
-                str(mv.version),
-                ",".join(sorted(aliases.get(str(mv.version), []))) or "-",
-                time.strftime("%Y-%m-%d %H:%M", time.localtime(mv.creation_timestamp / 1000)),
-                (mv.run_id or "-")[:8],
-                *[f"{m[k]:.3f}" if k in m else "-" for k in _LIST_METRICS],
-                "none" if ctl == "none" else f"{len(ctl.split(','))} ({ctl})",
-            ])  # fmt: skip
+            rows.append(
+                [
+                    str(mv.version),
+                    ",".join(sorted(aliases.get(str(mv.version), []))) or "-",
+                    time.strftime("%Y-%m-%d %H:%M", time.localtime(mv.creation_timestamp / 1000)),
+                    (mv.run_id or "-")[:8],
+                    *[f"{m[k]:.3f}" if k in m else "-" for k in _LIST_METRICS],
+                    "none" if ctl == "none" else f"{len(ctl.split(','))} ({ctl})",
+                ]
+            )
         widths = [max(len(r[i]) for r in rows) for i in range(len(head))]
         lines += ["  " + "  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip() for r in rows]
     return "\n".join(lines)
@@ -214,8 +231,9 @@ def format_show(store: Store, ref: str) -> str:
         f"{mv.tags.get('git_commit')}",
     ]
     if "optuna.study" in mv.tags:
-        out.append(f"  sweep       study {mv.tags['optuna.study']}, trial "
-                   f"{mv.tags.get('optuna.trial')}")  # fmt: skip
+        out.append(
+            f"  sweep       study {mv.tags['optuna.study']}, trial {mv.tags.get('optuna.trial')}"
+        )
     forced = {k: v for k, v in mv.tags.items() if k.startswith("promote.forced.")}
     for k, v in sorted(forced.items()):
         out.append(f"  FORCED      {k[len('promote.forced.') :]}: {v}")
@@ -229,8 +247,10 @@ def format_show(store: Store, ref: str) -> str:
         out.append("  controllers none (register with --controllers DIR)")
     else:
         rmse = ctl.get("tracking_rmse") or {}
-        out.append(f"  controllers {len(ctl['terrains'])} (catalog {ctl.get('catalog')}), in "
-                   "artifacts/controllers/:")  # fmt: skip
+        out.append(
+            f"  controllers {len(ctl['terrains'])} (catalog {ctl.get('catalog')}), in "
+            "artifacts/controllers/:"
+        )
         for t in ctl["terrains"]:
             r = f"tracking RMSE {rmse[t]:.4f} m" if t in rmse else "tracking RMSE not measured"
             n = (ctl.get("sha256_verified") or {}).get(t, 0)
