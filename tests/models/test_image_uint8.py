@@ -10,8 +10,9 @@ from vinet_lightning.models.vinet import VINet
 
 def test_uint8_and_float_patches_give_the_same_scores():
     torch.manual_seed(0)
-    cfg = VINetConfig(num_classes=3, backbone="test_efficientnet", patch_size=32, shared_dim=16,
-                      head_hidden=16)  # fmt: skip
+    cfg = VINetConfig(
+        num_classes=3, backbone="test_efficientnet", patch_size=32, shared_dim=16, head_hidden=16
+    )
     net = VINet(cfg).eval()
     u8 = torch.randint(0, 256, (4, 3, 32, 32), dtype=torch.uint8)
     imu = torch.randn(4, cfg.window, cfg.imu_dims)

@@ -39,8 +39,17 @@ def test_sine_peaks_at_its_frequency_bin():
 def test_vinet_imu_only_spectral_learns_frequency_classes():
     """Two classes that differ only in vibration frequency: the spectral branch separates them."""
     torch.manual_seed(0)
-    cfg = VINetConfig(num_classes=2, modality="imu", imu_dims=6, window=60, imu_encoder="spectral",
-                      spectral_frame=20, spectral_hop=10, shared_dim=32, head_hidden=16)  # fmt: skip
+    cfg = VINetConfig(
+        num_classes=2,
+        modality="imu",
+        imu_dims=6,
+        window=60,
+        imu_encoder="spectral",
+        spectral_frame=20,
+        spectral_hop=10,
+        shared_dim=32,
+        head_hidden=16,
+    )
     net = VINet(cfg)
     n = 64
     y = torch.arange(n) % 2
@@ -62,8 +71,14 @@ def test_vinet_imu_only_spectral_learns_frequency_classes():
 
 def test_spectral_vinet_scripts_and_matches_eager():
     torch.manual_seed(0)
-    cfg = VINetConfig(num_classes=5, modality="imu", imu_dims=10, window=170,
-                      imu_encoder="spectral", shared_dim=32)  # fmt: skip
+    cfg = VINetConfig(
+        num_classes=5,
+        modality="imu",
+        imu_dims=10,
+        window=170,
+        imu_encoder="spectral",
+        shared_dim=32,
+    )
     net = VINet(cfg).eval()
     imu = torch.randn(2, 170, 10)
     scripted = torch.jit.script(net)
@@ -92,8 +107,16 @@ def test_spectral_imu_model_exports_to_every_deploy_format(tmp_path):
     from vinet_lightning.models.raw_input import RawInputVINet
 
     torch.manual_seed(0)
-    cfg = VINetConfig(num_classes=5, modality="imu", imu_dims=10, window=170, patch_size=32,
-                      imu_encoder="spectral", spectral_filters=8, shared_dim=16)  # fmt: skip
+    cfg = VINetConfig(
+        num_classes=5,
+        modality="imu",
+        imu_dims=10,
+        window=170,
+        patch_size=32,
+        imu_encoder="spectral",
+        spectral_filters=8,
+        shared_dim=16,
+    )
     model = RawInputVINet(VINet(cfg), [0.0] * 10, [2.0] * 10).eval()
     image = torch.zeros(3, 3, 32, 32, dtype=torch.uint8)
     imu = torch.randn(3, 170, 10)

@@ -42,11 +42,26 @@ def wire(robot_bundle, bundle, log, tmp_path_factory):
     env = dict(os.environ, OMP_NUM_THREADS="1", PYTHONWARNINGS="ignore")
     env.pop("CYCLONEDDS_URI", None)
     node = subprocess.Popen(
-        [sys.executable, "-m", "vinet_lightning.runtime.dds_node", "--bundle", str(bundle),
-         "--topics", str(tmp / "topics.yaml"), "--settings", str(tmp / "runtime.yaml"),
-         "--domain", str(domain), "--json", str(summary)],
-        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env,
-    )  # fmt: skip
+        [
+            sys.executable,
+            "-m",
+            "vinet_lightning.runtime.dds_node",
+            "--bundle",
+            str(bundle),
+            "--topics",
+            str(tmp / "topics.yaml"),
+            "--settings",
+            str(tmp / "runtime.yaml"),
+            "--domain",
+            str(domain),
+            "--json",
+            str(summary),
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        env=env,
+    )
     probe = DdsBus(domain)
     probe.reader("pwm", "/cmd_pwm", "vinet_msgs/msg/TrackPwm")
     probe.reader("pred", "/terrain/prediction", "vinet_msgs/msg/TerrainPrediction")
@@ -58,8 +73,16 @@ def wire(robot_bundle, bundle, log, tmp_path_factory):
     res: dict = {}
 
     def publish():
-        res["r"] = publish_log(log, "default", tmp / "topics.yaml", domain_id=domain, say=None,
-                               blackout={"camera": BLACKOUT}, wait_s=120, duration_s=DURATION)  # fmt: skip
+        res["r"] = publish_log(
+            log,
+            "default",
+            tmp / "topics.yaml",
+            domain_id=domain,
+            say=None,
+            blackout={"camera": BLACKOUT},
+            wait_s=120,
+            duration_s=DURATION,
+        )
 
     th = threading.Thread(target=publish)
     th.start()
@@ -103,8 +126,11 @@ def test_node_predicts_on_the_wire_what_replay_predicts(wire, robot_bundle, log,
     settings = load_runtime_settings(tmp / "runtime.yaml")
     ref = replay(robot_bundle, log, settings, say=None, blackout={"camera": BLACKOUT})
     t0 = ref.steps[0].t
-    want = {round(s.prediction.t - pub.t_log0, 2): s.prediction for s in ref.steps
-            if s.prediction and s.prediction.t - pub.t_log0 <= DURATION - 1}  # fmt: skip
+    want = {
+        round(s.prediction.t - pub.t_log0, 2): s.prediction
+        for s in ref.steps
+        if s.prediction and s.prediction.t - pub.t_log0 <= DURATION - 1
+    }
     have = {round((_t(m) - pub.t_wall0) * pub.rate, 2): m for _, m in got["pred"]}
     common = set(want) & set(have)
     # a real-time node on a loaded machine may skip or expire a frame that replay (which waits
@@ -162,9 +188,22 @@ def test_replay_publish_cli_plays_a_log_onto_the_wire(log, tmp_path):
     probe.reader("odom", "/odom", "nav_msgs/msg/Odometry", "sensor_in")
     env = dict(os.environ, OMP_NUM_THREADS="1", PYTHONWARNINGS="ignore")
     env.pop("CYCLONEDDS_URI", None)
-    cmd = [sys.executable, "-m", "vinet_lightning.runtime", "--bundle", str(tmp_path / "unused"),
-           "--replay", str(log), "--publish", "--topics", "default", "--domain", str(domain),
-           "--rate", "5"]  # fmt: skip
+    cmd = [
+        sys.executable,
+        "-m",
+        "vinet_lightning.runtime",
+        "--bundle",
+        str(tmp_path / "unused"),
+        "--replay",
+        str(log),
+        "--publish",
+        "--topics",
+        "default",
+        "--domain",
+        str(domain),
+        "--rate",
+        "5",
+    ]
     proc = subprocess.Popen(
         cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env
     )

@@ -46,8 +46,11 @@ def test_cdr_bytes_are_what_the_mcap_writer_writes():
     from mcap.reader import make_reader
     from mcap_ros2.writer import Writer
 
-    d = {"header": {"stamp": {"sec": 12, "nanosec": 5}, "frame_id": "base_link"},
-         "left": 0.25, "right": -0.5}  # fmt: skip
+    d = {
+        "header": {"stamp": {"sec": 12, "nanosec": 5}, "frame_id": "base_link"},
+        "left": 0.25,
+        "right": -0.5,
+    }
     buf = io.BytesIO()
     w = Writer(buf)
     schema = w.register_msgdef("vinet_msgs/msg/TrackPwm", MSGDEFS["vinet_msgs/msg/TrackPwm"])

@@ -33,20 +33,42 @@ def test_fresh_venv_with_only_runtime_packages_replays_a_bundle(bundle, log, tmp
 
     py = str(venv / "bin" / "python")
     torch_req = f"torch=={torch.__version__.split('+')[0]}"  # the installed wheel, reused
-    r = subprocess.run([py, "-m", "pip", "install", "-q", torch_req, *RUNTIME_PACKAGES],
-                       capture_output=True, text=True, timeout=1500)  # fmt: skip
+    r = subprocess.run(
+        [py, "-m", "pip", "install", "-q", torch_req, *RUNTIME_PACKAGES],
+        capture_output=True,
+        text=True,
+        timeout=1500,
+    )
     if r.returncode != 0:
         pytest.skip(f"pip could not install the runtime's packages here: {r.stderr[-500:]}")
     env = {k: v for k, v in os.environ.items() if not k.startswith(("PYTHON", "VIRTUAL_ENV"))}
     env.update(PYTHONPATH=str(SRC), OMP_NUM_THREADS="1")
-    probe = ("import importlib.util as u; print([m for m in ('lightning', 'mlflow', 'optuna', "
-             "'timm', 'sklearn', 'jsonargparse', 'rosbags') if u.find_spec(m)])")  # fmt: skip
+    probe = (
+        "import importlib.util as u; print([m for m in ('lightning', 'mlflow', 'optuna', "
+        "'timm', 'sklearn', 'jsonargparse', 'rosbags') if u.find_spec(m)])"
+    )
     out = subprocess.run([py, "-c", probe], capture_output=True, text=True, env=env, check=True)
     assert out.stdout.strip() == "[]"  # none of the training stack is there
     mcap_out = tmp_path / "runtime.mcap"
-    run = subprocess.run([py, "-m", "vinet_lightning.runtime", "--bundle", str(bundle),
-                          "--replay", str(log), "--out", str(mcap_out), "--quiet"],
-                         capture_output=True, text=True, env=env, cwd=tmp_path, timeout=600)  # fmt: skip
+    run = subprocess.run(
+        [
+            py,
+            "-m",
+            "vinet_lightning.runtime",
+            "--bundle",
+            str(bundle),
+            "--replay",
+            str(log),
+            "--out",
+            str(mcap_out),
+            "--quiet",
+        ],
+        capture_output=True,
+        text=True,
+        env=env,
+        cwd=tmp_path,
+        timeout=600,
+    )
     assert run.returncode == 0, run.stderr[-2000:]
     assert "latency per stage" in run.stdout and "perception" in run.stdout
     from mcap.reader import make_reader

@@ -54,8 +54,7 @@ def test_outputs_fill_rosbags_message_objects(bundle, log, tmp_path):
     from vinet_lightning.runtime.__main__ import main
 
     out = tmp_path / "o.mcap"
-    assert main(["--bundle", str(bundle), "--replay", str(log), "--out", str(out),
-                 "--quiet"]) == 0  # fmt: skip
+    assert main(["--bundle", str(bundle), "--replay", str(log), "--out", str(out), "--quiet"]) == 0
     rb = _rosbags_messages(out)
     pwm = copy.deepcopy(rb["/cmd_pwm"][0][1])
     M.fill(pwm, M.track_pwm_message(12.5, (0.25, -0.5)))

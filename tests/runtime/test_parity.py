@@ -60,8 +60,11 @@ def test_the_spec_travels_identically_and_the_skew_is_noted(robot_bundle, ckpt_s
     assert man["inputs"] == ckpt_spec.input_layout()
     assert man["inputs"]["imu"]["shape"] == [-1, ckpt_spec.window, ckpt_spec.imu_channels]
     assert ckpt_spec.pairing == "nearest"  # what cls5 trains with
-    assert man["pairing"] == {"trained": "nearest", "run_time": "same_time",
-                              "note": ckpt_spec.skew_note()}  # fmt: skip
+    assert man["pairing"] == {
+        "trained": "nearest",
+        "run_time": "same_time",
+        "note": ckpt_spec.skew_note(),
+    }
     assert any("pairing: nearest" in n for n in man["notes"])
 
 
@@ -104,16 +107,35 @@ def test_changing_d_in_the_preprocessing_changes_model_checkpoint_manifest_and_r
     prep = load_yaml(conf_path("data", "default.yaml"))
     prep["window"] = 40
     (tmp_path / "prep40.yaml").write_text(yaml.safe_dump(prep))
-    main(["fit", "--config", str(conf_path("experiment", "cls5.yaml")),
-          "--config", str(conf_path("profile", "cpu_smoke.yaml")),
-          "--trainer.max_epochs", "1", "--trainer.enable_progress_bar", "false",
-          "--trainer.logger.init_args.tracking_uri", f"sqlite:///{tmp_path / 'mlflow.db'}",
-          "--data.init_args.sources", str(root / "logs"), "--data.init_args.block_s", "5",
-          "--data.init_args.cache_dir", str(root / "cache"),
-          "--data.init_args.prepare_workers", "1",
-          "--data.init_args.prep_config", str(tmp_path / "prep40.yaml"),
-          "--model.net.backbone", "test_efficientnet",
-          "--trainer.default_root_dir", str(tmp_path / "runs")])  # fmt: skip
+    main(
+        [
+            "fit",
+            "--config",
+            str(conf_path("experiment", "cls5.yaml")),
+            "--config",
+            str(conf_path("profile", "cpu_smoke.yaml")),
+            "--trainer.max_epochs",
+            "1",
+            "--trainer.enable_progress_bar",
+            "false",
+            "--trainer.logger.init_args.tracking_uri",
+            f"sqlite:///{tmp_path / 'mlflow.db'}",
+            "--data.init_args.sources",
+            str(root / "logs"),
+            "--data.init_args.block_s",
+            "5",
+            "--data.init_args.cache_dir",
+            str(root / "cache"),
+            "--data.init_args.prepare_workers",
+            "1",
+            "--data.init_args.prep_config",
+            str(tmp_path / "prep40.yaml"),
+            "--model.net.backbone",
+            "test_efficientnet",
+            "--trainer.default_root_dir",
+            str(tmp_path / "runs"),
+        ]
+    )
     raw40 = read_checkpoint_dict(tmp_path / "runs" / "checkpoints" / "best.ckpt")
     raw60 = read_checkpoint_dict(ckpt60)
     spec40 = spec_from_checkpoint(raw40, "d40")

@@ -35,8 +35,10 @@ def _read_mcap(path):
 def test_replay_cli_prints_decisions_and_latency_and_writes_mcap(bundle, log, tmp_path, capsys):
     out = tmp_path / "runtime.mcap"
     js = tmp_path / "summary.json"
-    assert main(["--bundle", str(bundle), "--replay", str(log), "--out", str(out),
-                 "--json", str(js)]) == 0  # fmt: skip
+    assert (
+        main(["--bundle", str(bundle), "--replay", str(log), "--out", str(out), "--json", str(js)])
+        == 0
+    )
     text = capsys.readouterr().out
     assert "classes black_carpet, concrete" in text
     for stage in ("perception", "nmpc", "gp", "step"):

@@ -67,8 +67,10 @@ def test_core_in_log_order_predicts_what_replay_predicts(robot_bundle, log, sett
     got = [d for _, ms in outs for k, d in ms if k == "prediction"]
     ref = replay(robot_bundle, log, settings, say=None)
     want = {round(s.prediction.t, 3): s.prediction for s in ref.steps if s.prediction}
-    have = {round(d["header"]["stamp"]["sec"] + d["header"]["stamp"]["nanosec"] * 1e-9, 3): d
-            for d in got}  # fmt: skip
+    have = {
+        round(d["header"]["stamp"]["sec"] + d["header"]["stamp"]["nanosec"] * 1e-9, 3): d
+        for d in got
+    }
     common = set(have) & set(want)
     assert len(common) >= 0.9 * len(want) and len(want) > 20
     for t in common:  # the same frames give the same inputs, so the same outputs
@@ -109,8 +111,9 @@ def test_imu_before_tf_waits_with_a_safe_stop_then_rotates_the_buffered_imu(
     assert core.loop is not None
     np.testing.assert_allclose(core.loop.imu.r_bi, [[0, -1, 0], [1, 0, 0], [0, 0, 1]], atol=1e-12)
     # the buffered samples went in (rotated by the loop's own IMU path)
-    assert core.loop.imu.t_imu == pytest.approx(max(t for t, tp, _ in rest if tp == "/imu/data"
-                                                    and t <= t_tf), abs=1e-6)  # fmt: skip
+    assert core.loop.imu.t_imu == pytest.approx(
+        max(t for t, tp, _ in rest if tp == "/imu/data" and t <= t_tf), abs=1e-6
+    )
     assert out.status == "ok"  # odometry and plan were already in: it drives at once
 
 
@@ -124,8 +127,15 @@ def test_no_camera_info_waits_then_the_topic_map_intrinsics_serve(
     assert core.loop is None and all(o.pwm == (0.0, 0.0) for o, _ in outs)
     assert any("no CameraInfo" in e.detail for e in core.events.events if e.kind == "waiting")
     ci = next(m for _, tp, m in msgs if tp == "/camera/camera_info")
-    tmap = dataclasses.replace(load_topic_map("default"), camera_intrinsics=Intrinsics(
-        int(ci.width), int(ci.height), tuple(float(v) for v in ci.k), tuple(float(v) for v in ci.d)))  # fmt: skip
+    tmap = dataclasses.replace(
+        load_topic_map("default"),
+        camera_intrinsics=Intrinsics(
+            int(ci.width),
+            int(ci.height),
+            tuple(float(v) for v in ci.k),
+            tuple(float(v) for v in ci.d),
+        ),
+    )
     core = NodeCore(robot_bundle, settings, tmap)
     outs = _drive(core, msgs, t_end=msgs[0][0] + 6.0, skip=("/camera/camera_info",), extra=[plan])
     assert core.loop is not None
@@ -178,5 +188,7 @@ def test_wrong_types_and_unreadable_messages_are_counted_faults(
     assert any(d.startswith("/plan: ValueError") for d in details)
     assert any("all-zero K" in d for d in details)
     out, pub = core.tick(2.0)  # nothing usable: a safe stop, published
-    assert out.pwm == (0.0, 0.0) and ("cmd_pwm", {"header": pub[-3][1]["header"], "left": 0.0,
-                                                  "right": 0.0}) in pub  # fmt: skip
+    assert (
+        out.pwm == (0.0, 0.0)
+        and ("cmd_pwm", {"header": pub[-3][1]["header"], "left": 0.0, "right": 0.0}) in pub
+    )

@@ -52,8 +52,14 @@ def test_stale_sensor_holds_then_falls_back_slowly_then_stops_then_recovers(
     assert all(b <= a + 1e-12 for a, b in itertools.pairwise(speeds))  # decelerating
     assert speeds[-1] == 0.0 and stop[-1].pwm == (0.0, 0.0)
     assert all(s.status == "stopped" for s in stop)
-    for kind in (f"{sensor}_stale", "mode_hold", "mode_fallback", "mode_stop",
-                 f"{sensor}_recovered", "mode_normal"):  # fmt: skip
+    for kind in (
+        f"{sensor}_stale",
+        "mode_hold",
+        "mode_fallback",
+        "mode_stop",
+        f"{sensor}_recovered",
+        "mode_normal",
+    ):
         assert ev.counts[kind] == 1, kind
     # the same events are in the output log, with the counts in its metadata
     from mcap.reader import make_reader
@@ -61,8 +67,10 @@ def test_stale_sensor_holds_then_falls_back_slowly_then_stops_then_recovers(
 
     with out.open("rb") as fh:
         r = make_reader(fh, decoder_factories=[DecoderFactory()])
-        logged = [json.loads(m.data)["kind"] for *_, m in
-                  r.iter_decoded_messages(topics=["/runtime/events"])]  # fmt: skip
+        logged = [
+            json.loads(m.data)["kind"]
+            for *_, m in r.iter_decoded_messages(topics=["/runtime/events"])
+        ]
         meta = {m.name: m.metadata for m in r.iter_metadata()}
     assert logged == [e.kind for e in ev.events]
     assert json.loads(meta["runtime"]["counts"]) == dict(ev.counts)

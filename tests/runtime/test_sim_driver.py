@@ -13,8 +13,9 @@ from vinet_lightning.sim.simulator import Simulator
 def test_runtime_drives_the_simulated_robot_along_the_reference(robot_bundle, settings):
     ref = make_reference(ReferenceSpec("straight", speed=0.3, length=2.0), "straight")
     drv = RuntimeDriver(robot_bundle, settings, ref)
-    ro = Simulator("transition", seed=0).run(drv, 6.0, start_pose=ref.start_pose(),
-                                              keep_history=True)  # fmt: skip
+    ro = Simulator("transition", seed=0).run(
+        drv, 6.0, start_pose=ref.start_pose(), keep_history=True
+    )
     loop = drv.loop
     assert len(drv.steps) == 121  # 6 s at the bundle's 20 Hz
     assert loop.events.counts["predictions"] >= 10  # frames became samples once 2 s of IMU exist
@@ -33,8 +34,10 @@ def test_sim_cli_runs_a_course_file_and_writes_its_log(bundle, tmp_path, capsys)
     from vinet_lightning.runtime.__main__ import main
 
     course = tmp_path / "short.yaml"
-    course.write_text("world: transition\nstart: [0.0, 0.0, 0.0]\nsettle_s: 0.5\n"
-                      "references:\n  line: {shape: straight, speed: 0.3, length: 1.2}\n")  # fmt: skip
+    course.write_text(
+        "world: transition\nstart: [0.0, 0.0, 0.0]\nsettle_s: 0.5\n"
+        "references:\n  line: {shape: straight, speed: 0.3, length: 1.2}\n"
+    )
     out = tmp_path / "sim.mcap"
     assert main(["--bundle", str(bundle), "--sim", str(course), "--out", str(out)]) == 0
     text = capsys.readouterr().out

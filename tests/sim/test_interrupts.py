@@ -87,10 +87,24 @@ def test_ctrl_c_during_parallel_dataset_stops_and_leaves_nothing(tmp_path):
     )
     out = tmp_path / "ds"
     proc = subprocess.Popen(
-        [sys.executable, "-m", "vinet_lightning.sim", "dataset", "--profile", str(profile),
-         "--workers", "2", "--quiet", "--out", str(out)],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=_sigint_default,
-    )  # fmt: skip
+        [
+            sys.executable,
+            "-m",
+            "vinet_lightning.sim",
+            "dataset",
+            "--profile",
+            str(profile),
+            "--workers",
+            "2",
+            "--quiet",
+            "--out",
+            str(out),
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=_sigint_default,
+    )
     # a worker is writing a log (hidden temporary name inside the hidden temporary folder)
     _wait_for(proc, lambda: list(tmp_path.glob(".ds.tmp-*/*/.*.mcap.tmp-*")), "a log")
     proc.send_signal(signal.SIGINT)  # the parent only: it must stop its workers itself

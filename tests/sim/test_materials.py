@@ -37,8 +37,11 @@ def _albedo(vis) -> float:
 
 @pytest.mark.parametrize("structure", ["cohesive_clods", "loose_organic", "vegetation", "pile"])
 def test_physics_map_is_monotone(structure):
-    kw = dict(structure=structure, veg_height_m=0.05 if structure == "vegetation" else 0.0,
-              veg_density=0.7 if structure == "vegetation" else 0.0)  # fmt: skip
+    kw = dict(
+        structure=structure,
+        veg_height_m=0.05 if structure == "vegetation" else 0.0,
+        veg_density=0.7 if structure == "vegetation" else 0.0,
+    )
     grid = np.linspace(0.0, 1.0, 6)
     ph = [material_physical(_m(looseness=x, **kw)) for x in grid]
     for name in ("rolling_resistance", "slip", "slip_gain", "deadband", "compliance"):
@@ -72,8 +75,10 @@ def test_texture_map_is_monotone():
     assert np.all(np.diff(wet) < 0) and wet[-1] < 0.7 * wet[0]  # wet ground about halves
     gl = [material_visual(_m(polish=x)).variation for x in np.linspace(0, 1, 5)]
     assert np.all(np.diff(gl) < 0)
-    grass = [material_visual(Material("vegetation", 0.01, 0.3, veg_height_m=h, veg_density=0.8))
-             for h in (0.02, 0.06, 0.12)]  # fmt: skip
+    grass = [
+        material_visual(Material("vegetation", 0.01, 0.3, veg_height_m=h, veg_density=0.8))
+        for h in (0.02, 0.06, 0.12)
+    ]
     assert np.all(np.diff([v.scale_m for v in grass]) > 0)
     assert material_visual(Material("bound_aggregate", 0.08, 0.05)).family == "stones"
     assert material_visual(Material("bound_aggregate", 0.01, 0.05)).family == "noise"
@@ -104,15 +109,26 @@ def test_roughness_costs_traction_on_rough_ground_only():
 
 def test_bad_material_is_one_error_naming_the_field():
     with pytest.raises(ConfigError, match=r"m.yaml: looseness = 0.9 is outside the prior's range"):
-        load_material(dict(structure="bound_aggregate", element_size_m=0.01, looseness=0.9),
-                      "m.yaml")  # fmt: skip
+        load_material(
+            dict(structure="bound_aggregate", element_size_m=0.01, looseness=0.9), "m.yaml"
+        )
     with pytest.raises(ConfigError, match=r"structure: unknown structure 'lava'.*valid: pile"):
         load_material(dict(structure="lava", element_size_m=0.01, looseness=0.1), "m.yaml")
 
 
 def _profile(tmp_path, **fields):
-    data = {"name": "p", "seed": 4, "groups": [{"kind": "perception", "duration_s": 1.0,
-            "terrains": ["m_concrete", "m_grass", "m_soil"]}], **fields}  # fmt: skip
+    data = {
+        "name": "p",
+        "seed": 4,
+        "groups": [
+            {
+                "kind": "perception",
+                "duration_s": 1.0,
+                "terrains": ["m_concrete", "m_grass", "m_soil"],
+            }
+        ],
+        **fields,
+    }
     path = tmp_path / "p.yaml"
     path.write_text(yaml.safe_dump(data))
     return path
@@ -204,7 +220,7 @@ def test_same_seed_same_catalog_bytes(tmp_path):
 TODAY = {
     "perception/field_concrete_s0000.mcap": "d389020d66a90c4722b6504ad211ec06eeaa0fbad2cc371a01103e8971ebd27c",
     "excitation/field_grass_s0002.mcap": "0ccc5343a0982e7a0b77369871323fec27d26e57e3d979c78bf17dd3830c69f0",
-}  # fmt: skip
+}
 
 
 def test_authored_reproduces_todays_logs_byte_for_byte(tmp_path):
@@ -215,8 +231,11 @@ def test_authored_reproduces_todays_logs_byte_for_byte(tmp_path):
     from vinet_lightning.sim.dataset import _record_one
 
     specs = {s.rel_path: s for s in plan_logs(prof)}
-    grass = replace(specs.pop("excitation/field_grass_s0001.mcap"), seed=2,
-                    rel_path="excitation/field_grass_s0002.mcap")  # fmt: skip
+    grass = replace(
+        specs.pop("excitation/field_grass_s0001.mcap"),
+        seed=2,
+        rel_path="excitation/field_grass_s0002.mcap",
+    )
     for spec in [*specs.values(), grass]:
         assert not spec.restyled
         _record_one(spec, str(tmp_path))

@@ -39,8 +39,15 @@ def test_default_chunk_size_is_the_mcap_librarys(tmp_path):
 
 def test_small_chunks_keep_the_index_foxglove_reads(tmp_path):
     out = tmp_path / "small.mcap"
-    res = record("transition", out, duration_s=3.0, seed=2, driver="track:line",
-                 robot=_small_robot(), settings=RecorderSettings(chunk_size=64 * 1024))  # fmt: skip
+    res = record(
+        "transition",
+        out,
+        duration_s=3.0,
+        seed=2,
+        driver="track:line",
+        robot=_small_robot(),
+        settings=RecorderSettings(chunk_size=64 * 1024),
+    )
     data = out.read_bytes()
     with out.open("rb") as fh:
         reader = make_reader(fh)
@@ -80,8 +87,14 @@ def test_rosbags_reads_a_small_chunk_log(tmp_path):
     from rosbags.typesys import Stores, get_typestore
 
     out = tmp_path / "s.mcap"
-    res = record("smooth_tiles", out, duration_s=1.0, seed=1, robot=_small_robot(),
-                 settings=RecorderSettings(chunk_size=16 * 1024))  # fmt: skip
+    res = record(
+        "smooth_tiles",
+        out,
+        duration_s=1.0,
+        seed=1,
+        robot=_small_robot(),
+        settings=RecorderSettings(chunk_size=16 * 1024),
+    )
     with AnyReader([out], default_typestore=get_typestore(Stores.ROS2_HUMBLE)) as rb:
         n = sum(1 for conn, _, raw in rb.messages() if rb.deserialize(raw, conn.msgtype))
     assert n == sum(res.counts.values())

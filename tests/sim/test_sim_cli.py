@@ -180,8 +180,17 @@ def test_dataset_in_parallel_equals_serial(serial_dataset, tmp_path):
     the CLI runs in a subprocess with a timeout)."""
     serial, _ = serial_dataset
     parallel = tmp_path / "parallel"
-    run = _cli("dataset", "--profile", "test", "--workers", "2", "--quiet", "--out", str(parallel),
-               timeout=300)  # fmt: skip
+    run = _cli(
+        "dataset",
+        "--profile",
+        "test",
+        "--workers",
+        "2",
+        "--quiet",
+        "--out",
+        str(parallel),
+        timeout=300,
+    )
     assert run.returncode == 0, run.stderr
     a = json.loads((serial / "dataset.json").read_text())
     assert json.loads((parallel / "dataset.json").read_text()) == a

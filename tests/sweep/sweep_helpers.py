@@ -47,9 +47,16 @@ def write_spec(directory: Path, name: str, **overrides) -> Path:
 def sweep_cmd(spec: Path, storage: str, *extra: str) -> list[str]:
     """The `sweep run` command line of a worker process."""
     return [
-        sys.executable, "-m", "vinet_lightning.sweep", "run", str(spec),
-        "--storage", storage, "--no-progress", *extra,
-    ]  # fmt: skip
+        sys.executable,
+        "-m",
+        "vinet_lightning.sweep",
+        "run",
+        str(spec),
+        "--storage",
+        storage,
+        "--no-progress",
+        *extra,
+    ]
 
 
 def env() -> dict[str, str]:

@@ -19,21 +19,29 @@ from vinet_lightning.sweep.worker import trial_args
 
 
 def _study(workdir, spec, settings: list[dict]) -> optuna.Study:
-    study = optuna.create_study(study_name=spec.name, direction="maximize",
-                                storage=f"sqlite:///{workdir / 'optuna.db'}")  # fmt: skip
+    study = optuna.create_study(
+        study_name=spec.name, direction="maximize", storage=f"sqlite:///{workdir / 'optuna.db'}"
+    )
     cell = next(iter(spec.cells()))
     for s in settings:
-        study.add_trial(optuna.trial.create_trial(
-            state=optuna.trial.TrialState.COMPLETE, value=0.5,
-            user_attrs={"group": cell.group, "metrics": {"val/acc": 0.5}, SETTINGS_ATTR: s}))  # fmt: skip
+        study.add_trial(
+            optuna.trial.create_trial(
+                state=optuna.trial.TrialState.COMPLETE,
+                value=0.5,
+                user_attrs={"group": cell.group, "metrics": {"val/acc": 0.5}, SETTINGS_ATTR: s},
+            )
+        )
     return study
 
 
 def test_a_row_whose_seeds_ran_other_settings_is_refused(workdir):
     base = workdir / "base.yaml"
     shutil.copy(conf_path("experiment", "synthetic.yaml"), base)
-    spec = load_spec(write_spec(workdir, "rows", base=[str(base)], seeds=[0, 1],
-                                grid={"model.net.shared_dim": [16]}))  # fmt: skip
+    spec = load_spec(
+        write_spec(
+            workdir, "rows", base=[str(base)], seeds=[0, 1], grid={"model.net.shared_dim": [16]}
+        )
+    )
     managed = {"trainer.default_root_dir": "runs/t0"}
     params = {"model.net.shared_dim": 16}
 
@@ -55,8 +63,19 @@ def test_a_row_whose_seeds_ran_other_settings_is_refused(workdir):
 
     # the base config edited between the two seeds: refused, naming the row and the file
     base.write_text(base.read_text() + "\n# edited\n")
-    bad = _study(workdir, load_spec(write_spec(workdir, "rows2", base=[str(base)], seeds=[0, 1],
-                 grid={"model.net.shared_dim": [16]})), [s0, settings(1)])  # fmt: skip
+    bad = _study(
+        workdir,
+        load_spec(
+            write_spec(
+                workdir,
+                "rows2",
+                base=[str(base)],
+                seeds=[0, 1],
+                grid={"model.net.shared_dim": [16]},
+            )
+        ),
+        [s0, settings(1)],
+    )
     with pytest.raises(UserError, match=rf"row 'rows2: .*configs\.{base}"):
         check_rows(bad, load_spec(workdir / "rows2.yaml"))
     with pytest.raises(UserError, match="disagree on setting"):
@@ -65,28 +84,42 @@ def test_a_row_whose_seeds_ran_other_settings_is_refused(workdir):
 
 
 def _settings(seed: int, cli: dict, commit: str = "a" * 40) -> dict:
-    return {"command": "fit", "configs": {"base.yaml": "f" * 64}, "cli": cli, "seed": seed,
-            "commit": commit, "dirty": seed == 1}  # fmt: skip
+    return {
+        "command": "fit",
+        "configs": {"base.yaml": "f" * 64},
+        "cli": cli,
+        "seed": seed,
+        "commit": commit,
+        "dirty": seed == 1,
+    }
 
 
 def test_seeds_may_differ_in_seed_commit_and_dirty_only(workdir):
     base = [str(conf_path("experiment", "synthetic.yaml"))]
 
     def check(name: str, settings: list[dict]) -> None:
-        spec = load_spec(write_spec(workdir, name, base=base, seeds=[0, 1],
-                                    grid={"model.net.shared_dim": [16]}))  # fmt: skip
+        spec = load_spec(
+            write_spec(workdir, name, base=base, seeds=[0, 1], grid={"model.net.shared_dim": [16]})
+        )
         check_rows(_study(workdir, spec, settings), spec)
 
     cli = {"model.net.shared_dim": "16"}
     check("rows3", [_settings(0, cli), _settings(1, cli, "b" * 40)])
     # a CLI setting differing between the seeds: refused, naming the row and the setting
     with pytest.raises(UserError, match=r"row 'rows4: .*'cli\.model\.lr'.*trial 1: '0.1'"):
-        check("rows4", [_settings(0, {**cli, "model.lr": "0.001"}),
-                        _settings(1, {**cli, "model.lr": "0.1"})])  # fmt: skip
+        check(
+            "rows4",
+            [_settings(0, {**cli, "model.lr": "0.001"}), _settings(1, {**cli, "model.lr": "0.1"})],
+        )
     # a CLI setting whose name ends in `.seed` is a setting, not the trial's seed
     with pytest.raises(UserError, match=r"'cli\.data\.init_args\.augment\.seed'"):
-        check("rows5", [_settings(0, {"data.init_args.augment.seed": "1"}),
-                        _settings(1, {"data.init_args.augment.seed": "2"})])  # fmt: skip
+        check(
+            "rows5",
+            [
+                _settings(0, {"data.init_args.augment.seed": "1"}),
+                _settings(1, {"data.init_args.augment.seed": "2"}),
+            ],
+        )
     # a trial from before settings were recorded, beside a recorded one: refused
     with pytest.raises(UserError, match=r"\(absent\)"):
         check("rows6", [_settings(0, cli), {}])

@@ -73,10 +73,22 @@ def test_missing_dataset_is_reported_with_the_command(tmp_path):
 def test_unreachable_storage_is_one_line_and_no_trial_runs(workdir):
     spec = write_spec(workdir, "tiny")
     res = subprocess.run(
-        [sys.executable, "-m", "vinet_lightning.sweep", "run", str(spec), "--no-progress",
-         "--storage", "postgresql://nobody@127.0.0.1:9/none"],
-        cwd=workdir, env=env(), capture_output=True, text=True, timeout=180,
-    )  # fmt: skip
+        [
+            sys.executable,
+            "-m",
+            "vinet_lightning.sweep",
+            "run",
+            str(spec),
+            "--no-progress",
+            "--storage",
+            "postgresql://nobody@127.0.0.1:9/none",
+        ],
+        cwd=workdir,
+        env=env(),
+        capture_output=True,
+        text=True,
+        timeout=180,
+    )
     assert res.returncode == 2, res.stderr
     err = [ln for ln in res.stderr.splitlines() if ln.startswith("error:")]
     assert len(err) == 1 and "cannot reach the Optuna storage" in err[0], res.stderr
@@ -88,8 +100,12 @@ def test_spec_errors_through_the_cli(workdir):
     spec = write_spec(workdir, "bad", grid={"model.net.nope": [1]})
     res = subprocess.run(
         [sys.executable, "-m", "vinet_lightning.sweep", "run", str(spec), "--no-progress"],
-        cwd=workdir, env=env(), capture_output=True, text=True, timeout=180,
-    )  # fmt: skip
+        cwd=workdir,
+        env=env(),
+        capture_output=True,
+        text=True,
+        timeout=180,
+    )
     assert res.returncode == 2 and "model.net.nope" in res.stderr and "Traceback" not in res.stderr
     db = workdir / "registry/optuna.db"
     if db.exists():  # nothing was created for the bad spec

@@ -142,9 +142,13 @@ def test_sigkill_mid_trial_then_resume_runs_each_cell_once(workdir):
     """SIGKILL the worker while a trial trains; the same command again finishes the study."""
     storage = f"sqlite:///{workdir / 'registry/optuna.db'}"
     # trial 1 trains long enough to be killed in the middle (sleep per batch via many epochs)
-    spec = write_spec(workdir, "killed", grid={"model.net.shared_dim": [16, 32]},
-                      fixed={**__import__("sweep_helpers").TINY_FIXED, "trainer.max_epochs": 12},
-                      table={"rows": ["model.net.shared_dim"]})  # fmt: skip
+    spec = write_spec(
+        workdir,
+        "killed",
+        grid={"model.net.shared_dim": [16, 32]},
+        fixed={**__import__("sweep_helpers").TINY_FIXED, "trainer.max_epochs": 12},
+        table={"rows": ["model.net.shared_dim"]},
+    )
     proc = start(sweep_cmd(spec, storage, "--no-table"), workdir)
     deadline = time.time() + 300
     victim = None
@@ -159,8 +163,13 @@ def test_sigkill_mid_trial_then_resume_runs_each_cell_once(workdir):
         trials = study.get_trials(deepcopy=False)
         done = [t for t in trials if t.state.name == "COMPLETE"]
         running = [t for t in trials if t.state.name == "RUNNING" and t.intermediate_values == {}]
-        if done and running and (workdir / "runs/sweeps/killed" / f"trial_{running[0].number:04d}"
-                                 / "trial.log").exists():  # fmt: skip
+        if (
+            done
+            and running
+            and (
+                workdir / "runs/sweeps/killed" / f"trial_{running[0].number:04d}" / "trial.log"
+            ).exists()
+        ):
             victim = running[0].number
     assert victim is not None, (
         proc.communicate(timeout=5)[0] if proc.poll() is not None else "timeout"

@@ -11,15 +11,28 @@ from vinet_lightning.sweep.spec import load_spec
 
 
 def test_table_has_baseline_columns_beside_accuracy(tmp_path):
-    spec = load_spec(write_spec(tmp_path, "t", seeds=[0, 1], table={
-        "rows": ["model.net.shared_dim"], "metrics": ["test/acc_unknown", "val/acc"]}))  # fmt: skip
+    spec = load_spec(
+        write_spec(
+            tmp_path,
+            "t",
+            seeds=[0, 1],
+            table={"rows": ["model.net.shared_dim"], "metrics": ["test/acc_unknown", "val/acc"]},
+        )
+    )
     study = optuna.create_study(direction="maximize")
     for i, cell in enumerate(spec.cells()):
         t = study.ask()
         t.set_user_attr("group", cell.group)
-        t.set_user_attr("metrics", {"test/acc_unknown": 0.4 + 0.01 * i, "val/acc": 0.9,
-                                    "test/majority_baseline": 0.485, "test/balanced_acc": 0.29,
-                                    "test/regret": 2.7})  # fmt: skip
+        t.set_user_attr(
+            "metrics",
+            {
+                "test/acc_unknown": 0.4 + 0.01 * i,
+                "val/acc": 0.9,
+                "test/majority_baseline": 0.485,
+                "test/balanced_acc": 0.29,
+                "test/regret": 2.7,
+            },
+        )
         study.tell(t, 0.9)
     md = render_tables(study, spec)
     text = next(v for k, v in md.items() if k.endswith(".md"))
