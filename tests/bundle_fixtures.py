@@ -27,23 +27,49 @@ def trained(tmp_path_factory):
     root = tmp_path_factory.mktemp("deploy")
     (root / "logs").mkdir()
     for k, name in enumerate(SPEEDS):
-        cfg = SynthLog(duration_s=20.0, v=SPEEDS[name], imu_hz=100.0, stripes=[(-1e9, name)],
-                       camera_hz=3.0, seed=k, width=128, height=96, fx=88.0)  # fmt: skip
+        cfg = SynthLog(
+            duration_s=20.0,
+            v=SPEEDS[name],
+            imu_hz=100.0,
+            stripes=[(-1e9, name)],
+            camera_hz=3.0,
+            seed=k,
+            width=128,
+            height=96,
+            fx=88.0,
+        )
         write_synthetic_log(root / "logs" / f"{name}.mcap", cfg)
     old = Path.cwd()
     os.chdir(root)
     try:
-        main(["fit", "--config", str(conf_path("experiment", "cls5.yaml")),
-              "--config", str(conf_path("profile", "cpu_smoke.yaml")),
-              "--trainer.max_epochs", "1", "--trainer.enable_progress_bar", "false",
-              "--data.init_args.sources", str(root / "logs"), "--data.init_args.block_s", "5",
-              "--data.init_args.cache_dir", str(root / "cache"),
-              "--data.init_args.prepare_workers", "1",
-              "--model.net.backbone", "test_efficientnet",
-              "--trainer.default_root_dir", str(root / "runs"),
-              # explicit: the bundle's parity check finds the run (and its config) in this store
-              "--trainer.logger.init_args.tracking_uri", f"sqlite:///{root / 'registry/mlflow.db'}",
-              ])  # fmt: skip
+        main(
+            [
+                "fit",
+                "--config",
+                str(conf_path("experiment", "cls5.yaml")),
+                "--config",
+                str(conf_path("profile", "cpu_smoke.yaml")),
+                "--trainer.max_epochs",
+                "1",
+                "--trainer.enable_progress_bar",
+                "false",
+                "--data.init_args.sources",
+                str(root / "logs"),
+                "--data.init_args.block_s",
+                "5",
+                "--data.init_args.cache_dir",
+                str(root / "cache"),
+                "--data.init_args.prepare_workers",
+                "1",
+                "--model.net.backbone",
+                "test_efficientnet",
+                "--trainer.default_root_dir",
+                str(root / "runs"),
+                # explicit: the bundle's parity check finds the run (and its config) in this store
+                "--trainer.logger.init_args.tracking_uri",
+                f"sqlite:///{root / 'registry/mlflow.db'}",
+            ]
+        )
     finally:
         os.chdir(old)
     gs = dataclasses.replace(load_gp_settings(), hyperopt_points=100, min_points=50, restarts=0)
@@ -59,8 +85,9 @@ def bundle(trained):
     root, ckpt, ctl = trained
     os.environ["MLFLOW_TRACKING_URI"] = f"sqlite:///{root / 'registry' / 'mlflow.db'}"
     try:
-        assert main(["--ckpt", str(ckpt), "--controllers", str(ctl),
-                     "--out", str(root / "dist")]) == 0  # fmt: skip
+        assert (
+            main(["--ckpt", str(ckpt), "--controllers", str(ctl), "--out", str(root / "dist")]) == 0
+        )
     finally:
         del os.environ["MLFLOW_TRACKING_URI"]
     return root / "dist" / "best"

@@ -78,8 +78,9 @@ def _import_graph() -> dict[str, set[str]]:
                     here = mod.split(".") if path.name == "__init__.py" else mod.split(".")[:-1]
                     here = here[: len(here) - (node.level - 1)]
                     base = ".".join(here + ([node.module] if node.module else []))
-                names = [f"{base}.{a.name}" if f"{base}.{a.name}" in files else base
-                         for a in node.names]  # fmt: skip
+                names = [
+                    f"{base}.{a.name}" if f"{base}.{a.name}" in files else base for a in node.names
+                ]
             else:
                 continue
             for name in names:

@@ -28,8 +28,9 @@ def test_write_result_records_commit_args_seed_data(tmp_path: Path) -> None:
     body = json.loads(path.read_text())
     assert body["acc"] == 0.9
     p = body["provenance"]
-    head = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
-                          cwd=Path(__file__).parent).stdout.strip()  # fmt: skip
+    head = subprocess.run(
+        ["git", "rev-parse", "HEAD"], capture_output=True, text=True, cwd=Path(__file__).parent
+    ).stdout.strip()
     assert p["commit"] == head and isinstance(p["dirty"], bool)
     assert p["seed"] == 7 and p["args"]["epochs"] == 3 and p["args"]["out"] == str(args.out)
     assert p["data"]["files"] == 1 and len(p["data"]["names_sizes_blake2b"]) == 32

@@ -52,12 +52,18 @@ def trained(tmp_path_factory) -> Trained:
     root = tmp_path_factory.mktemp("registry_store")
     uri = f"sqlite:///{root / 'registry' / 'mlflow.db'}"
     args = [
-        "--config", SYNTHETIC, *QUICK,
-        "--data.class_path", "registry_helpers.PaperSynthetic",
-        "--trainer.default_root_dir", str(root / "runs"),
-        "--trainer.logger.init_args.tracking_uri", uri,
-        "--trainer.logger.init_args.artifact_location", (root / "registry/artifacts").as_uri(),
-    ]  # fmt: skip
+        "--config",
+        SYNTHETIC,
+        *QUICK,
+        "--data.class_path",
+        "registry_helpers.PaperSynthetic",
+        "--trainer.default_root_dir",
+        str(root / "runs"),
+        "--trainer.logger.init_args.tracking_uri",
+        uri,
+        "--trainer.logger.init_args.artifact_location",
+        (root / "registry/artifacts").as_uri(),
+    ]
     main(["fit", *args])
     ckpt = root / "runs" / "checkpoints" / "best.ckpt"
     main(["test", *args, "--ckpt_path", str(ckpt)])

@@ -25,19 +25,35 @@ def free_port() -> int:
 
 
 @contextlib.contextmanager
-def mlflow_server(backend_uri: str, log: Path, artifacts: Path | None = None,
-                  timeout_s: float = 120.0) -> Iterator[str]:  # fmt: skip
+def mlflow_server(
+    backend_uri: str, log: Path, artifacts: Path | None = None, timeout_s: float = 120.0
+) -> Iterator[str]:
     """Serve ``backend_uri`` on 127.0.0.1 (one worker); yield ``http://127.0.0.1:PORT``; stop
     its whole process group (the server spawns workers)."""
     port = free_port()
     mlflow = str(Path(sys.executable).with_name("mlflow"))
-    cmd = [mlflow, "server", "--backend-store-uri", backend_uri, "--host", "127.0.0.1",
-           "--port", str(port), "--workers", "1"]  # fmt: skip
+    cmd = [
+        mlflow,
+        "server",
+        "--backend-store-uri",
+        backend_uri,
+        "--host",
+        "127.0.0.1",
+        "--port",
+        str(port),
+        "--workers",
+        "1",
+    ]
     if artifacts is not None:
         cmd += ["--artifacts-destination", artifacts.as_uri()]
     fh = open(log, "w")
-    proc = subprocess.Popen(cmd, stdout=fh, stderr=subprocess.STDOUT, start_new_session=True,
-                            env={**os.environ, "PYTHONWARNINGS": "ignore"})  # fmt: skip
+    proc = subprocess.Popen(
+        cmd,
+        stdout=fh,
+        stderr=subprocess.STDOUT,
+        start_new_session=True,
+        env={**os.environ, "PYTHONWARNINGS": "ignore"},
+    )
     url = f"http://127.0.0.1:{port}"
     try:
         t0 = time.monotonic()
@@ -49,8 +65,9 @@ def mlflow_server(backend_uri: str, log: Path, artifacts: Path | None = None,
             except OSError:
                 pass
             if proc.poll() is not None or time.monotonic() - t0 > timeout_s:
-                raise RuntimeError(f"mlflow server did not come up ({log}):\n"
-                                   + log.read_text()[-3000:])  # fmt: skip
+                raise RuntimeError(
+                    f"mlflow server did not come up ({log}):\n" + log.read_text()[-3000:]
+                )
             time.sleep(0.5)
         yield url
     finally:

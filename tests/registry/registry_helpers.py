@@ -44,9 +44,14 @@ class PaperSynthetic(SyntheticDataModule):
 
     def state_dict(self) -> dict:
         """VINetDataModule's keys that the registry reads."""
-        return {**super().state_dict(), "catalog": self.catalog.to_dict(),
-                "label_map": self.label_map, "label_table": self.label_table,
-                "fingerprint": self.fingerprint, "imu_channels": self.imu_channels}  # fmt: skip
+        return {
+            **super().state_dict(),
+            "catalog": self.catalog.to_dict(),
+            "label_map": self.label_map,
+            "label_table": self.label_table,
+            "fingerprint": self.fingerprint,
+            "imu_channels": self.imu_channels,
+        }
 
 
 def add_sha256(bundle: Path) -> None:

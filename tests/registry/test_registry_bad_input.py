@@ -46,8 +46,14 @@ def test_run_without_checkpoint(trained, capsys):
 
 def test_checkpoint_of_another_kind(trained, capsys, tmp_path):
     other = tmp_path / "other.ckpt"  # a Lightning checkpoint of some other model
-    torch.save({"state_dict": {"layer.weight": torch.zeros(2, 2)}, "epoch": 3,
-                "pytorch-lightning_version": "2.6.6"}, other)  # fmt: skip
+    torch.save(
+        {
+            "state_dict": {"layer.weight": torch.zeros(2, 2)},
+            "epoch": 3,
+            "pytorch-lightning_version": "2.6.6",
+        },
+        other,
+    )
     err = refused(capsys, trained, "t_bad", "--ckpt", str(other))
     assert f"checkpoint {other}: not a VINet checkpoint" in err
     text = tmp_path / "notes.ckpt"
@@ -67,8 +73,9 @@ def test_checkpoint_of_another_run(trained, capsys):
 
 def test_bundle_lacking_a_class(trained, bundle_copy, capsys):
     shutil.rmtree(bundle_copy / "mulch")
-    err = refused(capsys, trained, "t_bad", "--run", trained.run_id,
-                  "--controllers", str(bundle_copy))  # fmt: skip
+    err = refused(
+        capsys, trained, "t_bad", "--run", trained.run_id, "--controllers", str(bundle_copy)
+    )
     assert "no controller for class 'mulch'" in err
 
 
@@ -78,8 +85,9 @@ def test_bundle_of_another_catalog(trained, bundle_copy, capsys):
     other = load_catalog("example_myrobot").to_dict()
     index = {"format": "vinet_controllers/1", "catalog": other, "terrains": other["known"]}
     (bundle_copy / "controllers.json").write_text(json.dumps(index))
-    err = refused(capsys, trained, "t_bad", "--run", trained.run_id,
-                  "--controllers", str(bundle_copy))  # fmt: skip
+    err = refused(
+        capsys, trained, "t_bad", "--run", trained.run_id, "--controllers", str(bundle_copy)
+    )
     assert f"fitted for terrain catalog {other['name']!r}" in err and "'paper'" in err
 
 
@@ -89,23 +97,27 @@ def test_bundle_file_failing_its_sha256(trained, bundle_copy, capsys):
     data = bytearray(victim.read_bytes())
     data[len(data) // 2] ^= 0xFF
     victim.write_bytes(bytes(data))
-    err = refused(capsys, trained, "t_bad", "--run", trained.run_id,
-                  "--controllers", str(bundle_copy))  # fmt: skip
+    err = refused(
+        capsys, trained, "t_bad", "--run", trained.run_id, "--controllers", str(bundle_copy)
+    )
     assert f"{victim}: sha256" in err and "does not match its manifest" in err
 
 
 def test_bundle_file_missing_or_unloadable(trained, bundle_copy, capsys):
     (bundle_copy / "soil" / "nmpc.json").unlink()
-    err = refused(capsys, trained, "t_bad", "--run", trained.run_id,
-                  "--controllers", str(bundle_copy))  # fmt: skip
+    err = refused(
+        capsys, trained, "t_bad", "--run", trained.run_id, "--controllers", str(bundle_copy)
+    )
     assert "nmpc.json" in err and "soil" in err
     shutil.copytree(trained.controllers / "soil", bundle_copy / "soil", dirs_exist_ok=True)
     man = bundle_copy / "concrete" / "manifest.json"  # an older manifest: no sha256 to catch it
-    man.write_text(json.dumps({k: v for k, v in json.loads(man.read_text()).items()
-                               if k != "sha256"}))  # fmt: skip
+    man.write_text(
+        json.dumps({k: v for k, v in json.loads(man.read_text()).items() if k != "sha256"})
+    )
     (bundle_copy / "concrete" / "nmpc.casadi").write_bytes(b"garbage")
-    err = refused(capsys, trained, "t_bad", "--run", trained.run_id,
-                  "--controllers", str(bundle_copy))  # fmt: skip
+    err = refused(
+        capsys, trained, "t_bad", "--run", trained.run_id, "--controllers", str(bundle_copy)
+    )
     assert "concrete" in err and "does not load" in err
 
 
@@ -127,11 +139,23 @@ def test_two_concurrent_registers_in_threads(trained):
 @pytest.mark.slow  # two CLI processes importing torch + mlflow at once: 20-40 s on 2 cores
 def test_two_concurrent_registers(trained):
     """Two processes register the same run at once: one version, one clear error."""
-    cmd = [sys.executable, "-m", "vinet_lightning.registry", "--tracking-uri", trained.uri,
-           "register", "--run", trained.run_id, "--name", "t_concurrent"]  # fmt: skip
+    cmd = [
+        sys.executable,
+        "-m",
+        "vinet_lightning.registry",
+        "--tracking-uri",
+        trained.uri,
+        "register",
+        "--run",
+        trained.run_id,
+        "--name",
+        "t_concurrent",
+    ]
     env = {**os.environ, "OMP_NUM_THREADS": "1", "PYTHONWARNINGS": "ignore"}
-    procs = [subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                              env=env) for _ in range(2)]  # fmt: skip
+    procs = [
+        subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+        for _ in range(2)
+    ]
     results = [(p.wait(timeout=240), *p.communicate()) for p in procs]
     codes = sorted(rc for rc, _, _ in results)
     assert codes == [0, 2], results
@@ -152,8 +176,19 @@ def test_old_checkpoint_without_catalog(trained, capsys, tmp_path):
     old = tmp_path / "old.ckpt"
     torch.save(raw, old)
     with pytest.warns(UserWarning, match="paper catalog is assumed"):
-        main(["--tracking-uri", trained.uri, "register", "--ckpt", str(old),
-              "--controllers", str(trained.controllers), "--name", "t_old"])  # fmt: skip
+        main(
+            [
+                "--tracking-uri",
+                trained.uri,
+                "register",
+                "--ckpt",
+                str(old),
+                "--controllers",
+                str(trained.controllers),
+                "--name",
+                "t_old",
+            ]
+        )
     (mv,) = trained.client().search_model_versions("name = 't_old'")
     assert mv.tags["catalog_source"].startswith("assumed: paper")
     assert mv.tags["controllers"].split(",")[0] == "black_carpet"
@@ -168,13 +203,33 @@ def test_register_best_trial_of_a_study(trained, capsys, tmp_path):
         t = study.ask()
         t.set_user_attr("mlflow_run_id", run_id)
         study.tell(t, value)
-    main(["--tracking-uri", trained.uri, "register", "--study", "cls5_demo", "--best",
-          "--storage", storage, "--name", "t_study"])  # fmt: skip
+    main(
+        [
+            "--tracking-uri",
+            trained.uri,
+            "register",
+            "--study",
+            "cls5_demo",
+            "--best",
+            "--storage",
+            storage,
+            "--name",
+            "t_study",
+        ]
+    )
     (mv,) = trained.client().search_model_versions("name = 't_study'")
     assert mv.run_id == trained.run_id
     assert mv.tags["optuna.study"] == "cls5_demo" and mv.tags["optuna.trial"] == "1"
     err = refused(capsys, trained, "t_study2", "--study", "nope", "--best", "--storage", storage)
     assert "no such study" in err and "cls5_demo" in err
-    err = refused(capsys, trained, "t_study2", "--study", "x", "--best",
-                  "--storage", f"sqlite:///{Path(tmp_path) / 'none.db'}")  # fmt: skip
+    err = refused(
+        capsys,
+        trained,
+        "t_study2",
+        "--study",
+        "x",
+        "--best",
+        "--storage",
+        f"sqlite:///{Path(tmp_path) / 'none.db'}",
+    )
     assert "no such Optuna database" in err

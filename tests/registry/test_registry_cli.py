@@ -81,7 +81,9 @@ def test_register_makes_a_complete_version(champion, capsys):
     assert json.loads((arts / "catalog.json").read_text())["known"] == KNOWN
     assert json.loads((arts / "class_names.json").read_text()) == KNOWN
     assert json.loads((arts / "label_map.json").read_text())["label_map"] == {
-        "green_carpet": "black_carpet", "rocky_surface": "concrete"}  # fmt: skip
+        "green_carpet": "black_carpet",
+        "rocky_surface": "concrete",
+    }
     assert json.loads((arts / "normalization.json").read_text())["imu_mean"] == MEAN
     assert sorted(p.name for p in got.controllers.iterdir() if p.is_dir()) == sorted(KNOWN)
     for t in KNOWN:
@@ -95,16 +97,25 @@ def test_register_makes_a_complete_version(champion, capsys):
 
 
 def test_promote_list_show(champion, capsys, tmp_path):
-    policy = write_policy(tmp_path, {"champion": {
-        "controllers_required": True,
-        "metrics_min": {"val/acc": 0.0, "test/acc_unknown": 0.0},
-        "per_class_min": {"val/acc": 0.0},
-    }})  # fmt: skip
+    policy = write_policy(
+        tmp_path,
+        {
+            "champion": {
+                "controllers_required": True,
+                "metrics_min": {"val/acc": 0.0, "test/acc_unknown": 0.0},
+                "per_class_min": {"val/acc": 0.0},
+            }
+        },
+    )
     capsys.readouterr()
     cli(champion, "promote", "vinet", "1", "--alias", "champion", "--policy", policy)
     out = capsys.readouterr().out
-    for rule in ("val/acc >= 0", "test/acc_unknown >= 0", "val/acc/mulch >= 0",
-                 "controllers registered"):  # fmt: skip
+    for rule in (
+        "val/acc >= 0",
+        "test/acc_unknown >= 0",
+        "val/acc/mulch >= 0",
+        "controllers registered",
+    ):
         assert f"[ ok ] {rule}" in out, out
     assert "vinet@champion -> version 1" in out
     assert str(champion.client().get_model_version_by_alias("vinet", "champion").version) == "1"
@@ -155,8 +166,9 @@ def test_pyfunc_predicts_from_raw_inputs(champion, tmp_path):
 
 def test_promote_refuses_failing_rule_then_force_is_recorded(champion, capsys, tmp_path):
     policy = write_policy(tmp_path, {"candidate": {"metrics_min": {"val/acc": 1.01}}})
-    err = fails(capsys, champion, "promote", "vinet", "1", "--alias", "candidate",
-                "--policy", policy)  # fmt: skip
+    err = fails(
+        capsys, champion, "promote", "vinet", "1", "--alias", "candidate", "--policy", policy
+    )
     assert "fails policy rule 'val/acc >= 1.01'" in err and "--force" in err
     assert "candidate" not in champion.client().get_registered_model("vinet").aliases
     cli(champion, "promote", "vinet", "1", "--alias", "candidate", "--policy", policy, "--force")
@@ -167,16 +179,18 @@ def test_promote_refuses_failing_rule_then_force_is_recorded(champion, capsys, t
 
 def test_policy_naming_a_metric_the_run_lacks(champion, capsys, tmp_path):
     policy = write_policy(tmp_path, {"champion": {"metrics_min": {"test/no_such_metric": 0.5}}})
-    err = fails(capsys, champion, "promote", "vinet", "1", "--alias", "champion",
-                "--policy", policy)  # fmt: skip
+    err = fails(
+        capsys, champion, "promote", "vinet", "1", "--alias", "champion", "--policy", policy
+    )
     assert "'test/no_such_metric >= 0.5' cannot be checked" in err
     assert "the run has no metric 'test/no_such_metric'" in err
 
 
 def test_policy_file_errors(champion, capsys, tmp_path):
     policy = write_policy(tmp_path, {"champion": {"metrics_minimum": {"val/acc": 0.5}}})
-    err = fails(capsys, champion, "promote", "vinet", "1", "--alias", "champion",
-                "--policy", policy)  # fmt: skip
+    err = fails(
+        capsys, champion, "promote", "vinet", "1", "--alias", "champion", "--policy", policy
+    )
     assert "unknown rule(s) metrics_minimum" in err
     err = fails(capsys, champion, "promote", "vinet", "7", "--alias", "champion")
     assert "vinet" in err and "not found" in err
@@ -184,14 +198,27 @@ def test_policy_file_errors(champion, capsys, tmp_path):
 
 def test_tracking_rmse_rule(trained, bundle_copy, capsys, tmp_path):
     """The controllers' own tracking RMSE (controllers.json) is a policy rule."""
-    index = {"format": "vinet_controllers/1", "catalog": _paper(), "terrains": KNOWN,
-             "tracking_rmse": dict.fromkeys(KNOWN, 0.01) | {"grass": 0.09}}  # fmt: skip
+    index = {
+        "format": "vinet_controllers/1",
+        "catalog": _paper(),
+        "terrains": KNOWN,
+        "tracking_rmse": dict.fromkeys(KNOWN, 0.01) | {"grass": 0.09},
+    }
     (bundle_copy / "controllers.json").write_text(json.dumps(index))
-    cli(trained, "register", "--ckpt", str(trained.ckpt), "--controllers", str(bundle_copy),
-        "--name", "t_rmse")  # fmt: skip
+    cli(
+        trained,
+        "register",
+        "--ckpt",
+        str(trained.ckpt),
+        "--controllers",
+        str(bundle_copy),
+        "--name",
+        "t_rmse",
+    )
     policy = write_policy(tmp_path, {"champion": {"tracking_rmse_max_m": 0.05}})
-    err = fails(capsys, trained, "promote", "t_rmse", "latest", "--alias", "champion",
-                "--policy", policy)  # fmt: skip
+    err = fails(
+        capsys, trained, "promote", "t_rmse", "latest", "--alias", "champion", "--policy", policy
+    )
     assert "'tracking RMSE of grass on grass <= 0.05 m' (value 0.09 m)" in err
 
 

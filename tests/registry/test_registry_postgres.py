@@ -25,9 +25,20 @@ def test_register_promote_load_through_a_postgres_backed_server(
     monkeypatch.chdir(tmp_path)
     with mlflow_server(postgres_url, tmp_path / "server.log", tmp_path / "artifacts") as url:
         monkeypatch.setenv("MLFLOW_TRACKING_URI", url)  # as a team member sets it
-        train(["fit", "--config", SYNTHETIC, *QUICK, "--trainer.max_epochs", "1",
-               "--data.class_path", "registry_helpers.PaperSynthetic",
-               "--trainer.default_root_dir", str(tmp_path / "runs")])  # fmt: skip
+        train(
+            [
+                "fit",
+                "--config",
+                SYNTHETIC,
+                *QUICK,
+                "--trainer.max_epochs",
+                "1",
+                "--data.class_path",
+                "registry_helpers.PaperSynthetic",
+                "--trainer.default_root_dir",
+                str(tmp_path / "runs"),
+            ]
+        )
         client = mlflow.MlflowClient(tracking_uri=url, registry_uri=url)
         (run,) = client.search_runs([client.get_experiment_by_name("synthetic").experiment_id])
         main(["register", "--run", run.info.run_id, "--controllers", str(trained.controllers)])
@@ -46,8 +57,10 @@ def test_register_promote_load_through_a_postgres_backed_server(
         mlflow.set_tracking_uri(url)
         mlflow.set_registry_uri(url)
         model = mlflow.pyfunc.load_model("models:/vinet@champion")
-        batch = {"image": np.full((2, 3, 32, 32), 128, np.uint8),
-                 "imu": np.zeros((2, 60, 8), np.float32)}  # fmt: skip
+        batch = {
+            "image": np.full((2, 3, 32, 32), 128, np.uint8),
+            "imu": np.zeros((2, 60, 8), np.float32),
+        }
         pred = model.predict(batch)
         assert set(pred["class"]) <= set(KNOWN) and len(pred) == 2
         # the store's rows are in PostgreSQL: a second client sees the alias

@@ -20,8 +20,18 @@ CHROMIUM = find_chromium()
 def test_ui_shows_version_alias_and_controllers(trained, tmp_path, capsys):
     name = "vinet_ui"
     cli = ["--tracking-uri", trained.uri]
-    main([*cli, "register", "--run", trained.run_id, "--controllers", str(trained.controllers),
-          "--name", name])  # fmt: skip
+    main(
+        [
+            *cli,
+            "register",
+            "--run",
+            trained.run_id,
+            "--controllers",
+            str(trained.controllers),
+            "--name",
+            name,
+        ]
+    )
     policy = tmp_path / "policy.yaml"
     policy.write_text("champion:\n  controllers_required: true\n")
     main([*cli, "promote", name, "1", "--alias", "champion", "--policy", str(policy)])
@@ -32,8 +42,10 @@ def test_ui_shows_version_alias_and_controllers(trained, tmp_path, capsys):
     paths = ui_paths(store, get_version(store, name, "1"))
     shots = Path(os.environ.get("VINET_SCREENSHOT_DIR") or tmp_path)
 
-    with mlflow_server(trained.uri, tmp_path / "server.log") as url, \
-            headless_chromium(CHROMIUM) as page:  # fmt: skip
+    with (
+        mlflow_server(trained.uri, tmp_path / "server.log") as url,
+        headless_chromium(CHROMIUM) as page,
+    ):
         # the registered models page (the URL `make mlflow-ui` prints), then the model's page
         page.goto(f"{url}/#/models")
         page.wait_text("Registered Models", name)
