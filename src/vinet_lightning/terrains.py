@@ -110,12 +110,14 @@ class TerrainCatalog:
     def from_dict(cls, data: Any, where: str) -> TerrainCatalog:
         """Validate a catalog mapping; one ConfigError naming ``where`` and the field."""
         if not isinstance(data, dict):
-            raise ConfigError(f"{where}: a terrain catalog is a mapping (name, known, unknown, "
-                              "nav_only)")  # fmt: skip
+            raise ConfigError(
+                f"{where}: a terrain catalog is a mapping (name, known, unknown, nav_only)"
+            )
         extra = sorted(set(data) - set(_FIELDS))
         if extra:
-            raise ConfigError(f"{where}: unknown field(s) {', '.join(extra)}; a catalog has "
-                              f"{', '.join(_FIELDS)}")  # fmt: skip
+            raise ConfigError(
+                f"{where}: unknown field(s) {', '.join(extra)}; a catalog has {', '.join(_FIELDS)}"
+            )
         name = data.get("name")
         if not isinstance(name, str) or not name:
             raise ConfigError(f"{where}: `name` must be a non-empty string")
@@ -131,13 +133,16 @@ class TerrainCatalog:
                 raise ConfigError(f"{where}: `{key}` lists {', '.join(dup)} more than once")
             lists[key] = tuple(value)
         if len(lists["known"]) < 2:
-            raise ConfigError(f"{where}: `known` needs at least 2 terrains (the navigation "
-                              f"classes), got {list(lists['known'])}")  # fmt: skip
+            raise ConfigError(
+                f"{where}: `known` needs at least 2 terrains (the navigation "
+                f"classes), got {list(lists['known'])}"
+            )
         for a, b in (("known", "unknown"), ("known", "nav_only"), ("unknown", "nav_only")):
             both = sorted(set(lists[a]) & set(lists[b]))
             if both:
-                raise ConfigError(f"{where}: {', '.join(both)} cannot be both {a} and {b}; "
-                                  "list each terrain once")  # fmt: skip
+                raise ConfigError(
+                    f"{where}: {', '.join(both)} cannot be both {a} and {b}; list each terrain once"
+                )
         colors = data.get("colors") or {}
         if not isinstance(colors, dict):
             raise ConfigError(f"{where}: `colors` must map terrain -> colour (e.g. '#3f9b35')")
@@ -146,10 +151,14 @@ class TerrainCatalog:
         if stray:
             raise ConfigError(f"{where}: `colors` names {', '.join(stray)}, not in the catalog")
         return cls(
-            name, lists["known"], lists["unknown"], lists["nav_only"],
-            {str(k): str(v) for k, v in colors.items()}, str(data.get("description") or ""),
+            name,
+            lists["known"],
+            lists["unknown"],
+            lists["nav_only"],
+            {str(k): str(v) for k, v in colors.items()},
+            str(data.get("description") or ""),
             where,
-        )  # fmt: skip
+        )
 
 
 def _resolve(name_or_path: str | os.PathLike[str]) -> Path:

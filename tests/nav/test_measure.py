@@ -77,9 +77,18 @@ def test_measured_from_held_out_tracking_logs_like_the_simulator(bundles, contro
     logs = []
     for ctl, field in runs:
         drv = TrackingDriver(controllers, ref, fixed=ctl)
-        logs.append(record(f"field_{field}", tmp_path / f"{ctl}_on_{field}.mcap",
-                           ref.duration + 1.0, seed=0, driver=drv, camera=False, imu=False,
-                           start_pose=ref.start_pose()).path)  # fmt: skip
+        logs.append(
+            record(
+                f"field_{field}",
+                tmp_path / f"{ctl}_on_{field}.mcap",
+                ref.duration + 1.0,
+                seed=0,
+                driver=drv,
+                camera=False,
+                imu=False,
+                start_pose=ref.start_pose(),
+            ).path
+        )
     out = tmp_path / "ctl"
     shutil.copytree(bundles, out)
     found = measure_from_logs(out, list(controllers), logs)

@@ -33,14 +33,37 @@ def ckpt(tmp_path_factory):
     from vinet_lightning.testing.synthetic_data import SyntheticDataModule
 
     out = tmp_path_factory.mktemp("ckpt")
-    net = VINetConfig(num_classes=2, backbone="mobilenetv3_small_050", patch_size=128, imu_dims=8,
-                      window=60, shared_dim=32, attn_dim=16, imu_hidden=8, head_hidden=16)  # fmt: skip
+    net = VINetConfig(
+        num_classes=2,
+        backbone="mobilenetv3_small_050",
+        patch_size=128,
+        imu_dims=8,
+        window=60,
+        shared_dim=32,
+        attn_dim=16,
+        imu_hidden=8,
+        head_hidden=16,
+    )
     model = VINetModule(net=net)
-    dm = SyntheticDataModule(num_classes=2, patch_size=128, n_train=8, n_val=4, n_test=4,
-                             unknown_terrains=0, batch_size=4)  # fmt: skip
-    trainer = pl.Trainer(max_steps=1, accelerator="cpu", logger=False, enable_checkpointing=False,
-                         enable_progress_bar=False, enable_model_summary=False,
-                         limit_val_batches=0, default_root_dir=out)  # fmt: skip
+    dm = SyntheticDataModule(
+        num_classes=2,
+        patch_size=128,
+        n_train=8,
+        n_val=4,
+        n_test=4,
+        unknown_terrains=0,
+        batch_size=4,
+    )
+    trainer = pl.Trainer(
+        max_steps=1,
+        accelerator="cpu",
+        logger=False,
+        enable_checkpointing=False,
+        enable_progress_bar=False,
+        enable_model_summary=False,
+        limit_val_batches=0,
+        default_root_dir=out,
+    )
     trainer.fit(model, datamodule=dm)
     model.class_names = list(CLASSES)
     dm.imu_mean, dm.imu_std = list(MEAN), list(STD)
@@ -81,8 +104,9 @@ def _truncate(src, dst, until_ns):
             if sc.id not in schemas:
                 schemas[sc.id] = w.register_schema(sc.name, sc.encoding, sc.data)
             if ch.id not in chans:
-                chans[ch.id] = w.register_channel(ch.topic, ch.message_encoding, schemas[sc.id],
-                                                  ch.metadata)  # fmt: skip
+                chans[ch.id] = w.register_channel(
+                    ch.topic, ch.message_encoding, schemas[sc.id], ch.metadata
+                )
             w.add_message(chans[ch.id], msg.log_time, msg.data, msg.publish_time, msg.sequence)
         w.finish()
 
@@ -126,8 +150,7 @@ def test_loop_inputs_equal_the_data_pipeline(tmp_path, ckpt, controllers):
     sched = Scheduler(list(controllers), SchedulerSettings.no_debounce("black_carpet", 1.0))
     drv = TrackingDriver(controllers, ref, scheduler=sched, predictor=pred)
     log = tmp_path / "vinet_run.mcap"
-    record("transition", log, duration_s=6.0, seed=4, driver=drv,
-           start_pose=ref.start_pose())  # fmt: skip
+    record("transition", log, duration_s=6.0, seed=4, driver=drv, start_pose=ref.start_pose())
     recs = pred.records
     # a prediction for every frame once moving (5 Hz camera), one control tick after the frame
     assert len(recs) >= 20, (len(recs), dict(pred.skipped))
@@ -143,8 +166,13 @@ def test_loop_inputs_equal_the_data_pipeline(tmp_path, ckpt, controllers):
         assert r["imu_raw"].shape == (60, 8) and r["imu_raw"].dtype == np.float32
         imu = (r["imu_raw"] - np.float32(MEAN)) * (1 / np.float32(STD))
         with torch.inference_mode():
-            ref = torch.softmax(net(torch.from_numpy(r["patch"][None] / np.float32(255.0)),
-                                    torch.from_numpy(imu[None])), dim=1)[0].numpy()  # fmt: skip
+            ref = torch.softmax(
+                net(
+                    torch.from_numpy(r["patch"][None] / np.float32(255.0)),
+                    torch.from_numpy(imu[None]),
+                ),
+                dim=1,
+            )[0].numpy()
         assert np.allclose(r["probs"], ref, atol=1e-5)
     assert abs(np.mean([((r["imu_raw"][:, 2] - MEAN[2]) / STD[2]).mean() for r in recs])) < 3
     # the predictions drive the scheduler (no debounce: every known prediction switches)
@@ -193,8 +221,20 @@ def test_navigate_with_ckpt(tmp_path, ckpt, bundles, capsys):
         "references:\n  straight: {shape: straight, speed: 0.3, length: 1.8}\n"
         "seeds: [0]\nbaselines: [mulch]\nlabels: paper\nsettle_s: 0.5\n"
     )
-    rc = main(["navigate", "--course", str(course), "--controllers", str(bundles), "--ckpt",
-               str(ckpt), "--out-dir", str(tmp_path / "nav"), "--quiet"])  # fmt: skip
+    rc = main(
+        [
+            "navigate",
+            "--course",
+            str(course),
+            "--controllers",
+            str(bundles),
+            "--ckpt",
+            str(ckpt),
+            "--out-dir",
+            str(tmp_path / "nav"),
+            "--quiet",
+        ]
+    )
     assert rc == 0
     out = capsys.readouterr().out
     assert "adaptive (VINet)" in out and "predictions" in out
@@ -204,8 +244,19 @@ def test_navigate_with_ckpt(tmp_path, ckpt, bundles, capsys):
     assert set(v[0]["classifier"]["classes"]) <= set(CLASSES)
     assert v[0]["classifier"]["prep"] == "checkpoint"  # no --prep: the checkpoint's settings
     with pytest.raises(SystemExit) as e:
-        main(["navigate", "--course", str(course), "--controllers", str(bundles), "--ckpt",
-              str(tmp_path / "nope.ckpt"), "--out-dir", str(tmp_path / "nav2")])  # fmt: skip
+        main(
+            [
+                "navigate",
+                "--course",
+                str(course),
+                "--controllers",
+                str(bundles),
+                "--ckpt",
+                str(tmp_path / "nope.ckpt"),
+                "--out-dir",
+                str(tmp_path / "nav2"),
+            ]
+        )
     assert e.value.code == 2
     assert "no such checkpoint" in capsys.readouterr().err
 
@@ -227,8 +278,18 @@ def test_navigate_refuses_a_crafted_checkpoint(tmp_path, bundles, capsys):
     torch.save({"state_dict": {}, "vinet": {"net": {}}, "x": Payload()}, evil)
     out = tmp_path / "nav"
     with pytest.raises(SystemExit) as info:
-        main(["navigate", "--ckpt", str(evil), "--controllers", str(bundles),
-              "--out-dir", str(out), "--quiet"])  # fmt: skip
+        main(
+            [
+                "navigate",
+                "--ckpt",
+                str(evil),
+                "--controllers",
+                str(bundles),
+                "--out-dir",
+                str(out),
+                "--quiet",
+            ]
+        )
     assert info.value.code == 2
     err = capsys.readouterr().err
     assert (
