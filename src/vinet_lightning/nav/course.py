@@ -20,7 +20,10 @@ from vinet_lightning.control.reference import Reference, ReferenceSpec, make_ref
 from vinet_lightning.control.scheduler import Scheduler, SchedulerSettings
 from vinet_lightning.control.tracking import TrackingError, tracking_error
 from vinet_lightning.errors import ConfigError, UserError
+from vinet_lightning.nav.driver import TrackingDriver
 from vinet_lightning.nav.predictors import OraclePredictor, OracleSettings, Predictor
+from vinet_lightning.sim import load_world, rollout
+from vinet_lightning.sim.simulator import Simulator
 
 __all__ = [
     "Course",
@@ -155,8 +158,6 @@ def default_modes(
     predictor, e.g. :class:`~vinet_lightning.nav.vinet_predictor.VINetPredictor`), then the
     other ``adaptive`` modes (e.g. the on-robot runtime's loop), then each single-controller
     baseline."""
-    from vinet_lightning.sim import load_world
-
     world = load_world(course.world)
     classes = list(controllers)
 
@@ -188,9 +189,6 @@ def run_course(
     progress: Callable[[str], None] | None = None,
 ) -> CourseResult:
     """Drive every mode over every (reference, seed) of the course in its world."""
-    from vinet_lightning.nav.driver import TrackingDriver
-    from vinet_lightning.sim import load_world, rollout
-
     world = load_world(course.world)
     refs = course.placed()
     if references:
@@ -265,26 +263,39 @@ def run_course(
     return CourseResult(course, runs, refs)
 
 
-def _run_driver(mode: Mode, world, ref: Reference, rname: str, seed: int, course: Course,
-                labels: Mapping[str, str]) -> RunRecord:  # fmt: skip
+def _run_driver(
+    mode: Mode,
+    world,
+    ref: Reference,
+    rname: str,
+    seed: int,
+    course: Course,
+    labels: Mapping[str, str],
+) -> RunRecord:
     """One run of a mode whose driver is its own loop (the runtime over a robot bundle)."""
-    from vinet_lightning.sim.simulator import Simulator
-
     drv = mode.driver(ref, seed)
-    ro = Simulator(world, seed=seed).run(drv, ref.duration + course.settle_s,
-                                         start_pose=ref.start_pose(), keep_history=False)  # fmt: skip
+    ro = Simulator(world, seed=seed).run(
+        drv, ref.duration + course.settle_s, start_pose=ref.start_pose(), keep_history=False
+    )
     loop = drv.loop
     counts = dict(loop.events.counts)
     sched = loop.scheduler
     path_classes = [labels.get(str(t), str(t)) for t in ro.terrain]
     return RunRecord(
-        mode.name, rname, seed, tracking_error(ro.t, ro.pose[:, :2], ref),
-        sched.counts.switches, _ideal_switches(path_classes, sched.settings.fallback),
-        counts.get("nmpc_shifted", 0) + counts.get("nmpc_safe_stop", 0), sched.counts.unknown,
+        mode.name,
+        rname,
+        seed,
+        tracking_error(ro.t, ro.pose[:, :2], ref),
+        sched.counts.switches,
+        _ideal_switches(path_classes, sched.settings.fallback),
+        counts.get("nmpc_shifted", 0) + counts.get("nmpc_safe_stop", 0),
+        sched.counts.unknown,
         {k: v for k, v in counts.items() if k.startswith(("camera_", "imu_", "model_", "step_"))},
-        ro.t, ro.pose[:, :2].copy(), [st.active for st in drv.steps],
+        ro.t,
+        ro.pose[:, :2].copy(),
+        [st.active for st in drv.steps],
         {"predictions": counts.get("predictions", 0), "latency": loop.latency.summary()},
-    )  # fmt: skip
+    )
 
 
 def format_course_table(result: CourseResult) -> str:

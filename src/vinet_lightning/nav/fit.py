@@ -14,10 +14,9 @@ from vinet_lightning.control.gp import GPSettings
 from vinet_lightning.control.settings import load_gp_settings, load_nmpc_settings
 from vinet_lightning.control.terrain_gp import TerrainGP
 from vinet_lightning.errors import LogError, UserError
-from vinet_lightning.terrains import KNOWN_TERRAINS, TerrainCatalog, load_catalog
+from vinet_lightning.terrains import TerrainCatalog, default_catalog, load_catalog
 
 __all__ = [
-    "KNOWN",
     "bundle_catalog",
     "excitation_pairs",
     "fit_controllers",
@@ -28,7 +27,6 @@ __all__ = [
     "write_tracking",
 ]
 
-KNOWN = KNOWN_TERRAINS  # p0..p4, the paper's order
 INDEX = "controllers.json"  # the bundle folder's index: catalog and terrains, in class order
 INDEX_FORMAT = "vinet_controllers/1"
 
@@ -173,13 +171,16 @@ def fit_controllers(
     found: dict[str, list[tuple[np.ndarray, np.ndarray]]] = {}
     if logs:
         for path in logs:
-            terrain, u, pwm = pairs_from_log(path, warnings=warnings, topics=topics,
-                                             sidecar=entries)  # fmt: skip
+            terrain, u, pwm = pairs_from_log(
+                path, warnings=warnings, topics=topics, sidecar=entries
+            )
             found.setdefault(terrain, []).append((u, pwm))
         others = sorted(t for t in found if t not in cat.known)
         if others and warnings is not None:
-            warnings.append(f"excitation logs of terrains that are not known in catalog "
-                            f"{cat.name!r} were not used: {', '.join(others)}")  # fmt: skip
+            warnings.append(
+                f"excitation logs of terrains that are not known in catalog "
+                f"{cat.name!r} were not used: {', '.join(others)}"
+            )
         if terrains is None:
             terrains = [t for t in cat.known if t in found]
             if not terrains:
@@ -280,8 +281,10 @@ def bundle_catalog(bundles: str | os.PathLike[str]) -> TerrainCatalog | None:
     except ValueError as exc:
         raise UserError(f"{path}: not valid JSON ({exc}); refit with nav fit --force") from None
     if not isinstance(doc, dict) or doc.get("format") != INDEX_FORMAT:
-        raise UserError(f"{path}: format {doc.get('format') if isinstance(doc, dict) else doc!r}"
-                        f", expected {INDEX_FORMAT!r}")  # fmt: skip
+        raise UserError(
+            f"{path}: format {doc.get('format') if isinstance(doc, dict) else doc!r}"
+            f", expected {INDEX_FORMAT!r}"
+        )
     return TerrainCatalog.from_dict(doc.get("catalog"), f"{path}: catalog")
 
 
@@ -302,6 +305,6 @@ def load_controllers(
             " run nav fit for them"
         )
     cat = bundle_catalog(root)
-    order = {t: i for i, t in enumerate(cat.known if cat else KNOWN)}
+    order = {t: i for i, t in enumerate((cat or default_catalog()).known)}
     want.sort(key=lambda t: (order.get(t, len(order)), t))
     return {t: TerrainController.load(root / t) for t in want}

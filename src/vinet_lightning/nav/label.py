@@ -20,17 +20,10 @@ from vinet_lightning.control.controller import TerrainController
 from vinet_lightning.control.reference import Reference, ReferenceSpec, make_reference
 from vinet_lightning.control.tracking import TrackingError, pool, tracking_error
 from vinet_lightning.errors import LogError, UserError
-from vinet_lightning.nav.fit import KNOWN, log_terrain
-from vinet_lightning.terrains import (
-    NAV_ONLY_TERRAINS,
-    UNKNOWN_TERRAINS,
-    TerrainCatalog,
-    load_catalog,
-)
+from vinet_lightning.nav.fit import log_terrain
+from vinet_lightning.terrains import TerrainCatalog, load_catalog
 
 __all__ = [
-    "NAV_ONLY",
-    "UNKNOWN",
     "LabelResult",
     "compare_with",
     "format_label_table",
@@ -43,9 +36,8 @@ __all__ = [
     "write_label_table",
 ]
 
-UNKNOWN = UNKNOWN_TERRAINS
-NAV_ONLY = NAV_ONLY_TERRAINS
-ACTIVE_TOPIC = "/controller/active"  # std_msgs/String written by the runtime (ARCHITECTURE.md)
+# std_msgs/String the runtime writes each step (runtime/mcap_log.py; docs/architecture.md)
+ACTIVE_TOPIC = "/controller/active"
 
 
 @dataclasses.dataclass
@@ -57,7 +49,7 @@ class LabelResult:
     per_reference: dict[str, dict[str, dict[str, TrackingError]]]  # terrain → ctl → ref → err
     faults: dict[str, dict[str, int]]  # terrain → ctl → faulty NMPC steps
     source: str = "simulator"
-    classes: tuple[str, ...] = KNOWN  # the known terrains (controllers), in class order
+    classes: tuple[str, ...] = ()  # the catalog's known terrains (controllers), in class order
     catalog: str = "paper"  # the terrain catalog's name
 
     @property
@@ -92,19 +84,21 @@ def track_once(
 def label_terrains(
     controllers: Mapping[str, TerrainController],
     references: Mapping[str, ReferenceSpec],
-    terrains: Sequence[str] = UNKNOWN + NAV_ONLY,
+    terrains: Sequence[str] | None = None,
     seeds: Sequence[int] = (0,),
     progress: Callable[[str], None] | None = None,
     catalog: TerrainCatalog | None = None,
 ) -> LabelResult:
     """Run every controller over every reference (and seed) on a field of each terrain.
 
-    ``catalog`` (default: the paper's) must hold every controller among its known terrains; its
-    known terrains are the label table's classes."""
+    ``catalog`` (default: the default catalog) must hold every controller among its known
+    terrains; its known terrains are the label table's classes; ``terrains`` default to its
+    unknown and navigation-only ones."""
     if not controllers:
         raise UserError("no controllers to compare; run `python -m vinet_lightning.nav fit` first")
     cat = catalog or load_catalog()
     _check_controllers(controllers, cat)
+    terrains = list(cat.unknown + cat.nav_only) if terrains is None else terrains
     from vinet_lightning.sim.terrain import check_simulated
 
     check_simulated(terrains, "nav label without --logs (label from tracking logs: --logs)")
@@ -167,15 +161,19 @@ def measure_controllers(
         e = per[t]
         rmse[t] = e.overall
         how[t] = {
-            "source": "simulator", "world": f"field_{t}",
+            "source": "simulator",
+            "world": f"field_{t}",
             "method": "closed-loop NMPC of this controller alone along each reference (settle "
-                      "1 s); RMSE of the position to the reference in its path frame, pooled "
-                      "over all samples of all runs (the error of eq. 1)",
+            "1 s); RMSE of the position to the reference in its path frame, pooled "
+            "over all samples of all runs (the error of eq. 1)",
             "references": {n: dataclasses.asdict(sp) for n, sp in references.items()},
-            "seeds": list(seeds), **e.as_dict(), "samples": e.samples,
+            "seeds": list(seeds),
+            **e.as_dict(),
+            "samples": e.samples,
             "per_reference": {n: round(x.overall, 6) for n, x in res.per_reference[t][t].items()},
-            "faulty_steps": res.faults[t][t], **stamp,
-        }  # fmt: skip
+            "faulty_steps": res.faults[t][t],
+            **stamp,
+        }
     write_tracking(bundles, rmse, how)
     return res
 
@@ -200,12 +198,17 @@ def measure_from_logs(
     prov = provenance()
     stamp = {k: prov[k] for k in ("commit", "dirty", "time_utc")}
     how = {
-        t: {"source": "logs", "logs": [str(p) for p in paths],
+        t: {
+            "source": "logs",
+            "logs": [str(p) for p in paths],
             "method": "/odom against /plan of the tracking logs this controller drove on its own "
-                      "terrain; RMSE in the plan's path frame, pooled over all their samples",
-            **e.as_dict(), "samples": e.samples, **stamp}
+            "terrain; RMSE in the plan's path frame, pooled over all their samples",
+            **e.as_dict(),
+            "samples": e.samples,
+            **stamp,
+        }
         for t, e in found.items()
-    }  # fmt: skip
+    }
     if found:
         write_tracking(bundles, {t: e.overall for t, e in found.items()}, how)
     return found

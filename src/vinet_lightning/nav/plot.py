@@ -8,7 +8,10 @@ from pathlib import Path
 
 import numpy as np
 
+from vinet_lightning.atomic import atomic_path
+from vinet_lightning.control.tracking import path_frame_errors
 from vinet_lightning.nav.course import CourseResult
+from vinet_lightning.sim import load_world
 from vinet_lightning.terrains import TerrainCatalog, load_catalog
 
 __all__ = ["plot_course"]
@@ -22,14 +25,11 @@ def plot_course(
 ) -> Path:
     """One panel per reference (first seed unless given); written atomically as PNG. The active
     controller's colour is ``catalog``'s (default: the default catalog) for its terrain."""
-    import matplotlib
+    import matplotlib  # here, not at import: choosing the Agg backend is this function's business
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     from matplotlib.patches import Patch
-
-    from vinet_lightning.atomic import atomic_path
-    from vinet_lightning.sim import load_world
 
     cat = catalog or load_catalog()
     ctl_colors = {n: cat.color(n) for n in cat.known}
@@ -42,7 +42,6 @@ def plot_course(
     gx, gy = np.meshgrid(np.linspace(b[0], b[1], 400), np.linspace(y0, y1, 120))
     idx = world.terrain_index_at(gx, gy)
     rgb = np.array([np.array(t.visual.colors[0]) / 255.0 for t in world.terrains])
-    from vinet_lightning.control.tracking import path_frame_errors
 
     fig, axes = plt.subplots(
         2 * len(refs),
