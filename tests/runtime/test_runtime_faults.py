@@ -195,3 +195,19 @@ def test_foreign_schema_and_unlisted_files_are_refused(bundle, log, tmp_path, ca
     with pytest.raises(SystemExit):
         main(["--bundle", str(b), "--replay", str(log)])
     assert "perception/extra.pkl" in capsys.readouterr().err
+
+
+def test_the_portable_nmpc_unless_the_compiled_one_is_asked_for(bundle):
+    """The bundle's compiled NMPC is opt-in (runtime setting nmpc_solver: compiled): by default
+    every controller solves with the portable solver, and a note says why."""
+    from vinet_lightning.errors import ConfigError
+    from vinet_lightning.runtime.robot_bundle import open_bundle
+    from vinet_lightning.runtime.settings import RuntimeSettings
+
+    plain = open_bundle(bundle)
+    assert not any(c.nmpc.compiled for c in plain.controllers.values())
+    assert any("compiled one is opt-in" in n for n in plain.notes)
+    fast = open_bundle(bundle, compiled_nmpc=True)
+    assert all(c.nmpc.compiled for c in fast.controllers.values())
+    with pytest.raises(ConfigError, match="nmpc_solver"):
+        RuntimeSettings(nmpc_solver="fast")

@@ -70,8 +70,8 @@ def runtime_mode(bundle: str, live: int | None = None) -> Mode:
     from vinet_lightning.runtime.settings import load_runtime_settings
     from vinet_lightning.runtime.sim_driver import RuntimeDriver
 
-    rb = open_bundle(bundle)
     rt = load_runtime_settings()
+    rb = open_bundle(bundle, compiled_nmpc=rt.nmpc_solver == "compiled")
     view = None
     if live is not None:
         from vinet_lightning.runtime.live import LiveView
@@ -79,7 +79,9 @@ def runtime_mode(bundle: str, live: int | None = None) -> Mode:
         view = LiveView(rb, port=live, realtime=True)
 
     def runtime_driver(ref: Reference, seed: int) -> RuntimeDriver:
-        drv = RuntimeDriver(open_bundle(bundle), rt, ref)
+        drv = RuntimeDriver(
+            open_bundle(bundle, compiled_nmpc=rt.nmpc_solver == "compiled"), rt, ref
+        )
         return view.attach_driver(drv) if view is not None else drv
 
     return Mode(f"adaptive (runtime, {rb.bundle.root.name})", driver=runtime_driver)

@@ -107,7 +107,11 @@ def run_command(args: argparse.Namespace) -> int:
     if args.backend:
         settings = dataclasses.replace(settings, backend=args.backend)
     black = blackouts(args.blackout)
-    rb = open_bundle(args.bundle, require_signature=args.require_signature)
+    rb = open_bundle(
+        args.bundle,
+        require_signature=args.require_signature,
+        compiled_nmpc=settings.nmpc_solver == "compiled",
+    )
     m = rb.manifest["model"]
     print(
         f"bundle {rb.bundle.root}: model {m.get('name')} v{m.get('version')} classes "

@@ -193,10 +193,11 @@ def main(argv: list[str] | None = None) -> int:
         args = _parser().parse_args(argv)
         if not 0 <= args.domain <= 232:  # before the (slow) bundle
             raise UserError(f"--domain {args.domain}: a ROS 2 domain id is 0..232 (ROS_DOMAIN_ID)")
-        rb = open_bundle(args.bundle)
+        rt = load_runtime_settings(args.settings)
+        rb = open_bundle(args.bundle, compiled_nmpc=rt.nmpc_solver == "compiled")
         tmap = load_topic_map(args.topics) if args.topics else load_topic_map(rb.prep.topics)
         say = (lambda s: None) if args.quiet else (lambda s: print(s, flush=True))
-        core = NodeCore(rb, load_runtime_settings(args.settings), tmap, args.image_type, log=say)
+        core = NodeCore(rb, rt, tmap, args.image_type, log=say)
         live = None
         if args.live is not None:
             from vinet_lightning.runtime.live import LiveView

@@ -62,12 +62,16 @@ def _need(man: dict, key: str, where: Path) -> Any:
 
 
 def open_bundle(
-    path: str | os.PathLike[str], require_signature: str | os.PathLike[str] | None = None
+    path: str | os.PathLike[str],
+    require_signature: str | os.PathLike[str] | None = None,
+    compiled_nmpc: bool = False,
 ) -> RobotBundle:
     """Check the bundle (SHA256SUMS over the canonical manifest and every file, no file missing
     or added, schema, no pickle: :func:`load_bundle`, which names the file that fails; the
     signature by ``require_signature``'s public key when given) and read what the loop needs.
-    BundleError/UserError when unusable."""
+    ``compiled_nmpc``: solve with the bundle's compiled NMPC where it loads (runtime setting
+    ``nmpc_solver: compiled``); by default the portable solver. BundleError/UserError when
+    unusable."""
     b = load_bundle(path, public_key=require_signature)
     man, root = b.manifest, b.root
     notes: list[str] = []
@@ -110,7 +114,14 @@ def open_bundle(
         controllers = {t: TerrainController.load(root / d) for t, d in dirs.items()}
     except UserError as exc:
         raise BundleError(f"{root}: {exc}") from None
-    _use_compiled_nmpc(man.get("nmpc_compiled"), root, controllers, notes)
+    if compiled_nmpc:
+        _use_compiled_nmpc(man.get("nmpc_compiled"), root, controllers, notes)
+    elif man.get("nmpc_compiled"):
+        notes.append(
+            "NMPC: the portable solver; the bundle's compiled one is opt-in (runtime setting "
+            "nmpc_solver: compiled): on the demo's mulch controller it failed 270 of 1530 "
+            "replayed problems (bench/results/bench_control_nmpc.json)"
+        )
     sched = dict(man.get("scheduler") or {})
     fields = {f.name for f in dataclasses.fields(SchedulerSettings)}
     scheduler = SchedulerSettings(**{k: v for k, v in sched.items() if k in fields})

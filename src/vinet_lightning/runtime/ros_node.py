@@ -115,10 +115,11 @@ def main(argv: list[str] | None = None) -> int:
         args = ap.parse_args(argv)
         import rclpy
 
-        rb = open_bundle(args.bundle)
+        rt = load_runtime_settings(args.settings)
+        rb = open_bundle(args.bundle, compiled_nmpc=rt.nmpc_solver == "compiled")
         tmap = load_topic_map(args.topics) if args.topics else load_topic_map(rb.prep.topics)
         rclpy.init()
-        core = NodeCore(rb, load_runtime_settings(args.settings), tmap, args.image_type)
+        core = NodeCore(rb, rt, tmap, args.image_type)
         node = make_node(core)
         try:
             rclpy.spin(node)

@@ -29,6 +29,9 @@ class RuntimeSettings:
     """torch intra-op threads for perception (ONNX Runtime's intra-op threads too)."""
     backend: str = "torchscript"
     """perception backend: ``torchscript`` (the default), ``onnxruntime`` or ``pt2``."""
+    nmpc_solver: str = "portable"
+    """``portable`` (casadi's sqpmethod + qpOASES from nmpc.casadi) or ``compiled`` (the bundle's
+    compiled solver where it loads on this machine; opt-in until its failures are understood)."""
 
     def __post_init__(self) -> None:
         if not 0 < self.sensor_timeout_s <= self.fallback_after_s <= self.stop_after_s:
@@ -39,6 +42,10 @@ class RuntimeSettings:
             raise ConfigError(f"runtime.fallback_speed: {self.fallback_speed} not in (0, 1]")
         if self.threads < 1:
             raise ConfigError("runtime.threads: need >= 1")
+        if self.nmpc_solver not in ("portable", "compiled"):
+            raise ConfigError(
+                f"runtime.nmpc_solver: {self.nmpc_solver!r} is not one of 'portable', 'compiled'"
+            )
         if self.backend not in ("torchscript", "onnxruntime", "pt2"):
             raise ConfigError(
                 f"runtime.backend: {self.backend!r} is not one of 'torchscript', 'onnxruntime', "
