@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pytest
 
+import vinet_lightning.provenance as provenance_module
 from vinet_lightning.errors import UserError
 from vinet_lightning.provenance import (
     data_fingerprint,
@@ -31,7 +32,12 @@ def test_write_result_records_commit_args_seed_data(tmp_path: Path) -> None:
     head = subprocess.run(
         ["git", "rev-parse", "HEAD"], capture_output=True, text=True, cwd=Path(__file__).parent
     ).stdout.strip()
-    assert p["commit"] == head and isinstance(p["dirty"], bool)
+    # the commit of the process's start; when HEAD moved since (a commit landed during the test
+    # run, as on a shared tree), the state at writing is beside it
+    assert p["commit"] == provenance_module._STARTED["commit"] and len(p["commit"]) == 40
+    assert isinstance(p["dirty"], bool)
+    if p["commit"] != head:
+        assert p["at_write"]["commit"] == head
     assert p["seed"] == 7 and p["args"]["epochs"] == 3 and p["args"]["out"] == str(args.out)
     assert p["data"]["files"] == 1 and len(p["data"]["names_sizes_blake2b"]) == 32
     assert p["cores"] >= 1 and len(p["loadavg"]) == 3
