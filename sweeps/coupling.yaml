@@ -26,8 +26,8 @@
 #   out/coupling/s1_{permuted,rho0,rho0.5,rho1} as above (add them as conditions below).
 #   make sweep SWEEP=coupling PROFILE=cpu_smoke
 # Status 2026-12-17 (session 6): the sweep has not run on the shared 2-core host (one dataset took
-# 18-42 min to simulate under load 15-20). A frozen-feature variant ran instead on paper_rho1:
-#   python bench/bench_coupling_frozen.py --datasets paper_rho1 -> sweeps/results/coupling-frozen/
+# 18-42 min to simulate under load 15-20). A frozen-feature variant ran instead on paper_rho{0,0.5,1}:
+#   python bench/bench_coupling_frozen.py --datasets paper_rho0 (0.5, 1) -> sweeps/results/coupling-frozen/
 description: Coupling study - fusion gain against the coupling of look and mechanics (issue 18).
 base:
   - conf/experiment/cls5.yaml
