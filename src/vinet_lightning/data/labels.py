@@ -13,23 +13,26 @@ from pathlib import Path
 
 from vinet_lightning.config import conf_path, from_dict, load_yaml
 from vinet_lightning.errors import ConfigError
-from vinet_lightning.terrains import (
-    KNOWN_TERRAINS,
-    NAV_ONLY_TERRAINS,
-    PERCEPTION_TERRAINS,
-    UNKNOWN_TERRAINS,
-)
+from vinet_lightning.terrains import default_catalog
 
-__all__ = [
-    "KNOWN_TERRAINS",
-    "NAV_ONLY_TERRAINS",
-    "TERRAINS",
-    "UNKNOWN_TERRAINS",
+__all__ = [  # and, read when first asked for: KNOWN_TERRAINS, UNKNOWN_TERRAINS, NAV_ONLY_TERRAINS, TERRAINS
     "LabelTable",
     "load_label_table",
 ]
 
-TERRAINS = PERCEPTION_TERRAINS  # the 11 of the perception benchmark
+# the default catalog's lists (vinet_lightning.terrains), read when first asked for, not at import
+_DEFAULT_LISTS = {
+    "KNOWN_TERRAINS": "known",
+    "UNKNOWN_TERRAINS": "unknown",
+    "NAV_ONLY_TERRAINS": "nav_only",
+    "TERRAINS": "classified",  # the 11 of the perception benchmark
+}
+
+
+def __getattr__(name: str) -> tuple[str, ...]:
+    if name in _DEFAULT_LISTS:
+        return getattr(default_catalog(), _DEFAULT_LISTS[name])
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 @dataclass(frozen=True)
