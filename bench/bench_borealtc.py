@@ -77,11 +77,22 @@ def _datamodule(
     if sources is None:
         sources = [str(args.parts if protocol == "protocol" else args.runs)]
     return VINetDataModule(
-        sources=sources, terrains="borealtc", split="by_log", topics="borealtc",
-        modality="imu", imu_channels=channels, batch_size=args.batch, num_workers=0,
-        prep_config=str(ROOT / PREP[setting]), cache_dir=str(args.cache), folds=folds, fold=fold,
-        val_fraction=args.val_fraction, seed=args.split_seed, prepare_workers=args.workers,
-    )  # fmt: skip
+        sources=sources,
+        terrains="borealtc",
+        split="by_log",
+        topics="borealtc",
+        modality="imu",
+        imu_channels=channels,
+        batch_size=args.batch,
+        num_workers=0,
+        prep_config=str(ROOT / PREP[setting]),
+        cache_dir=str(args.cache),
+        folds=folds,
+        fold=fold,
+        val_fraction=args.val_fraction,
+        seed=args.split_seed,
+        prepare_workers=args.workers,
+    )
 
 
 def _confusion(pred: np.ndarray, label: np.ndarray, n: int) -> np.ndarray:
@@ -103,16 +114,25 @@ def _train_imu(args, dm, channels: int, setting: str, encoder: str) -> dict:
 
     prep = load_prep_config(ROOT / PREP[setting])  # the setting's rate (Hz) and window D
     rate = prep.imu_rate_hz
-    net = VINetConfig(num_classes=len(dm.class_names), modality="imu", imu_dims=channels,
-                      window=prep.window, dropout=args.dropout, imu_hidden=args.imu_hidden,
-                      attn_dim=args.attn_dim, shared_dim=args.shared_dim,
-                      imu_encoder=encoder,
-                      spectral_frame=round(args.spectral_frame_s * rate),
-                      spectral_hop=round(args.spectral_hop_s * rate),
-                      spectral_filters=args.filters, spectral_blocks=args.blocks)  # fmt: skip
+    net = VINetConfig(
+        num_classes=len(dm.class_names),
+        modality="imu",
+        imu_dims=channels,
+        window=prep.window,
+        dropout=args.dropout,
+        imu_hidden=args.imu_hidden,
+        attn_dim=args.attn_dim,
+        shared_dim=args.shared_dim,
+        imu_encoder=encoder,
+        spectral_frame=round(args.spectral_frame_s * rate),
+        spectral_hop=round(args.spectral_hop_s * rate),
+        spectral_filters=args.filters,
+        spectral_blocks=args.blocks,
+    )
     loss = LossConfig(shared_embedding=False, label_smoothing=args.label_smoothing)
-    model = VINetModule(net=net, loss=loss, lr=args.lr, lr_decay=args.lr_decay,
-                        weight_decay=args.weight_decay)  # fmt: skip
+    model = VINetModule(
+        net=net, loss=loss, lr=args.lr, lr_decay=args.lr_decay, weight_decay=args.weight_decay
+    )
     best = {"acc": -1.0, "state": None, "epoch": -1}
 
     class KeepBest(pl.Callback):
@@ -121,15 +141,24 @@ def _train_imu(args, dm, channels: int, setting: str, encoder: str) -> dict:
             if not trainer.sanity_checking:
                 print(f"  epoch {trainer.current_epoch}: val acc {acc:.4f}", flush=True)
             if not trainer.sanity_checking and acc > best["acc"]:
-                best.update(acc=acc, epoch=trainer.current_epoch,
-                            state={k: v.clone() for k, v in pl_module.state_dict().items()})  # fmt: skip
+                best.update(
+                    acc=acc,
+                    epoch=trainer.current_epoch,
+                    state={k: v.clone() for k, v in pl_module.state_dict().items()},
+                )
 
     trainer = pl.Trainer(
-        max_epochs=args.epochs, accelerator="cpu", devices=1, logger=False,
-        enable_checkpointing=False, enable_model_summary=False, num_sanity_val_steps=0,
-        enable_progress_bar=args.progress, callbacks=[KeepBest()],
+        max_epochs=args.epochs,
+        accelerator="cpu",
+        devices=1,
+        logger=False,
+        enable_checkpointing=False,
+        enable_model_summary=False,
+        num_sanity_val_steps=0,
+        enable_progress_bar=args.progress,
+        callbacks=[KeepBest()],
         default_root_dir=str(args.cache / "trainer"),
-    )  # fmt: skip
+    )
     trainer.fit(model, datamodule=dm)
     if best["state"] is not None:
         model.load_state_dict(best["state"])
@@ -139,8 +168,12 @@ def _train_imu(args, dm, channels: int, setting: str, encoder: str) -> dict:
         for batch in dm.test_dataloader():
             preds.append(model(batch["image"], batch["imu"]).argmax(1).numpy())
             labels.append(batch["label"].numpy())
-    return {"pred": np.concatenate(preds), "label": np.concatenate(labels),
-            "best_epoch": best["epoch"], "val_acc": best["acc"]}  # fmt: skip
+    return {
+        "pred": np.concatenate(preds),
+        "label": np.concatenate(labels),
+        "best_epoch": best["epoch"],
+        "val_acc": best["acc"],
+    }
 
 
 def _svm(dm) -> dict:
@@ -184,8 +217,11 @@ def _run_cell(args: argparse.Namespace, protocol: str, setting: str, model: str,
         dm = _datamodule(args, protocol, setting, channels, fold)
         out = _fit_and_test(args, dm, protocol, setting, model, channels, fold)
         _write(dest, out, args, dm)
-        print(f"{name}: test acc {out['acc']:.4f} on {out['test_windows']} windows, best epoch "
-              f"{out['best_epoch']}, {out['wall_s']} s", flush=True)  # fmt: skip
+        print(
+            f"{name}: test acc {out['acc']:.4f} on {out['test_windows']} windows, best epoch "
+            f"{out['best_epoch']}, {out['wall_s']} s",
+            flush=True,
+        )
 
 
 def _fit_and_test(
@@ -203,23 +239,41 @@ def _fit_and_test(
         res = _train_imu(args, dm, channels, setting, ENCODER[model])
     cm = _confusion(res["pred"], res["label"], len(dm.class_names))
     return {
-        "protocol": protocol, "setting": setting, "model": model,
-        "channels": channels, "fold": fold, "class_names": list(dm.class_names),
-        "tag": args.tag, "seed": args.seed, "split_seed": args.split_seed,
+        "protocol": protocol,
+        "setting": setting,
+        "model": model,
+        "channels": channels,
+        "fold": fold,
+        "class_names": list(dm.class_names),
+        "tag": args.tag,
+        "seed": args.seed,
+        "split_seed": args.split_seed,
         "val_fraction": args.val_fraction,
-        "confusion": cm.tolist(), "acc": float(np.trace(cm) / max(cm.sum(), 1)),
-        "test_windows": int(cm.sum()), "train_windows": len(dm.split_rows["train"]),
-        "val_windows": len(dm.split_rows["val"]), "best_epoch": res["best_epoch"],
+        "confusion": cm.tolist(),
+        "acc": float(np.trace(cm) / max(cm.sum(), 1)),
+        "test_windows": int(cm.sum()),
+        "train_windows": len(dm.split_rows["train"]),
+        "val_windows": len(dm.split_rows["val"]),
+        "best_epoch": res["best_epoch"],
         "val_acc": res["val_acc"],
-        "epochs": args.epochs if model in ENCODER else None, "lr": args.lr,
-        "lr_decay": args.lr_decay, "weight_decay": args.weight_decay,
-        "imu_hidden": args.imu_hidden, "attn_dim": args.attn_dim,
-        "shared_dim": args.shared_dim, "label_smoothing": args.label_smoothing,
-        "batch": args.batch, "encoder": ENCODER.get(model, ""), "dropout": args.dropout,
-        "spectral_frame_s": args.spectral_frame_s, "spectral_hop_s": args.spectral_hop_s,
-        "filters": args.filters, "blocks": args.blocks, "data_s": round(t_data, 1),
+        "epochs": args.epochs if model in ENCODER else None,
+        "lr": args.lr,
+        "lr_decay": args.lr_decay,
+        "weight_decay": args.weight_decay,
+        "imu_hidden": args.imu_hidden,
+        "attn_dim": args.attn_dim,
+        "shared_dim": args.shared_dim,
+        "label_smoothing": args.label_smoothing,
+        "batch": args.batch,
+        "encoder": ENCODER.get(model, ""),
+        "dropout": args.dropout,
+        "spectral_frame_s": args.spectral_frame_s,
+        "spectral_hop_s": args.spectral_hop_s,
+        "filters": args.filters,
+        "blocks": args.blocks,
+        "data_s": round(t_data, 1),
         "wall_s": round(time.perf_counter() - t0, 1),
-    }  # fmt: skip
+    }
 
 
 def _write(dest: Path, out: dict, args: argparse.Namespace, dm) -> None:
@@ -283,13 +337,18 @@ def cmd_nested(args: argparse.Namespace) -> int:
                     print(f"{dest.stem}: done already")
                     continue
                 a = _with(args, seed=seed, tag="nested", **cands[choice["chosen"]])
-                out = _fit_and_test(a, outer, protocol, args.setting, args.model,
-                                    args.channels, fold)  # fmt: skip
-                out.update(common, kind="outer", chosen=choice["chosen"],
-                           inner_acc=choice["inner_acc"])  # fmt: skip
+                out = _fit_and_test(
+                    a, outer, protocol, args.setting, args.model, args.channels, fold
+                )
+                out.update(
+                    common, kind="outer", chosen=choice["chosen"], inner_acc=choice["inner_acc"]
+                )
                 _write(dest, out, a, outer)
-                print(f"{dest.stem}: {choice['chosen']}, test acc {out['acc']:.4f} on "
-                      f"{out['test_windows']} windows, {out['wall_s']} s", flush=True)  # fmt: skip
+                print(
+                    f"{dest.stem}: {choice['chosen']}, test acc {out['acc']:.4f} on "
+                    f"{out['test_windows']} windows, {out['wall_s']} s",
+                    flush=True,
+                )
     return 0
 
 
@@ -309,11 +368,17 @@ def _choose(args, protocol: str, fold: int, base: str, outer, cands: dict, runs_
                 acc.setdefault(name, []).append(json.loads(dest.read_text())["acc"])
                 continue
             a = _with(args, seed=args.split_seed, tag=f"inner_{name}", **hp)
-            inner = _datamodule(a, protocol, args.setting, args.channels, j, sources=logs,
-                                folds=args.inner_folds)  # fmt: skip
+            inner = _datamodule(
+                a, protocol, args.setting, args.channels, j, sources=logs, folds=args.inner_folds
+            )
             out = _fit_and_test(a, inner, protocol, args.setting, args.model, args.channels, j)
-            out.update(kind="inner", outer_fold=fold, candidate=name, inner_folds=args.inner_folds,
-                       candidates=cands)  # fmt: skip
+            out.update(
+                kind="inner",
+                outer_fold=fold,
+                candidate=name,
+                inner_folds=args.inner_folds,
+                candidates=cands,
+            )
             _write(dest, out, a, inner)
             acc.setdefault(name, []).append(out["acc"])
             print(f"{dest.stem}: inner acc {out['acc']:.4f}, {out['wall_s']} s", flush=True)
@@ -321,14 +386,24 @@ def _choose(args, protocol: str, fold: int, base: str, outer, cands: dict, runs_
     chosen = max(cands, key=lambda n: means[n])  # ties: the first listed
     from vinet_lightning.provenance import write_result
 
-    body = {"chosen": chosen, "inner_mean_acc": means, "inner_acc": acc, "candidates": cands,
-            "inner_logs": logs, "outer_test_logs": sorted(held_out)}  # fmt: skip
+    body = {
+        "chosen": chosen,
+        "inner_mean_acc": means,
+        "inner_acc": acc,
+        "candidates": cands,
+        "inner_logs": logs,
+        "outer_test_logs": sorted(held_out),
+    }
     dest = args.out / "choices" / f"{base}.json"
     old = json.loads(dest.read_text()) if dest.is_file() else {}
     if {k: old.get(k) for k in body} != body or args.force:  # a resume keeps the first record
         write_result(dest, body, args=args, seed=args.split_seed, data=outer.cache)
-    print(f"{base}: inner mean acc " + ", ".join(f"{n} {m:.4f}" for n, m in means.items())
-          + f" -> {chosen}", flush=True)  # fmt: skip
+    print(
+        f"{base}: inner mean acc "
+        + ", ".join(f"{n} {m:.4f}" for n, m in means.items())
+        + f" -> {chosen}",
+        flush=True,
+    )
     return {"chosen": chosen, "inner_acc": acc}
 
 
@@ -344,15 +419,30 @@ def _check_row(name: str, rs: list[dict], vary: tuple[str, ...], inner: list[dic
     from vinet_lightning.errors import UserError
     from vinet_lightning.provenance import require_same_settings
 
-    results = {"confusion", "acc", "test_windows", "train_windows", "val_windows", "best_epoch",
-               "val_acc", "data_s", "wall_s", "fold", "seed", "provenance", "inner_acc",
-               "class_names"}  # fmt: skip
+    results = {
+        "confusion",
+        "acc",
+        "test_windows",
+        "train_windows",
+        "val_windows",
+        "best_epoch",
+        "val_acc",
+        "data_s",
+        "wall_s",
+        "fold",
+        "seed",
+        "provenance",
+        "inner_acc",
+        "class_names",
+    }
 
     def member(r: dict) -> str:
         return f"fold {r['fold']} seed {r.get('seed', '?')}"
 
-    require_same_settings(name, {member(r): {k: v for k, v in r.items()
-                          if k not in results and k not in vary} for r in rs})  # fmt: skip
+    require_same_settings(
+        name,
+        {member(r): {k: v for k, v in r.items() if k not in results and k not in vary} for r in rs},
+    )
     data = {}
     for r in rs:
         fp = ((r.get("provenance") or {}).get("data") or {}).get("fingerprint")
@@ -397,9 +487,13 @@ def _check_row(name: str, rs: list[dict], vary: tuple[str, ...], inner: list[dic
             if i.get("outer_fold") == fold and all(
                 i.get(x) == r.get(x) for x in ("protocol", "setting", "model", "channels")
             ):
-                got.setdefault(i["candidate"], {})[i["fold"]] = i["acc"]  # fmt: skip
-        lacking = [f"{c} inner {j}" for c in r["candidates"] for j in range(k or 0)
-                   if j not in got.get(c, {})]  # fmt: skip
+                got.setdefault(i["candidate"], {})[i["fold"]] = i["acc"]
+        lacking = [
+            f"{c} inner {j}"
+            for c in r["candidates"]
+            for j in range(k or 0)
+            if j not in got.get(c, {})
+        ]
         if not k or lacking:
             raise UserError(
                 f"row {name!r}: fold {fold} chose {r['chosen']!r} but its inner-fold results "
@@ -442,9 +536,12 @@ def _nested_section(rows: list[dict]) -> list[str]:
     for r in (r for r in rows if r.get("chosen")):
         fs = r["fold_mean_std"]
         n_folds = len(fs["fold_means"])
-        partial = (f"partial: {n_folds} of {OUTER_FOLDS} outer folds done, so the spread is "
-                   f"not a {OUTER_FOLDS}-fold spread and no comparison with the peer is made"
-                   if n_folds < OUTER_FOLDS else "")  # fmt: skip
+        partial = (
+            f"partial: {n_folds} of {OUTER_FOLDS} outer folds done, so the spread is "
+            f"not a {OUTER_FOLDS}-fold spread and no comparison with the peer is made"
+            if n_folds < OUTER_FOLDS
+            else ""
+        )
         out += [
             "",
             f"## Nested protocol: {r['protocol']} / {r['setting']} / {r['model']} / "
@@ -458,8 +555,9 @@ def _nested_section(rows: list[dict]) -> list[str]:
             "",
             f"- mean ± std over all {len(r['fold_acc'])} (fold, seed) runs: "
             f"**{r['mean']:.2f} ± {r['std']:.2f}** (pooled {r['pooled']:.2f}); "
-            f"{partial or versus_peer(r['mean'], r['std'])}" if r["protocol"] == "protocol" else
-            f"- mean ± std over all {len(r['fold_acc'])} (fold, seed) runs: "
+            f"{partial or versus_peer(r['mean'], r['std'])}"
+            if r["protocol"] == "protocol"
+            else f"- mean ± std over all {len(r['fold_acc'])} (fold, seed) runs: "
             f"**{r['mean']:.2f} ± {r['std']:.2f}** (pooled {r['pooled']:.2f}); no public figure "
             "holds whole runs out" + (f"; {partial}" if partial else ""),
             f"- {aim_status(r['protocol'], r['mean'], r['std'], n_folds)}",
@@ -467,12 +565,16 @@ def _nested_section(rows: list[dict]) -> list[str]:
             f"done per fold {fs['seeds_per_fold']}); std over folds "
             f"{fs['std_over_folds']:.2f}, mean std over seeds {fs['mean_std_over_seeds']:.2f}",
             "- chosen per fold: " + ", ".join(f"fold {k}: `{v}`" for k, v in r["chosen"].items()),
-            "- inner accuracies: " + "; ".join(
+            "- inner accuracies: "
+            + "; ".join(
                 f"fold {i['outer_fold']} inner {i['fold']} `{i['candidate']}` {100 * i['acc']:.2f}"
-                for i in sorted(r["inner"], key=lambda i: (i["outer_fold"], i["candidate"], i["fold"]))),
+                for i in sorted(
+                    r["inner"], key=lambda i: (i["outer_fold"], i["candidate"], i["fold"])
+                )
+            ),
             f"- commits: {', '.join(c[:10] for c in r['provenance'])} (every fold file holds its "
             "provenance: commit, dirty flag, time, load, seed, arguments, data fingerprint)",
-        ]  # fmt: skip
+        ]
     return out
 
 
@@ -483,10 +585,14 @@ def _fold_spread(rs: list[dict]) -> dict:
         by_fold.setdefault(r["fold"], []).append(r["acc"] * 100)
     means = np.array([np.mean(v) for v in by_fold.values()])
     seed_std = [np.std(v, ddof=1) for v in by_fold.values() if len(v) > 1]
-    return {"fold_means": means.round(2).tolist(), "mean": float(means.mean()),
-            "folds": sorted(by_fold), "seeds_per_fold": [len(by_fold[f]) for f in sorted(by_fold)],
-            "std_over_folds": float(means.std(ddof=1)) if len(means) > 1 else 0.0,
-            "mean_std_over_seeds": float(np.mean(seed_std)) if seed_std else 0.0}  # fmt: skip
+    return {
+        "fold_means": means.round(2).tolist(),
+        "mean": float(means.mean()),
+        "folds": sorted(by_fold),
+        "seeds_per_fold": [len(by_fold[f]) for f in sorted(by_fold)],
+        "std_over_folds": float(means.std(ddof=1)) if len(means) > 1 else 0.0,
+        "mean_std_over_seeds": float(np.mean(seed_std)) if seed_std else 0.0,
+    }
 
 
 def _pr(cm: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -520,31 +626,51 @@ def cmd_report(args: argparse.Namespace) -> int:
         prec, rec = _pr(cm)
         names = rs[0]["class_names"]
         item = {
-            "protocol": key[0], "setting": key[1], "model": key[2], "channels": key[3],
-            "tag": key[4], "hparams": {k: rs[0].get(k) for k in HPARAMS},
-            "folds": [r["fold"] for r in rs], "fold_acc": accs.round(2).tolist(),
-            "mean": float(accs.mean()), "std": float(accs.std(ddof=1)) if len(accs) > 1 else 0.0,
-            "pooled": float(np.trace(cm) / cm.sum() * 100), "test_windows": int(cm.sum()),
+            "protocol": key[0],
+            "setting": key[1],
+            "model": key[2],
+            "channels": key[3],
+            "tag": key[4],
+            "hparams": {k: rs[0].get(k) for k in HPARAMS},
+            "folds": [r["fold"] for r in rs],
+            "fold_acc": accs.round(2).tolist(),
+            "mean": float(accs.mean()),
+            "std": float(accs.std(ddof=1)) if len(accs) > 1 else 0.0,
+            "pooled": float(np.trace(cm) / cm.sum() * 100),
+            "test_windows": int(cm.sum()),
             "precision": dict(zip(names, (prec * 100).round(2).tolist())),
             "recall": dict(zip(names, (rec * 100).round(2).tolist())),
-            "confusion": cm.tolist(), "wall_s": float(sum(r["wall_s"] for r in rs)),
+            "confusion": cm.tolist(),
+            "wall_s": float(sum(r["wall_s"] for r in rs)),
             "seeds": sorted({r.get("seed", 0) for r in rs}),
             "chosen": {r["fold"]: r["chosen"] for r in rs if "chosen" in r},
-            "provenance": sorted({(r.get("provenance") or {}).get("commit") or "none"
-                                  for r in rs}),
-        }  # fmt: skip
+            "provenance": sorted({(r.get("provenance") or {}).get("commit") or "none" for r in rs}),
+        }
         if item["chosen"]:
             item["hparams_candidates"] = rs[0].get("candidates")
             item["fold_mean_std"] = _fold_spread(rs)
-            item["inner"] = [{k: r[k] for k in ("outer_fold", "fold", "candidate", "acc")}
-                             for r in inner if r["protocol"] == key[0] and r["setting"] == key[1]
-                             and r["model"] == key[2] and r["channels"] == key[3]]  # fmt: skip
+            item["inner"] = [
+                {k: r[k] for k in ("outer_fold", "fold", "candidate", "acc")}
+                for r in inner
+                if r["protocol"] == key[0]
+                and r["setting"] == key[1]
+                and r["model"] == key[2]
+                and r["channels"] == key[3]
+            ]
         rows.append(item)
         stem = f"confusion_{key[0]}_{key[1]}_{key[2]}_c{key[3]}" + (f"_{key[4]}" if key[4] else "")
-        save_confusion_png(args.out / f"{stem}.png", cm, names, names,
-                           f"{key[0]}/{key[1]} {key[2]} {key[3]} ch, {len(rs)} folds")  # fmt: skip
-        model = {"imu": "IMU branch (attention)", "spectral": "IMU branch (spectral)",
-                 "svm": "SVM-PCA"}[key[2]]  # fmt: skip
+        save_confusion_png(
+            args.out / f"{stem}.png",
+            cm,
+            names,
+            names,
+            f"{key[0]}/{key[1]} {key[2]} {key[3]} ch, {len(rs)} folds",
+        )
+        model = {
+            "imu": "IMU branch (attention)",
+            "spectral": "IMU branch (spectral)",
+            "svm": "SVM-PCA",
+        }[key[2]]
         if key[4]:
             model += f" ({key[4]})"
         per_fold = [sum(r["fold"] == f for r in rs) for f in sorted({r["fold"] for r in rs})]
@@ -629,8 +755,11 @@ def cmd_report(args: argparse.Namespace) -> int:
     atomic_write_text(args.out / "results.md", "\n".join(head + table + nested + ref) + "\n")
     from vinet_lightning.provenance import write_result
 
-    write_result(args.out / "results.json", {"rows": rows, "published": PUBLISHED,
-                 "peer_this_copy": PEER}, args=args)  # fmt: skip
+    write_result(
+        args.out / "results.json",
+        {"rows": rows, "published": PUBLISHED, "peer_this_copy": PEER},
+        args=args,
+    )
     print("\n".join(head[-2:] + table))
     return 0
 
@@ -656,16 +785,16 @@ def cmd_import(args: argparse.Namespace) -> int:
         res = import_borealtc(args.src, Path(tmp) / "parts", partition_s=5.0, progress=False)
         out["import_partitions_s"] = round(res.seconds, 2)
         out["partitions"] = len(res.written)
-        cfg = load_prep_config(ROOT / PREP["protocol"], cache_dir=str(Path(tmp) / "cache"),
-                               workers=args.workers)  # fmt: skip
+        cfg = load_prep_config(
+            ROOT / PREP["protocol"], cache_dir=str(Path(tmp) / "cache"), workers=args.workers
+        )
         t0 = time.perf_counter()
         cs = build_cache([str(Path(tmp) / "parts")], cfg, progress=False)
         out["cache_partitions_s"] = round(time.perf_counter() - t0, 2)
         out["windows"] = int(sum(int(e.meta["samples"]) for e in cs.entries))
     for k, v in out.items():
         print(f"{k:>22}: {v}")
-    write_result(ROOT / "bench" / "results" / "borealtc_import.json", out, args=args,
-                 data=args.src)  # fmt: skip
+    write_result(ROOT / "bench" / "results" / "borealtc_import.json", out, args=args, data=args.src)
     return 0
 
 
@@ -715,16 +844,25 @@ def main(argv: list[str] | None = None) -> int:
     r = _train_args(sub.add_parser("run", help="train and test some folds (resumable)"))
     r.add_argument("--protocol", nargs="+", choices=["protocol", "by_log"], default=["protocol"])
     r.add_argument("--setting", nargs="+", choices=["protocol", "vinet"], default=["protocol"])
-    r.add_argument("--model", nargs="+", choices=["spectral", "imu", "svm"], default=["spectral"],
-                   help="spectral: IMU branch with the spectral encoder; imu: with the paper's "
-                   "attention encoder (eq. 2-3); svm: SVM-PCA")  # fmt: skip
+    r.add_argument(
+        "--model",
+        nargs="+",
+        choices=["spectral", "imu", "svm"],
+        default=["spectral"],
+        help="spectral: IMU branch with the spectral encoder; imu: with the paper's "
+        "attention encoder (eq. 2-3); svm: SVM-PCA",
+    )
     r.add_argument("--channels", nargs="+", type=int, choices=[6, 8, 10], default=[10])
     r.add_argument("--seed", type=int, default=0, help="training seed")
     r.add_argument("--tag", default="", help="names a hyper-parameter variant (its own row)")
     r.add_argument("--out", type=Path, default=OUT)
-    n = _train_args(sub.add_parser(
-        "nested", help="hyper-parameters chosen on inner folds of each training split, then "
-        "every seed on the outer fold (resumable)"))  # fmt: skip
+    n = _train_args(
+        sub.add_parser(
+            "nested",
+            help="hyper-parameters chosen on inner folds of each training split, then "
+            "every seed on the outer fold (resumable)",
+        )
+    )
     n.add_argument("--protocol", nargs="+", choices=["protocol", "by_log"], default=["protocol"])
     n.add_argument("--setting", choices=["protocol", "vinet"], default="protocol")
     n.add_argument("--model", choices=["spectral", "imu"], default="spectral")

@@ -34,8 +34,9 @@ def _part(rel: str) -> str:
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     ap.add_argument("--bundle", help="a built bundle folder")
     ap.add_argument("--ckpt", help="build one from this checkpoint first")
     ap.add_argument("--controllers", help="with --ckpt: the controller folder (nav fit --out)")
@@ -53,8 +54,17 @@ def main() -> int:
     if args.ckpt:
         from vinet_lightning.deploy.__main__ import main as deploy
 
-        argv = ["--ckpt", args.ckpt, "--controllers", args.controllers, "--out", args.out_dir,
-                "--formats", *args.formats, "--force"]  # fmt: skip
+        argv = [
+            "--ckpt",
+            args.ckpt,
+            "--controllers",
+            args.controllers,
+            "--out",
+            args.out_dir,
+            "--formats",
+            *args.formats,
+            "--force",
+        ]
         if args.data:
             argv += ["--data", *args.data]
         if deploy(argv) != 0:
@@ -64,8 +74,11 @@ def main() -> int:
     else:
         root = Path(args.bundle)
     man = json.loads((root / "manifest.json").read_text("utf-8"))
-    files = {p.relative_to(root).as_posix(): p.stat().st_size
-             for p in sorted(root.rglob("*")) if p.is_file()}  # fmt: skip
+    files = {
+        p.relative_to(root).as_posix(): p.stat().st_size
+        for p in sorted(root.rglob("*"))
+        if p.is_file()
+    }
     parts: dict[str, int] = {}
     for rel, n in files.items():
         parts[_part(rel)] = parts.get(_part(rel), 0) + n
@@ -78,18 +91,26 @@ def main() -> int:
     print()
     for k, n in sorted(parts.items(), key=lambda kv: -kv[1]):
         print(f"{k:<{w}} {n / 1e6:>9.3f} MB")
-    print(f"{'total (folder)':<{w}} {total / 1e6:>9.3f} MB  (aim <= {AIM_MB:g} MB: "
-          f"{'met' if total / 1e6 <= AIM_MB else 'NOT met'})")  # fmt: skip
+    print(
+        f"{'total (folder)':<{w}} {total / 1e6:>9.3f} MB  (aim <= {AIM_MB:g} MB: "
+        f"{'met' if total / 1e6 <= AIM_MB else 'NOT met'})"
+    )
     if tar_bytes is not None:
         print(f"{tarball.name:<{w}} {tar_bytes / 1e6:>9.3f} MB")
     out = {
-        "bundle": str(root), "formats": sorted(man.get("formats", {})),
+        "bundle": str(root),
+        "formats": sorted(man.get("formats", {})),
         "parity_samples": (man.get("parity") or {}).get("samples"),
         "nmpc_compiled": bool(man.get("nmpc_compiled")),
-        "files_bytes": files, "parts_bytes": parts, "total_bytes": total,
-        "total_mb": total / 1e6, "tarball_bytes": tar_bytes, "aim_mb": AIM_MB,
-        "aim_met": total / 1e6 <= AIM_MB, "build": build,
-    }  # fmt: skip
+        "files_bytes": files,
+        "parts_bytes": parts,
+        "total_bytes": total,
+        "total_mb": total / 1e6,
+        "tarball_bytes": tar_bytes,
+        "aim_mb": AIM_MB,
+        "aim_met": total / 1e6 <= AIM_MB,
+        "build": build,
+    }
     write_result(args.out, out, args=args, data=[args.ckpt] if args.ckpt else None)
     print(f"wrote {args.out}")
     return 0

@@ -48,9 +48,17 @@ def material_vector(m, structures) -> np.ndarray:
 
 
 def physical_vector(p) -> np.ndarray:
-    return np.r_[p.rolling_resistance, p.slip, p.slip_gain, p.turning_resistance,
-                 p.icr_expansion, p.deadband, np.log(p.roughness.level), p.compliance,
-                 p.vibration_slip]  # fmt: skip
+    return np.r_[
+        p.rolling_resistance,
+        p.slip,
+        p.slip_gain,
+        p.turning_resistance,
+        p.icr_expansion,
+        p.deadband,
+        np.log(p.roughness.level),
+        p.compliance,
+        p.vibration_slip,
+    ]
 
 
 def texture_vector(v, families) -> np.ndarray:
@@ -87,8 +95,9 @@ def _terrains(spec, appearance: str) -> dict:
     if appearance == "neutral":
         for n in spec.pool:
             m = replace(out[n].material, hue_deg=0.0, brightness=1.0)
-            look = replace(mixed_material(m, spec.rho, spec.profile_seed, n), hue_deg=0.0,
-                           brightness=1.0)  # fmt: skip
+            look = replace(
+                mixed_material(m, spec.rho, spec.profile_seed, n), hue_deg=0.0, brightness=1.0
+            )
             out[n] = replace(out[n], visual=material_visual(look))
     return out
 
@@ -110,13 +119,26 @@ def lite0_features(cat, appearance: str, rho: float, args) -> dict[str, list[np.
         for k in range(args.logs):
             seed = args.seed + 1000 * k + ti
             look = "fixed" if appearance == "neutral" else appearance
-            spec = LogSpec(f"{terrain}_{k}", f"field_{terrain}", "perception", seed,
-                           args.duration, "wander", True, False, "material", rho, look,
-                           args.seed, pool)  # fmt: skip
+            spec = LogSpec(
+                f"{terrain}_{k}",
+                f"field_{terrain}",
+                "perception",
+                seed,
+                args.duration,
+                "wander",
+                True,
+                False,
+                "material",
+                rho,
+                look,
+                args.seed,
+                pool,
+            )
             world = load_world(spec.world, terrains=_terrains(spec, appearance))
             sim = Simulator(world, robot=robot, seed=seed)
-            ro = sim.run(make_driver("wander", robot, world, seed), args.duration,
-                         keep_history=True)  # fmt: skip
+            ro = sim.run(
+                make_driver("wander", robot, world, seed), args.duration, keep_history=True
+            )
             out[terrain].append(lite0(_patches(sim, world, robot, ro, args.frames)))
     return out
 
@@ -133,8 +155,9 @@ def centroid_analysis(feats, known, unknown, labels, ev, metric: str) -> dict:
     xs = np.concatenate([train[c] for c in known])
     mu, sd = xs.mean(0), xs.std(0) + 1e-6
     r["centroid_norm_z"] = {c: float(np.linalg.norm(((train[c] - mu) / sd).mean(0))) for c in known}
-    r["sample_norm_z"] = {t: float(np.linalg.norm((x - mu) / sd, axis=1).mean())
-                          for t, x in {**train, **test}.items()}  # fmt: skip
+    r["sample_norm_z"] = {
+        t: float(np.linalg.norm((x - mu) / sd, axis=1).mean()) for t, x in {**train, **test}.items()
+    }
     reg, n = 0.0, 0
     for t, p in r["per_terrain"].items():
         for c, cnt in p["predicted"].items():
@@ -164,9 +187,13 @@ def main(argv=None) -> int:
     ap.add_argument("--rho", type=float, default=1.0)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--no-lite0", action="store_true", help="parameter spaces only")
-    ap.add_argument("--appearances", nargs="+", default=["fixed", "per_log"],
-                    choices=["fixed", "per_log", "neutral"],
-                    help="looks for the Lite0 part (neutral: nuisances hue/brightness off)")  # fmt: skip
+    ap.add_argument(
+        "--appearances",
+        nargs="+",
+        default=["fixed", "per_log"],
+        choices=["fixed", "per_log", "neutral"],
+        help="looks for the Lite0 part (neutral: nuisances hue/brightness off)",
+    )
     ap.add_argument("--out", default="sweeps/results/coupling_probe/diagnosis.json")
     args = ap.parse_args(argv)
 
@@ -193,8 +220,12 @@ def main(argv=None) -> int:
     for t in unknown:
         ev = table.evidence[t]
         rm = sorted((float(e["overall"]), c) for c, e in ev.items())
-        row = {"label": table.labels[t], "rmse": {c: float(e["overall"]) for c, e in ev.items()},
-               "runner_up": rm[1][1], "margin": rm[1][0] / rm[0][0]}  # fmt: skip
+        row = {
+            "label": table.labels[t],
+            "rmse": {c: float(e["overall"]) for c, e in ev.items()},
+            "runner_up": rm[1][1],
+            "margin": rm[1][0] / rm[0][0],
+        }
         if rm[0][1] != table.labels[t]:
             raise SystemExit(f"{table.source_path}: label of {t} is not its best controller")
         for name, z in spaces.items():
@@ -208,13 +239,20 @@ def main(argv=None) -> int:
         x = np.stack([z[t] for t in pool])
         return np.linalg.norm(x[:, None] - x[None], axis=-1)[iu]
 
-    rank = {f"{a}~{b}": _spearman(pdist(spaces[a]), pdist(spaces[b]))
-            for a, b in (("material", "physical"), ("material", "texture"),
-                         ("texture", "physical"))}  # fmt: skip
-    body = {"catalog": CATALOG, "label_table": table.source_path, "unknown": rows,
-            "rank_correlation_pairwise_distances": rank}  # fmt: skip
-    acc = {n: float(np.mean([rows[t][n]["nearest"] == rows[t]["label"] for t in unknown]))
-           for n in spaces}  # fmt: skip
+    rank = {
+        f"{a}~{b}": _spearman(pdist(spaces[a]), pdist(spaces[b]))
+        for a, b in (("material", "physical"), ("material", "texture"), ("texture", "physical"))
+    }
+    body = {
+        "catalog": CATALOG,
+        "label_table": table.source_path,
+        "unknown": rows,
+        "rank_correlation_pairwise_distances": rank,
+    }
+    acc = {
+        n: float(np.mean([rows[t][n]["nearest"] == rows[t]["label"] for t in unknown]))
+        for n in spaces
+    }
     body["nearest_is_label"] = acc
     lite = {}
     if not args.no_lite0:
@@ -228,13 +266,21 @@ def main(argv=None) -> int:
             for metric in ("euclidean", "cosine"):
                 r = centroid_analysis(feats, known, unknown, table.labels, table.evidence, metric)
                 lite[f"{appearance}/{metric}"] = r
-                print(f"lite0 {appearance:<8} {metric:<9} unknown acc {r['acc']:.3f} "
-                      f"(majority {r['majority']:.3f}) regret {r['regret']:.3f} "
-                      f"known acc {r['known_acc']:.3f}")  # fmt: skip
+                print(
+                    f"lite0 {appearance:<8} {metric:<9} unknown acc {r['acc']:.3f} "
+                    f"(majority {r['majority']:.3f}) regret {r['regret']:.3f} "
+                    f"known acc {r['known_acc']:.3f}"
+                )
         body["lite0"] = lite
     body["seconds"] = round(time.perf_counter() - t0, 1)
-    body["settings"] = {"logs": args.logs, "duration_s": args.duration, "frames": args.frames,
-                        "rho": args.rho, "seed": args.seed, "appearances": args.appearances}  # fmt: skip
+    body["settings"] = {
+        "logs": args.logs,
+        "duration_s": args.duration,
+        "frames": args.frames,
+        "rho": args.rho,
+        "seed": args.seed,
+        "appearances": args.appearances,
+    }
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     write_result(out, body, args=args, seed=args.seed)
@@ -276,19 +322,30 @@ def _markdown(body: dict, known: list[str], unknown: list[str]) -> str:
             n = sum(p.values())
             cells.append(f"{_short(top)} {p[top]}/{n}" + ("" if top == r["label"] else " ✗"))
         md.append("| " + " | ".join(cells) + " |")
-    md += ["", "Nearest is the eq. (1) label (share of the 6 unknown terrains): "
-           + ", ".join(f"{k} {v:.2f}" for k, v in body["nearest_is_label"].items()), ""]  # fmt: skip
+    md += [
+        "",
+        "Nearest is the eq. (1) label (share of the 6 unknown terrains): "
+        + ", ".join(f"{k} {v:.2f}" for k, v in body["nearest_is_label"].items()),
+        "",
+    ]
     if lite:
-        md += ["| Lite0 appearance/metric | unknown acc | majority | regret | known acc (held-out "
-               "log) | centroid distance from the known mean (z) |", "|---|---|---|---|---|---|"]  # fmt: skip
+        md += [
+            "| Lite0 appearance/metric | unknown acc | majority | regret | known acc (held-out "
+            "log) | centroid distance from the known mean (z) |",
+            "|---|---|---|---|---|---|",
+        ]
         for c, r in lite.items():
             cn = ", ".join(f"{_short(k)} {v:.1f}" for k, v in r["centroid_norm_z"].items())
-            md.append(f"| {c} | {r['acc']:.3f} | {r['majority']:.3f} | {r['regret']:.3f} | "
-                      f"{r['known_acc']:.3f} | {cn} |")  # fmt: skip
+            md.append(
+                f"| {c} | {r['acc']:.3f} | {r['majority']:.3f} | {r['regret']:.3f} | "
+                f"{r['known_acc']:.3f} | {cn} |"
+            )
         md.append("")
-    md += ["Rank correlation of pairwise distances between spaces: "
-           + ", ".join(f"{k} {v:.2f}" for k, v in body["rank_correlation_pairwise_distances"].items()),
-           ""]  # fmt: skip
+    md += [
+        "Rank correlation of pairwise distances between spaces: "
+        + ", ".join(f"{k} {v:.2f}" for k, v in body["rank_correlation_pairwise_distances"].items()),
+        "",
+    ]
     return "\n".join(md)
 
 

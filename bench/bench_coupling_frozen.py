@@ -103,10 +103,16 @@ def run_cell(name: str, seed: int, lite0, feat_cache: dict, args) -> dict:
 
     catalog, table = _catalog_of(name)
     dm = VINetDataModule(
-        sources=str(Path(args.root) / name), terrains=catalog, split="known_unknown",
-        label_table=table, modality="both", imu_channels=8, batch_size=256, num_workers=0,
+        sources=str(Path(args.root) / name),
+        terrains=catalog,
+        split="known_unknown",
+        label_table=table,
+        modality="both",
+        imu_channels=8,
+        batch_size=256,
+        num_workers=0,
         seed=seed,
-    )  # fmt: skip
+    )
     dm.prepare_data()
     dm.setup("fit")
     dm.setup("test")
@@ -126,8 +132,10 @@ def run_cell(name: str, seed: int, lite0, feat_cache: dict, args) -> dict:
     te = data["test"]
     mask = np.isin(te["semantic"], sorted(unknown))
     n = len(classes)
-    out = {"samples": {s: len(d["label"]) for s, d in data.items()},
-           "unknown_samples": int(mask.sum())}  # fmt: skip
+    out = {
+        "samples": {s: len(d["label"]) for s, d in data.items()},
+        "unknown_samples": int(mask.sum()),
+    }
     for model in MODELS:
 
         def x(d, model=model):
@@ -148,11 +156,16 @@ def run_cell(name: str, seed: int, lite0, feat_cache: dict, args) -> dict:
         np.add.at(semcm, (sem, pred), 1)
         nav = nav_test_metrics(cm, semcm, classes, terrains, evidence)
         out[model] = {
-            "val_acc": val_acc, "C": c, "acc_unknown": float(np.mean(pred == y)),
-            "balanced_acc": balanced_accuracy(cm), **nav,
-            "per_terrain": {terrains[t]: {classes[k]: int(semcm[t, k]) for k in range(n)
-                                          if semcm[t, k]} for t in sorted(unknown)},
-        }  # fmt: skip
+            "val_acc": val_acc,
+            "C": c,
+            "acc_unknown": float(np.mean(pred == y)),
+            "balanced_acc": balanced_accuracy(cm),
+            **nav,
+            "per_terrain": {
+                terrains[t]: {classes[k]: int(semcm[t, k]) for k in range(n) if semcm[t, k]}
+                for t in sorted(unknown)
+            },
+        }
     return out
 
 
@@ -164,9 +177,13 @@ def main(argv=None) -> int:
     ap.add_argument("--root", default="out/coupling")
     ap.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
     ap.add_argument("--out", default="sweeps/results/coupling-frozen/frozen.json")
-    ap.add_argument("--merge", nargs="*", default=[],
-                    help="earlier result files of this script: their datasets are taken as they "
-                    "are (listed first), only --datasets are computed")  # fmt: skip
+    ap.add_argument(
+        "--merge",
+        nargs="*",
+        default=[],
+        help="earlier result files of this script: their datasets are taken as they "
+        "are (listed first), only --datasets are computed",
+    )
     args = ap.parse_args(argv)
 
     from vinet_lightning.provenance import write_result
@@ -185,15 +202,25 @@ def main(argv=None) -> int:
         for seed in args.seeds:
             r = run_cell(name, seed, lite0, cache, args)
             res[name][str(seed)] = r
-            print(f"{name} seed {seed}: " + ", ".join(
-                f"{m} {r[m]['acc_unknown']:.3f} (val {r[m]['val_acc']:.3f})" for m in MODELS)
-                + f"; majority {r['imu']['majority_baseline']:.3f}", flush=True)  # fmt: skip
-        g = [r["fusion"]["acc_unknown"] - max(r["imu"]["acc_unknown"], r["image"]["acc_unknown"])
-             for r in res[name].values()]  # fmt: skip
+            print(
+                f"{name} seed {seed}: "
+                + ", ".join(
+                    f"{m} {r[m]['acc_unknown']:.3f} (val {r[m]['val_acc']:.3f})" for m in MODELS
+                )
+                + f"; majority {r['imu']['majority_baseline']:.3f}",
+                flush=True,
+            )
+        g = [
+            r["fusion"]["acc_unknown"] - max(r["imu"]["acc_unknown"], r["image"]["acc_unknown"])
+            for r in res[name].values()
+        ]
         k = len(g)
         sd = float(np.std(g, ddof=1)) if k > 1 else math.nan
-        res[name]["gain"] = {"values": g, "mean": float(np.mean(g)),
-                             "ci95": _t95(k) * sd / math.sqrt(k) if k > 1 else math.nan}  # fmt: skip
+        res[name]["gain"] = {
+            "values": g,
+            "mean": float(np.mean(g)),
+            "ci95": _t95(k) * sd / math.sqrt(k) if k > 1 else math.nan,
+        }
         _write(out, res, args, t0, write_result)
     if not args.datasets:
         _write(out, res, args, t0, write_result)
@@ -203,17 +230,27 @@ def main(argv=None) -> int:
 
 def _write(out: Path, res: dict, args, t0: float, write_result) -> None:
     out.parent.mkdir(parents=True, exist_ok=True)
-    body = {"results": res, "seconds": round(time.perf_counter() - t0, 1),
-            "models": {"imu": "IMU (SVM-PCA features, linear head)",
-                       "image": "image pre-trained (frozen Lite0, linear head)",
-                       "fusion": "fusion (frozen Lite0 + IMU features, linear head; not VINet)"},
-            "c_grid": list(C_GRID)}  # fmt: skip
+    body = {
+        "results": res,
+        "seconds": round(time.perf_counter() - t0, 1),
+        "models": {
+            "imu": "IMU (SVM-PCA features, linear head)",
+            "image": "image pre-trained (frozen Lite0, linear head)",
+            "fusion": "fusion (frozen Lite0 + IMU features, linear head; not VINet)",
+        },
+        "c_grid": list(C_GRID),
+    }
     write_result(out, body, args=args)
-    md = ["# Coupling study, frozen-feature variant (no VINet training)", "",
-          f"`python bench/bench_coupling_frozen.py` ({out.name}); heads' C chosen on val; "
-          "mean ± std over seeds (the seed sets the split).", "",
-          "| dataset | model | val acc (known) | acc (unknown) | majority | balanced acc | "
-          "nav regret |", "|---|---|---|---|---|---|---|"]  # fmt: skip
+    md = [
+        "# Coupling study, frozen-feature variant (no VINet training)",
+        "",
+        f"`python bench/bench_coupling_frozen.py` ({out.name}); heads' C chosen on val; "
+        "mean ± std over seeds (the seed sets the split).",
+        "",
+        "| dataset | model | val acc (known) | acc (unknown) | majority | balanced acc | "
+        "nav regret |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for name, r in res.items():
         seeds = [v for k, v in r.items() if k != "gain"]
         for m in MODELS:
@@ -222,10 +259,15 @@ def _write(out: Path, res: dict, args, t0: float, write_result) -> None:
                 v = [s[m][key] for s in seeds if key in s[m]]
                 return f"{np.mean(v):.3f} ± {np.std(v):.3f}" if v else "–"
 
-            md.append(f"| {name} | {body['models'][m]} | {ms('val_acc')} | {ms('acc_unknown')} | "
-                      f"{ms('majority_baseline')} | {ms('balanced_acc')} | {ms('regret')} |")  # fmt: skip
-    md += ["", "| dataset | G = acc(fusion) - max(acc(IMU), acc(image)) | 95 % interval | seeds |",
-           "|---|---|---|---|"]  # fmt: skip
+            md.append(
+                f"| {name} | {body['models'][m]} | {ms('val_acc')} | {ms('acc_unknown')} | "
+                f"{ms('majority_baseline')} | {ms('balanced_acc')} | {ms('regret')} |"
+            )
+    md += [
+        "",
+        "| dataset | G = acc(fusion) - max(acc(IMU), acc(image)) | 95 % interval | seeds |",
+        "|---|---|---|---|",
+    ]
     for name, r in res.items():
         if "gain" in r:
             g = r["gain"]
@@ -246,9 +288,13 @@ def _gain(res: dict, rho: str):
 def _predictions(res: dict) -> list[str]:
     """sweeps/coupling.yaml's predictions P1-P5 beside what this variant measured (the
     predictions are about VINet; here the fusion is a linear head on frozen features)."""
-    out = ["## Predictions of sweeps/coupling.yaml beside this variant's outcome", "",
-           "The predictions speak of VINet pre-trained; these rows use the frozen-feature linear "
-           "heads above, so they test the same question with a different fusion.", ""]  # fmt: skip
+    out = [
+        "## Predictions of sweeps/coupling.yaml beside this variant's outcome",
+        "",
+        "The predictions speak of VINet pre-trained; these rows use the frozen-feature linear "
+        "heads above, so they test the same question with a different fusion.",
+        "",
+    ]
     g = {r: _gain(res, r) for r in ("0", "0.5", "1")}
     perm = next((r["gain"] for n, r in res.items() if "permuted" in n and "gain" in r), None)
 
@@ -263,14 +309,18 @@ def _predictions(res: dict) -> list[str]:
         verdict = "confirmed" if all(inside) else "refuted"
         if len(ran) < len(cases):
             verdict += " for " + ", ".join(k for k, _ in ran) + "; the rest not run"
-    out.append(f"- P1 (|G| < 0.05 under permuted and at rho 0): {verdict} — G(rho 0) "
-               f"{fmt(g['0'])}, G(permuted) {fmt(perm)}.")  # fmt: skip
+    out.append(
+        f"- P1 (|G| < 0.05 under permuted and at rho 0): {verdict} — G(rho 0) "
+        f"{fmt(g['0'])}, G(permuted) {fmt(perm)}."
+    )
     if all(g.values()):
         a, b, c = (g[r]["mean"] for r in ("1", "0.5", "0"))
         verdict = "confirmed" if a > b > c else "refuted"
-        out.append(f"- P2 (G(1) > G(0.5) > G(0)): {verdict} for this variant — G(1) {fmt(g['1'])}, "
-                   f"G(0.5) {fmt(g['0.5'])}, G(0) {fmt(g['0'])} (95 % intervals over seeds; "
-                   "differences inside them are on par).")  # fmt: skip
+        out.append(
+            f"- P2 (G(1) > G(0.5) > G(0)): {verdict} for this variant — G(1) {fmt(g['1'])}, "
+            f"G(0.5) {fmt(g['0.5'])}, G(0) {fmt(g['0'])} (95 % intervals over seeds; "
+            "differences inside them are on par)."
+        )
     else:
         out.append("- P2: undecided (not every rho ran).")
     out.append("- P3 (pre-training helps only where rho > 0): undecided — no scratch cells ran.")
@@ -283,10 +333,12 @@ def _predictions(res: dict) -> list[str]:
         spread = max(means.values()) - min(means.values())
         noise = max(float(np.std(v)) for v in imu.values())
         same = spread <= max(noise, 1e-9)
-        out.append(f"- P4 (IMU the same in every condition of a catalog): "
-                   f"{'confirmed' if same else 'refuted'} — IMU unknown acc "
-                   + ", ".join(f"{k} {v:.3f}" for k, v in means.items())
-                   + f" (spread {spread:.3f}, largest seed std {noise:.3f}).")  # fmt: skip
+        out.append(
+            f"- P4 (IMU the same in every condition of a catalog): "
+            f"{'confirmed' if same else 'refuted'} — IMU unknown acc "
+            + ", ".join(f"{k} {v:.3f}" for k, v in means.items())
+            + f" (spread {spread:.3f}, largest seed std {noise:.3f})."
+        )
     else:
         out.append("- P4: undecided (fewer than two conditions of one catalog ran).")
     out.append("- P5 (authored between rho 0 and rho 1): undecided — authored did not run.")
@@ -317,8 +369,13 @@ def _plot_gain(res: dict, path: Path) -> None:
     fig, ax = plt.subplots(figsize=(5, 3.2))
     for x, y, ci, name, c in pts:
         ax.errorbar([x], [y], yerr=[ci], fmt="o", color=c, capsize=3)
-        ax.annotate(name.removeprefix("paper_"), (x, y), textcoords="offset points",
-                    xytext=(4, 4), fontsize=7)  # fmt: skip
+        ax.annotate(
+            name.removeprefix("paper_"),
+            (x, y),
+            textcoords="offset points",
+            xytext=(4, 4),
+            fontsize=7,
+        )
     ax.axhline(0.0, color="0.6", lw=0.8)
     ax.set_xlabel("rho (material coupling); left: authored / permuted")
     ax.set_ylabel("G = acc(fusion) - max(IMU, image)")

@@ -104,8 +104,11 @@ def _nearest_centroid(
         z = unit((x - mu) / sd)
         pred = np.argmin(((z[:, None, :] - cents[None]) ** 2).sum(-1), axis=1)
         y = classes.index(labels[t])
-        per[t] = {"label": labels[t], "acc": float(np.mean(pred == y)),
-                  "predicted": {classes[k]: int(np.sum(pred == k)) for k in set(pred.tolist())}}  # fmt: skip
+        per[t] = {
+            "label": labels[t],
+            "acc": float(np.mean(pred == y)),
+            "predicted": {classes[k]: int(np.sum(pred == k)) for k in set(pred.tolist())},
+        }
         hits += int(np.sum(pred == y))
         n += len(pred)
         truth += [y] * len(pred)
@@ -123,10 +126,17 @@ def main(argv=None) -> int:
     ap.add_argument("--frames", type=int, default=10, help="camera patches per log")
     ap.add_argument("--window", type=float, default=2.0, help="IMU window (s)")
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--metric", choices=["euclidean", "cosine"], default="euclidean",
-                    help="nearest-centroid distance (see _nearest_centroid)")  # fmt: skip
-    ap.add_argument("--labels-material", default="sim_eq1_material",
-                    help="eq. (1) table of the material terrains (nav label on paper_material)")  # fmt: skip
+    ap.add_argument(
+        "--metric",
+        choices=["euclidean", "cosine"],
+        default="euclidean",
+        help="nearest-centroid distance (see _nearest_centroid)",
+    )
+    ap.add_argument(
+        "--labels-material",
+        default="sim_eq1_material",
+        help="eq. (1) table of the material terrains (nav label on paper_material)",
+    )
     ap.add_argument("--out", default="sweeps/results/coupling_probe/probe.json")
     args = ap.parse_args(argv)
 
@@ -155,9 +165,21 @@ def main(argv=None) -> int:
         for ti, terrain in enumerate(pool):
             for k in range(args.logs):
                 seed = args.seed + 1000 * k + ti
-                spec = LogSpec(f"{terrain}_{k}", f"field_{terrain}", "perception", seed,
-                               args.duration, "wander", True, True, coupling, rho, "per_log",
-                               args.seed, pool)  # fmt: skip
+                spec = LogSpec(
+                    f"{terrain}_{k}",
+                    f"field_{terrain}",
+                    "perception",
+                    seed,
+                    args.duration,
+                    "wander",
+                    True,
+                    True,
+                    coupling,
+                    rho,
+                    "per_log",
+                    args.seed,
+                    pool,
+                )
                 world = load_world(spec.world, terrains=log_terrains(spec))
                 sim = Simulator(world, robot=robot, seed=seed)
                 ro = sim.run(
@@ -194,20 +216,38 @@ def main(argv=None) -> int:
             print(
                 f"{cond:<16} {name:<8} {r['acc']:>11.3f} {r['majority']:>9.3f} {r['known_acc']:>9.3f}"
             )
-        results[cond] = {"coupling": coupling, "rho": rho, "catalog": cat_name,
-                         "label_table": labels.source_path, **res}  # fmt: skip
+        results[cond] = {
+            "coupling": coupling,
+            "rho": rho,
+            "catalog": cat_name,
+            "label_table": labels.source_path,
+            **res,
+        }
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    body = {"conditions": results, "seconds": round(time.perf_counter() - t0, 1),
-            "settings": {"logs": args.logs, "duration_s": args.duration, "frames": args.frames,
-                         "window_s": args.window, "appearance": "per_log", "metric": args.metric}}  # fmt: skip
+    body = {
+        "conditions": results,
+        "seconds": round(time.perf_counter() - t0, 1),
+        "settings": {
+            "logs": args.logs,
+            "duration_s": args.duration,
+            "frames": args.frames,
+            "window_s": args.window,
+            "appearance": "per_log",
+            "metric": args.metric,
+        },
+    }
     write_result(out, body, args=args, seed=args.seed)
-    md = ["| condition | features | unknown acc | majority baseline | known acc (held-out log) |",
-          "|---|---|---|---|---|"]  # fmt: skip
+    md = [
+        "| condition | features | unknown acc | majority baseline | known acc (held-out log) |",
+        "|---|---|---|---|---|",
+    ]
     for cond, r in results.items():
         for name in ("lite0", "imu"):
-            md.append(f"| {cond} | {name} | {r[name]['acc']:.3f} | {r[name]['majority']:.3f} | "
-                      f"{r[name]['known_acc']:.3f} |")  # fmt: skip
+            md.append(
+                f"| {cond} | {name} | {r[name]['acc']:.3f} | {r[name]['majority']:.3f} | "
+                f"{r[name]['known_acc']:.3f} |"
+            )
     out.with_suffix(".md").write_text(
         "# Coupling probe (nearest class centroid, no training)\n\n"
         f"`python bench/bench_coupling_probe.py` ({body['settings']}); unknown terrains scored "

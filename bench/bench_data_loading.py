@@ -70,11 +70,15 @@ def main() -> int:
         "aim_samples_per_s": 20_000,
         "command": " ".join([Path(sys.argv[0]).as_posix(), *sys.argv[1:]]),
     }
-    print(f"{args.dataset}: {n_train} training samples, batch {args.batch_size}, "
-          f"load avg {res['load_avg_1min']:.1f} on {res['cpu_count']} cores")  # fmt: skip
+    print(
+        f"{args.dataset}: {n_train} training samples, batch {args.batch_size}, "
+        f"load avg {res['load_avg_1min']:.1f} on {res['cpu_count']} cores"
+    )
     for r in runs:
-        print(f"  {r['workers']} workers: {r['samples_per_s']:10.0f} samples/s "
-              f"({r['samples']} in {r['seconds']:.2f} s)")  # fmt: skip
+        print(
+            f"  {r['workers']} workers: {r['samples_per_s']:10.0f} samples/s "
+            f"({r['samples']} in {r['seconds']:.2f} s)"
+        )
     from vinet_lightning.provenance import write_result
 
     write_result(args.out, res, args=args, seed=0, data=dm.cache)

@@ -128,15 +128,21 @@ def main() -> int:
         "python": platform.python_version(),
         "command": " ".join([Path(sys.argv[0]).as_posix(), *sys.argv[1:]]),
     }
-    print(f"{frames} frames from {len(cam_logs)} logs, {args.workers} workers "
-          f"(load avg {res['load_avg_1min']:.1f} on {res['cpu_count']} cores)")  # fmt: skip
+    print(
+        f"{frames} frames from {len(cam_logs)} logs, {args.workers} workers "
+        f"(load avg {res['load_avg_1min']:.1f} on {res['cpu_count']} cores)"
+    )
     print(f"JPEG decode floor : {res['decode_frames_per_s']:8.1f} frames/s ({t_dec:.2f} s)")
-    print(f"prepare           : {res['prepare_frames_per_s']:8.1f} frames/s ({t_prep:.2f} s, "
-          f"{samples} samples)")  # fmt: skip
+    print(
+        f"prepare           : {res['prepare_frames_per_s']:8.1f} frames/s ({t_prep:.2f} s, "
+        f"{samples} samples)"
+    )
     print(f"ratio             : {res['ratio_prepare_to_decode']:.2f}  (aim >= 0.7)")
-    print(f"CPU time          : decode {res['decode_cpu_ms_per_frame']:.3f} ms/frame, prepare "
-          f"{res['prepare_cpu_ms_per_frame']:.3f} ms/frame, ratio "
-          f"{res['ratio_cpu_decode_to_prepare']:.2f}")  # fmt: skip
+    print(
+        f"CPU time          : decode {res['decode_cpu_ms_per_frame']:.3f} ms/frame, prepare "
+        f"{res['prepare_cpu_ms_per_frame']:.3f} ms/frame, ratio "
+        f"{res['ratio_cpu_decode_to_prepare']:.2f}"
+    )
     print(f"unchanged rerun   : {t_rerun:.2f} s")
     from vinet_lightning.provenance import write_result
 

@@ -37,8 +37,12 @@ import numpy as np
 
 def _pct(x) -> dict:
     a = np.asarray(x, dtype=float) * 1e3
-    return {"n": len(a), "p50_ms": float(np.percentile(a, 50)), "p99_ms": float(np.percentile(a, 99)),
-            "max_ms": float(a.max())}  # fmt: skip
+    return {
+        "n": len(a),
+        "p50_ms": float(np.percentile(a, 50)),
+        "p99_ms": float(np.percentile(a, 99)),
+        "max_ms": float(a.max()),
+    }
 
 
 def _node_run(args, tmp: Path) -> dict:
@@ -48,14 +52,34 @@ def _node_run(args, tmp: Path) -> dict:
     env = dict(os.environ, OMP_NUM_THREADS="1")
     env.pop("CYCLONEDDS_URI", None)
     node = subprocess.Popen(
-        [sys.executable, "-m", "vinet_lightning.runtime.dds_node", "--bundle", args.bundle,
-         "--domain", str(args.domain), "--json", str(summary), "--quiet"]
+        [
+            sys.executable,
+            "-m",
+            "vinet_lightning.runtime.dds_node",
+            "--bundle",
+            args.bundle,
+            "--domain",
+            str(args.domain),
+            "--json",
+            str(summary),
+            "--quiet",
+        ]
         + (["--topics", args.topics] if args.topics else []),
-        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env,
-    )  # fmt: skip
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        env=env,
+    )
     try:
-        res = publish_log(args.log, args.log_topics, args.topics, domain_id=args.domain,
-                          say=print, wait_s=180, duration_s=args.duration)  # fmt: skip
+        res = publish_log(
+            args.log,
+            args.log_topics,
+            args.topics,
+            domain_id=args.domain,
+            say=print,
+            wait_s=180,
+            duration_s=args.duration,
+        )
         time.sleep(1.0)
     finally:
         node.terminate()
@@ -79,8 +103,10 @@ def _transport(n: int) -> dict:
     t_end = time.monotonic() + 10
     while b.matched("imu") == 0 and time.monotonic() < t_end:
         time.sleep(0.01)
-    msg = make_message("sensor_msgs/msg/Imu", {"header": {"frame_id": "imu_link"},
-                                               "linear_acceleration": {"z": 9.81}})  # fmt: skip
+    msg = make_message(
+        "sensor_msgs/msg/Imu",
+        {"header": {"frame_id": "imu_link"}, "linear_acceleration": {"z": 9.81}},
+    )
     wire = []
     for _ in range(n):
         t0 = time.perf_counter()
@@ -127,8 +153,12 @@ def _core_costs(rb, settings, tmap, n: int) -> dict:
     out_s, pwm_s = [], []
     for k in range(n // 10):
         t0 = time.perf_counter()
-        msgs = [("cmd_pwm", M.track_pwm_message(k, (0.1, 0.2))), ("cmd_vel", M.twist_message((0.3, 0.0))),
-                ("active", {"data": "grass"}), ("plan", M.path_message(k, plan, "odom"))]  # fmt: skip
+        msgs = [
+            ("cmd_pwm", M.track_pwm_message(k, (0.1, 0.2))),
+            ("cmd_vel", M.twist_message((0.3, 0.0))),
+            ("active", {"data": "grass"}),
+            ("plan", M.path_message(k, plan, "odom")),
+        ]
         for key, d in msgs:
             bus.writers[key].write(make_message(OUTPUTS[key][1], d))
             if key == "cmd_pwm":
@@ -136,14 +166,19 @@ def _core_costs(rb, settings, tmap, n: int) -> dict:
         out_s.append(time.perf_counter() - t0)
     bus.close()
     added = np.asarray(core_s) - np.asarray(loop_s)
-    return {"core_on_imu": _pct(core_s), "loop_on_imu": _pct(loop_s),
-            "ingest_added": _pct(added), "pwm_build_write": _pct(pwm_s),
-            "output_build_write": _pct(out_s)}  # fmt: skip
+    return {
+        "core_on_imu": _pct(core_s),
+        "loop_on_imu": _pct(loop_s),
+        "ingest_added": _pct(added),
+        "pwm_build_write": _pct(pwm_s),
+        "output_build_write": _pct(out_s),
+    }
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     ap.add_argument("--bundle", required=True, help="robot bundle folder")
     ap.add_argument("--log", required=True, help="a recorded log (.mcap) of the bundle's robot")
     ap.add_argument("--topics", help="the node's topic map (default: the bundle's)")
@@ -165,8 +200,10 @@ def main() -> int:
     settings = load_runtime_settings()
     tmap = load_topic_map(args.topics) if args.topics else load_topic_map(rb.prep.topics)
     base = replay(rb, args.log, settings, say=None, keep_steps=False).loop.latency.summary()
-    print(f"in-process loop (replay of {args.log}): step p50 {base['step']['p50_ms']:.2f} ms, "
-          f"p99 {base['step']['p99_ms']:.2f} ms")  # fmt: skip
+    print(
+        f"in-process loop (replay of {args.log}): step p50 {base['step']['p50_ms']:.2f} ms, "
+        f"p99 {base['step']['p99_ms']:.2f} ms"
+    )
     with tempfile.TemporaryDirectory() as tmp:
         node = _node_run(args, Path(tmp))
     d = node["dds"]
@@ -174,8 +211,10 @@ def main() -> int:
         print(
             f"node {k:<8} n {d[k]['n']:>6}  p50 {d[k]['p50_ms']:7.3f} ms  p99 {d[k]['p99_ms']:7.3f} ms"
         )
-    print(f"node loop step p50 {node['latency']['step']['p50_ms']:.2f} ms, "
-          f"p99 {node['latency']['step']['p99_ms']:.2f} ms; ticks {node['ticks']}")  # fmt: skip
+    print(
+        f"node loop step p50 {node['latency']['step']['p50_ms']:.2f} ms, "
+        f"p99 {node['latency']['step']['p99_ms']:.2f} ms; ticks {node['ticks']}"
+    )
     tr = _transport(args.samples)
     costs = _core_costs(rb, settings, tmap, args.samples)
     for k, v in {**tr, **costs}.items():
@@ -183,20 +222,37 @@ def main() -> int:
     ingest = costs["ingest_added"]["p99_ms"]
     bound_run = d["wire"]["p99_ms"] + d["decode"]["p99_ms"] + ingest + d["pwm"]["p99_ms"]
     bound_quiet = tr["write_to_take"]["p99_ms"] + ingest + costs["pwm_build_write"]["p99_ms"]
-    p50_run = (d["wire"]["p50_ms"] + d["decode"]["p50_ms"] + costs["ingest_added"]["p50_ms"]
-               + d["pwm"]["p50_ms"])  # fmt: skip
-    p50_quiet = (tr["write_to_take"]["p50_ms"] + costs["ingest_added"]["p50_ms"]
-                 + costs["pwm_build_write"]["p50_ms"])  # fmt: skip
-    print(f"\nadded latency, input → PWM on the wire (sums of p50s / p99s): transport alone "
-          f"{p50_quiet:.2f} / {bound_quiet:.2f} ms; the node under a real-rate replay "
-          f"{p50_run:.2f} / {bound_run:.2f} ms (aim: p99 <= 2 ms)")  # fmt: skip
+    p50_run = (
+        d["wire"]["p50_ms"]
+        + d["decode"]["p50_ms"]
+        + costs["ingest_added"]["p50_ms"]
+        + d["pwm"]["p50_ms"]
+    )
+    p50_quiet = (
+        tr["write_to_take"]["p50_ms"]
+        + costs["ingest_added"]["p50_ms"]
+        + costs["pwm_build_write"]["p50_ms"]
+    )
+    print(
+        f"\nadded latency, input → PWM on the wire (sums of p50s / p99s): transport alone "
+        f"{p50_quiet:.2f} / {bound_quiet:.2f} ms; the node under a real-rate replay "
+        f"{p50_run:.2f} / {bound_run:.2f} ms (aim: p99 <= 2 ms)"
+    )
     os.makedirs(Path(args.out).parent, exist_ok=True)
-    write_result(args.out, {"in_process": base, "node": node, "transport": tr, "core": costs,
-                            "added_p50_ms": {"transport_alone": p50_quiet,
-                                             "node_under_replay": p50_run},
-                            "added_p99_bound_ms": {"transport_alone": bound_quiet,
-                                                   "node_under_replay": bound_run}},
-                 args=args, seed=args.seed, data=[args.log, args.bundle])  # fmt: skip
+    write_result(
+        args.out,
+        {
+            "in_process": base,
+            "node": node,
+            "transport": tr,
+            "core": costs,
+            "added_p50_ms": {"transport_alone": p50_quiet, "node_under_replay": p50_run},
+            "added_p99_bound_ms": {"transport_alone": bound_quiet, "node_under_replay": bound_run},
+        },
+        args=args,
+        seed=args.seed,
+        data=[args.log, args.bundle],
+    )
     print(f"wrote {args.out}")
     return 0
 

@@ -32,8 +32,9 @@ def _time(fn, repeats: int) -> float:
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     ap.add_argument("--backbone", default="efficientnet_b0")
     ap.add_argument("--repeats", type=int, default=30)
     ap.add_argument("--threads", type=int, default=1)
@@ -53,8 +54,12 @@ def main() -> int:
     torch.manual_seed(0)
     cfg = VINetConfig(num_classes=5, backbone=args.backbone)
     model = RawInputVINet(VINet(cfg), [0.0] * 8, [1.0] * 8).eval()
-    res: dict = {"backbone": args.backbone, "threads": args.threads, "latency_ms": {},
-                 "size_mb": {}}  # fmt: skip
+    res: dict = {
+        "backbone": args.backbone,
+        "threads": args.threads,
+        "latency_ms": {},
+        "size_mb": {},
+    }
     with tempfile.TemporaryDirectory() as td:
         d = Path(td)
         img = torch.randint(0, 256, (2, 3, 128, 128), dtype=torch.uint8)
@@ -75,8 +80,9 @@ def main() -> int:
 
                 o = ort.SessionOptions()
                 o.intra_op_num_threads = args.threads
-                sess = ort.InferenceSession(str(d / "m.onnx"), o,
-                                            providers=["CPUExecutionProvider"])  # fmt: skip
+                sess = ort.InferenceSession(
+                    str(d / "m.onnx"), o, providers=["CPUExecutionProvider"]
+                )
             except ImportError:
                 sess = None
         for f in d.iterdir():
@@ -109,8 +115,11 @@ def main() -> int:
         if "onnxruntime" in row:
             ratios += f"  ORT/TorchScript {row['onnxruntime'] / row['torchscript']:.2f}"
         print(f"{b}: " + ", ".join(f"{k} {v:.2f} ms" for k, v in row.items()) + ratios)
-    print("sizes (MB): " + ", ".join(f"{k} {v}" for k, v in res["size_mb"].items())
-          + (f"; bundle {res['bundle_mb']} MB" if "bundle_mb" in res else ""))  # fmt: skip
+    print(
+        "sizes (MB): "
+        + ", ".join(f"{k} {v}" for k, v in res["size_mb"].items())
+        + (f"; bundle {res['bundle_mb']} MB" if "bundle_mb" in res else "")
+    )
     if args.bundle:
         print("bundle files (kB, largest first):")
         for k, v in sorted(res["bundle_files_kb"].items(), key=lambda kv: -kv[1]):

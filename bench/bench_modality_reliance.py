@@ -34,8 +34,11 @@ def _label(path: Path) -> str:
     if job and job.is_file():
         args = json.loads(job.read_text())["args"]
         pairs = zip(args[::2], args[1::2])
-        keep = [v if k == "--config" else f"{k[2:]}={v}" for k, v in pairs
-                if not k.startswith("--trainer")]  # fmt: skip
+        keep = [
+            v if k == "--config" else f"{k[2:]}={v}"
+            for k, v in pairs
+            if not k.startswith("--trainer")
+        ]
         return " ".join(keep).replace("conf/", "")
     return str(path)
 
@@ -61,11 +64,19 @@ def reliance(ckpt: Path, sources: str, metric: str) -> dict:
         )
     split = state["split_spec"]
     dm = VINetDataModule(
-        sources=sources, terrains="paper", split=split["name"], label_table=state["label_table"],
-        imu_channels=state["imu_channels"], modality="both", batch_size=128, num_workers=0,
-        val_fraction=split["val_fraction"], block_s=split["block_s"], guard_s=split["guard_s"],
+        sources=sources,
+        terrains="paper",
+        split=split["name"],
+        label_table=state["label_table"],
+        imu_channels=state["imu_channels"],
+        modality="both",
+        batch_size=128,
+        num_workers=0,
+        val_fraction=split["val_fraction"],
+        block_s=split["block_s"],
+        guard_s=split["guard_s"],
         seed=split["seed"],
-    )  # fmt: skip
+    )
     fusion = module.net.fusion
     if fusion is None:
         raise SystemExit(f"{ckpt}: not a two-branch VINet (modality {module.net_config.modality})")
@@ -83,8 +94,14 @@ def reliance(ckpt: Path, sources: str, metric: str) -> dict:
     out: dict = {"checkpoint": str(ckpt)}
     for mode in (None, "image", "imu"):
         silence["mode"] = mode
-        trainer = pl.Trainer(accelerator="cpu", devices=1, logger=False, enable_progress_bar=False,
-                             enable_model_summary=False, default_root_dir=str(ckpt.parent.parent))  # fmt: skip
+        trainer = pl.Trainer(
+            accelerator="cpu",
+            devices=1,
+            logger=False,
+            enable_progress_bar=False,
+            enable_model_summary=False,
+            default_root_dir=str(ckpt.parent.parent),
+        )
         res = trainer.test(module, datamodule=dm, verbose=False)[0]
         out[{None: "both", "image": "image_silenced", "imu": "imu_silenced"}[mode]] = float(
             res[metric]
@@ -121,22 +138,33 @@ def _main(argv: list[str] | None) -> int:
     for path in args.paths:
         row = {"label": _label(path), **reliance(_checkpoint(path), args.sources, args.metric)}
         rows.append(row)
-        print(f"{row['label']}\n  {args.metric}: both {row['both']:.4f}, image silenced "
-              f"{row['image_silenced']:.4f}, IMU silenced {row['imu_silenced']:.4f}", flush=True)  # fmt: skip
+        print(
+            f"{row['label']}\n  {args.metric}: both {row['both']:.4f}, image silenced "
+            f"{row['image_silenced']:.4f}, IMU silenced {row['imu_silenced']:.4f}",
+            flush=True,
+        )
     by_cell: dict[str, list[dict]] = {}
     for r in rows:  # a cell: the trial's settings but its seed
         cell = " ".join(w for w in r["label"].split() if not w.startswith("seed_everything="))
         by_cell.setdefault(cell, []).append(r)
     summary = {}
     for cell, rs in by_cell.items():
-        summary[cell] = {k: statistics.fmean(r[k] for r in rs)
-                         for k in ("both", "image_silenced", "imu_silenced")}  # fmt: skip
+        summary[cell] = {
+            k: statistics.fmean(r[k] for r in rs)
+            for k in ("both", "image_silenced", "imu_silenced")
+        }
         summary[cell]["n"] = len(rs)
-        print(f"{cell} (n={len(rs)}): both {summary[cell]['both']:.4f}, image silenced "
-              f"{summary[cell]['image_silenced']:.4f}, IMU silenced "
-              f"{summary[cell]['imu_silenced']:.4f}")  # fmt: skip
-    write_result(args.out, {"metric": args.metric, "rows": rows, "mean_by_cell": summary},
-                 args=args, data={"sources": args.sources, "checkpoints": args.paths})  # fmt: skip
+        print(
+            f"{cell} (n={len(rs)}): both {summary[cell]['both']:.4f}, image silenced "
+            f"{summary[cell]['image_silenced']:.4f}, IMU silenced "
+            f"{summary[cell]['imu_silenced']:.4f}"
+        )
+    write_result(
+        args.out,
+        {"metric": args.metric, "rows": rows, "mean_by_cell": summary},
+        args=args,
+        data={"sources": args.sources, "checkpoints": args.paths},
+    )
     print(f"wrote {args.out}")
     return 0
 

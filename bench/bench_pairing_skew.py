@@ -39,8 +39,17 @@ def _evaluate(
     args = [stage]
     for c in configs:
         args += ["--config", c]
-    args += ["--ckpt_path", ckpt, "--data.init_args.pairing", pairing, "--trainer.logger", "false",
-             "--trainer.enable_progress_bar", "false", *extra]  # fmt: skip
+    args += [
+        "--ckpt_path",
+        ckpt,
+        "--data.init_args.pairing",
+        pairing,
+        "--trainer.logger",
+        "false",
+        "--trainer.enable_progress_bar",
+        "false",
+        *extra,
+    ]
     run = cli(args, run=True)
     metrics = {k: float(v) for k, v in run.trainer.callback_metrics.items() if k in names}
     dm = run.datamodule
@@ -50,8 +59,9 @@ def _evaluate(
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     ap.add_argument("--ckpt", required=True, help="a checkpoint of `python -m vinet_lightning fit`")
     ap.add_argument("--config", action="append", required=True, help="the run's config(s)")
     ap.add_argument("--out", default="bench/results/pairing_skew.json")
@@ -80,8 +90,14 @@ def main() -> int:
         for k in keys:
             cost[k] = rows["same_time"][k] - rows["nearest"][k]
     print("same_time - nearest: " + ", ".join(f"{k} {v:+.4f}" for k, v in cost.items()))
-    out = {"ckpt": args.ckpt, "trained_pairing": trained, "configs": args.config,
-           "stages": args.stages, "by_pairing": rows, "same_time_minus_nearest": cost}  # fmt: skip
+    out = {
+        "ckpt": args.ckpt,
+        "trained_pairing": trained,
+        "configs": args.config,
+        "stages": args.stages,
+        "by_pairing": rows,
+        "same_time_minus_nearest": cost,
+    }
     data = {"ckpt": args.ckpt}
     if "--data.init_args.sources" in args.extra[:-1]:  # the logs, when given on the command line
         data["sources"] = args.extra[args.extra.index("--data.init_args.sources") + 1]

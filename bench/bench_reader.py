@@ -38,8 +38,14 @@ def _record(path: Path, chunk_size: int | None) -> Path:
     from vinet_lightning.sim import record
     from vinet_lightning.sim.recorder import RecorderSettings
 
-    record("concrete", path, duration_s=16.0, seed=1, driver="wander",
-           settings=RecorderSettings(chunk_size=chunk_size))  # fmt: skip
+    record(
+        "concrete",
+        path,
+        duration_s=16.0,
+        seed=1,
+        driver="wander",
+        settings=RecorderSettings(chunk_size=chunk_size),
+    )
     return path
 
 
@@ -57,8 +63,13 @@ def _truth(data: bytes) -> tuple[list, list[Counter]]:
     for c in chunks:
         a = c.chunk_start_offset
         rec = Chunk.read(ReadDataStream(io.BytesIO(data[a + 9 : a + c.chunk_length])))
-        per.append(Counter((topics[r.channel_id], r.log_time, bytes(r.data))
-                           for r in breakup_chunk(rec) if isinstance(r, Message)))  # fmt: skip
+        per.append(
+            Counter(
+                (topics[r.channel_id], r.log_time, bytes(r.data))
+                for r in breakup_chunk(rec)
+                if isinstance(r, Message)
+            )
+        )
     return chunks, per
 
 
@@ -112,8 +123,11 @@ def keep_rate(path: Path, readers: dict, seed: int, tmp: Path) -> dict:
             kept = _kept(read, p)
             good = sum((kept & untouched).values())
             invented = sum((kept - everything).values())
-            row[rname] = {"kept": sum(kept.values()), "kept_of_untouched": good,
-                          "invented": invented}  # fmt: skip
+            row[rname] = {
+                "kept": sum(kept.values()),
+                "kept_of_untouched": good,
+                "invented": invented,
+            }
             t = totals[rname]
             t[0] += good
             t[1] += sum(untouched.values())
@@ -121,11 +135,16 @@ def keep_rate(path: Path, readers: dict, seed: int, tmp: Path) -> dict:
             t[3] += invented
         res["cases"].append(row)
     res["total"] = {
-        r: {"kept_of_untouched": t[0], "untouched": t[1],
-            "keep_rate": t[0] / t[1] if t[1] else 1.0, "kept_all": t[2],
-            "share_of_log_kept": t[2] / (10 * res["messages"]), "invented": t[3]}
+        r: {
+            "kept_of_untouched": t[0],
+            "untouched": t[1],
+            "keep_rate": t[0] / t[1] if t[1] else 1.0,
+            "kept_all": t[2],
+            "share_of_log_kept": t[2] / (10 * res["messages"]),
+            "invented": t[3],
+        }
         for r, t in totals.items()
-    }  # fmt: skip
+    }
     return res
 
 
@@ -157,8 +176,11 @@ def throughput(path: Path, rounds: int, baseline=None) -> dict:
         return sum(len(v) for v in log.times.values())
 
     out = {}
-    runs = [("read_log", ours), ("mcap_iter_messages", mcap_raw),
-            ("mcap_iter_decoded_messages", mcap_decoded)]  # fmt: skip
+    runs = [
+        ("read_log", ours),
+        ("mcap_iter_messages", mcap_raw),
+        ("mcap_iter_decoded_messages", mcap_decoded),
+    ]
     if baseline is not None:
         runs.insert(1, ("read_log_baseline", before))
     for name, fn in runs:
@@ -167,15 +189,23 @@ def throughput(path: Path, rounds: int, baseline=None) -> dict:
             t0 = time.perf_counter()
             n = fn()
             best = min(best, time.perf_counter() - t0)
-        out[name] = {"s": best, "messages": n, "MB_per_s": size / best / 1e6,
-                     "messages_per_s": n / best}  # fmt: skip
+        out[name] = {
+            "s": best,
+            "messages": n,
+            "MB_per_s": size / best / 1e6,
+            "messages_per_s": n / best,
+        }
     return out
 
 
 def _baseline_reader(rev: str):
     """``read_log`` of the reader at git revision ``rev`` (for before/after keep-rates)."""
-    src = subprocess.run(["git", "show", f"{rev}:src/vinet_lightning/logs/reader.py"],
-                         capture_output=True, text=True, check=True).stdout  # fmt: skip
+    src = subprocess.run(
+        ["git", "show", f"{rev}:src/vinet_lightning/logs/reader.py"],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout
     tmp = Path(tempfile.mkdtemp()) / "reader_baseline.py"
     tmp.write_text(src)
     spec = importlib.util.spec_from_file_location("reader_baseline", tmp)
@@ -205,24 +235,34 @@ def main() -> int:
     if args.log:
         logs = {"given": Path(args.log)}
     else:
-        logs = {"chunk_4MiB": _record(tmp / "c4.mcap", 4 << 20),
-                "chunk_default": _record(tmp / "c1.mcap", None)}  # fmt: skip
-    result: dict = {"python": sys.version.split()[0], "machine": platform.machine(),
-                    "rounds": args.rounds, "seed": args.seed, "logs": {}}  # fmt: skip
+        logs = {
+            "chunk_4MiB": _record(tmp / "c4.mcap", 4 << 20),
+            "chunk_default": _record(tmp / "c1.mcap", None),
+        }
+    result: dict = {
+        "python": sys.version.split()[0],
+        "machine": platform.machine(),
+        "rounds": args.rounds,
+        "seed": args.seed,
+        "logs": {},
+    }
     for name, path in logs.items():
         size = path.stat().st_size
         thr = throughput(path, args.rounds, readers.get(f"read_log@{args.baseline_rev}"))
         kr = keep_rate(path, readers, args.seed, tmp)
-        result["logs"][name] = {"path": str(path), "bytes": size, "throughput": thr,
-                                "damage": kr}  # fmt: skip
+        result["logs"][name] = {"path": str(path), "bytes": size, "throughput": thr, "damage": kr}
         print(f"{name}: {size / 1e6:.1f} MB, {kr['chunks']} chunks, {kr['messages']} messages")
         for r, v in thr.items():
-            print(f"  {r:<28} {v['MB_per_s']:8.1f} MB/s {v['messages_per_s']:10.0f} msg/s "
-                  f"({v['s'] * 1e3:.1f} ms)")  # fmt: skip
+            print(
+                f"  {r:<28} {v['MB_per_s']:8.1f} MB/s {v['messages_per_s']:10.0f} msg/s "
+                f"({v['s'] * 1e3:.1f} ms)"
+            )
         for r, v in kr["total"].items():
-            print(f"  keep-rate {r:<22} {100 * v['keep_rate']:6.1f} % of untouched chunks "
-                  f"({v['kept_of_untouched']}/{v['untouched']}), {100 * v['share_of_log_kept']:.1f} "
-                  f"% of the log kept, {v['invented']} invented")  # fmt: skip
+            print(
+                f"  keep-rate {r:<22} {100 * v['keep_rate']:6.1f} % of untouched chunks "
+                f"({v['kept_of_untouched']}/{v['untouched']}), {100 * v['share_of_log_kept']:.1f} "
+                f"% of the log kept, {v['invented']} invented"
+            )
     from vinet_lightning.provenance import write_result
 
     data = {n: p for n, p in logs.items() if n == "given"} or None  # recorded logs: by seed

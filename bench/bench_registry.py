@@ -39,11 +39,25 @@ def _checkpoint(out: Path, backbone: str) -> Path:
 
     net = VINetConfig(num_classes=5, backbone=backbone, patch_size=128, imu_dims=8, window=60)
     model = VINetModule(net=net)
-    dm = SyntheticDataModule(num_classes=5, patch_size=128, n_train=40, n_val=4, n_test=4,
-                             unknown_terrains=0, batch_size=4)  # fmt: skip
-    trainer = pl.Trainer(max_steps=1, accelerator="cpu", logger=False, enable_checkpointing=False,
-                         enable_progress_bar=False, enable_model_summary=False,
-                         limit_val_batches=0, default_root_dir=out)  # fmt: skip
+    dm = SyntheticDataModule(
+        num_classes=5,
+        patch_size=128,
+        n_train=40,
+        n_val=4,
+        n_test=4,
+        unknown_terrains=0,
+        batch_size=4,
+    )
+    trainer = pl.Trainer(
+        max_steps=1,
+        accelerator="cpu",
+        logger=False,
+        enable_checkpointing=False,
+        enable_progress_bar=False,
+        enable_model_summary=False,
+        limit_val_batches=0,
+        default_root_dir=out,
+    )
     trainer.fit(model, datamodule=dm)
     cat = load_catalog("paper")
     model.class_names = list(cat.known)
@@ -93,8 +107,10 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     ckpt = Path(args.ckpt) if args.ckpt else _checkpoint(tmp, args.backbone)
     ctl = Path(args.controllers) if args.controllers else _controllers(tmp / "controllers")
-    print(f"inputs ready in {time.perf_counter() - t0:.1f} s: {ckpt} "
-          f"({ckpt.stat().st_size / 1e6:.1f} MB), {ctl}")  # fmt: skip
+    print(
+        f"inputs ready in {time.perf_counter() - t0:.1f} s: {ckpt} "
+        f"({ckpt.stat().st_size / 1e6:.1f} MB), {ctl}"
+    )
     uri = f"sqlite:///{tmp / 'registry' / 'mlflow.db'}"
     store = open_store(uri)
     card = read_checkpoint(ckpt)
@@ -105,12 +121,31 @@ def main(argv: list[str] | None = None) -> int:
         made = register(store, ckpt=ckpt, controllers=ctl, name=f"bench_{k}")
         reg_s.append(time.perf_counter() - t)
         assert made.bundle is not None and len(made.bundle.terrains) == len(card.controllers_needed)
-    env = {**os.environ, "OMP_NUM_THREADS": os.environ.get("OMP_NUM_THREADS", "1"),
-           "PYTHONWARNINGS": "ignore"}  # fmt: skip
+    env = {
+        **os.environ,
+        "OMP_NUM_THREADS": os.environ.get("OMP_NUM_THREADS", "1"),
+        "PYTHONWARNINGS": "ignore",
+    }
     t = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "vinet_lightning.registry", "--tracking-uri", uri,
-                    "register", "--ckpt", str(ckpt), "--controllers", str(ctl), "--name", "vinet"],
-                   check=True, env=env, capture_output=True)  # fmt: skip
+    subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "vinet_lightning.registry",
+            "--tracking-uri",
+            uri,
+            "register",
+            "--ckpt",
+            str(ckpt),
+            "--controllers",
+            str(ctl),
+            "--name",
+            "vinet",
+        ],
+        check=True,
+        env=env,
+        capture_output=True,
+    )
     cli_s = time.perf_counter() - t
     store.client.set_registered_model_alias("vinet", "champion", "1")
 
@@ -127,8 +162,10 @@ def main(argv: list[str] | None = None) -> int:
         if spec is None:  # the version's own PerceptionSpec gives the input shapes
             spec = model.unwrap_python_model().spec
             p, d, c = spec.patch_px, spec.window, spec.imu_channels
-            batch = {"image": rng.integers(0, 256, (8, 3, p, p), dtype=np.uint8),
-                     "imu": rng.normal(size=(8, d, c)).astype(np.float32)}  # fmt: skip
+            batch = {
+                "image": rng.integers(0, 256, (8, 3, p, p), dtype=np.uint8),
+                "imu": rng.normal(size=(8, d, c)).astype(np.float32),
+            }
         t = time.perf_counter()
         model.predict(batch)
         pred_s.append(time.perf_counter() - t)
@@ -152,15 +189,21 @@ def main(argv: list[str] | None = None) -> int:
         "store_artifacts_mb_per_version": size / 1e6 / (args.repeats + 1),
         "torch_threads": 1,
     }
-    print(f"register a version with {res['controllers']} controllers: "
-          f"{res['register_s_median']:.2f} s (median of {args.repeats}, in process); "
-          f"CLI with imports {cli_s:.2f} s")  # fmt: skip
-    print(f"load models:/vinet@champion: {res['load_champion_s_median']:.2f} s; first batch-8 "
-          f"predict {res['first_predict_batch8_s_median'] * 1e3:.0f} ms; "
-          f"{res['store_artifacts_mb_per_version']:.1f} MB of artifacts per version")  # fmt: skip
-    print(f"model file of a version: {res['version_model_mb']:.1f} MB (weights only) from a "
-          f"{res['checkpoint_mb']:.1f} MB checkpoint ({res['version_model_over_checkpoint']:.2f}x); "
-          f"controllers {res['version_controllers_mb']:.1f} MB per version")  # fmt: skip
+    print(
+        f"register a version with {res['controllers']} controllers: "
+        f"{res['register_s_median']:.2f} s (median of {args.repeats}, in process); "
+        f"CLI with imports {cli_s:.2f} s"
+    )
+    print(
+        f"load models:/vinet@champion: {res['load_champion_s_median']:.2f} s; first batch-8 "
+        f"predict {res['first_predict_batch8_s_median'] * 1e3:.0f} ms; "
+        f"{res['store_artifacts_mb_per_version']:.1f} MB of artifacts per version"
+    )
+    print(
+        f"model file of a version: {res['version_model_mb']:.1f} MB (weights only) from a "
+        f"{res['checkpoint_mb']:.1f} MB checkpoint ({res['version_model_over_checkpoint']:.2f}x); "
+        f"controllers {res['version_controllers_mb']:.1f} MB per version"
+    )
     write_result(args.out, res, args=args, data=[str(ckpt)])
     print(f"wrote {args.out}")
     return 0

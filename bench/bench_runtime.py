@@ -58,18 +58,28 @@ def _export(spec, backbone: str, formats: list[str], out: Path, aoti: bool):
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     ap.add_argument("--bundle", required=True)
     ap.add_argument("--log", required=True, help="a log of the bundle's robot")
     ap.add_argument("--backbone", help="time a perception model with this backbone instead")
-    ap.add_argument("--backends", nargs="+", default=["torchscript", "onnxruntime", "pt2"],
-                    choices=["torchscript", "onnxruntime", "pt2", "pt2_aoti", "eager"],
-                    help="pt2: the exported program; pt2_aoti: the pt2 backend on an "
-                    "AOTInductor package (--aoti, or the bundle's)")  # fmt: skip
+    ap.add_argument(
+        "--backends",
+        nargs="+",
+        default=["torchscript", "onnxruntime", "pt2"],
+        choices=["torchscript", "onnxruntime", "pt2", "pt2_aoti", "eager"],
+        help="pt2: the exported program; pt2_aoti: the pt2 backend on an "
+        "AOTInductor package (--aoti, or the bundle's)",
+    )
     ap.add_argument("--ckpt", help="eager: the bundle's checkpoint (its raw-input model in memory)")
-    ap.add_argument("--aoti", nargs="?", const="compile", help="pt2_aoti: compile an "
-                    "AOTInductor package here (minutes), or use the package at this path")  # fmt: skip
+    ap.add_argument(
+        "--aoti",
+        nargs="?",
+        const="compile",
+        help="pt2_aoti: compile an "
+        "AOTInductor package here (minutes), or use the package at this path",
+    )
     ap.add_argument("--repeats", type=int, default=3, help="replays of the log per backend")
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--perception-calls", type=int, default=200)
@@ -99,10 +109,13 @@ def main() -> int:
         eager_model = None
         if args.backbone:
             t0 = time.perf_counter()
-            spec, files, eager_model = _export(spec, args.backbone, wanted, Path(td),
-                                               args.aoti == "compile")  # fmt: skip
-            print(f"exported {args.backbone} to {', '.join(files)} in "
-                  f"{time.perf_counter() - t0:.0f} s")  # fmt: skip
+            spec, files, eager_model = _export(
+                spec, args.backbone, wanted, Path(td), args.aoti == "compile"
+            )
+            print(
+                f"exported {args.backbone} to {', '.join(files)} in "
+                f"{time.perf_counter() - t0:.0f} s"
+            )
         else:
             files = {k: rb.bundle.path(v) for k, v in rb.manifest["formats"].items()}
             if args.aoti == "compile" and "pt2" in files:
@@ -133,8 +146,15 @@ def main() -> int:
             per.warm_up(calls=5)
             lat = Latency()
             for k in range(args.repeats):
-                res = replay(rb, args.log, settings, say=None, perception=per, keep_steps=False,
-                             keep_samples=samples is None and k == 0)  # fmt: skip
+                res = replay(
+                    rb,
+                    args.log,
+                    settings,
+                    say=None,
+                    perception=per,
+                    keep_steps=False,
+                    keep_samples=samples is None and k == 0,
+                )
                 for st, xs in res.loop.latency.samples.items():
                     lat.samples[st].extend(xs)
                 samples = samples or res.loop.samples
@@ -148,30 +168,49 @@ def main() -> int:
             summ = lat.summary()
             results[backend] = {
                 "stages": summ,
-                "perception_batch1_ms": {"p50": float(np.percentile(ts, 50)),
-                                         "p99": float(np.percentile(ts, 99)),
-                                         "max": float(ts.max()), "n": len(ts)},
+                "perception_batch1_ms": {
+                    "p50": float(np.percentile(ts, 50)),
+                    "p99": float(np.percentile(ts, 99)),
+                    "max": float(ts.max()),
+                    "n": len(ts),
+                },
                 "aoti": backend == "pt2_aoti",
-            }  # fmt: skip
-            print(f"\n== {backend} ({args.backbone or 'bundle model'}, {args.threads} thread(s), "
-                  f"{args.log} x{args.repeats})")  # fmt: skip
+            }
+            print(
+                f"\n== {backend} ({args.backbone or 'bundle model'}, {args.threads} thread(s), "
+                f"{args.log} x{args.repeats})"
+            )
             print(lat.table())
-            print(f"perception batch 1 alone: p50 {np.percentile(ts, 50):.2f} ms, p99 "
-                  f"{np.percentile(ts, 99):.2f} ms ({len(ts)} calls)")  # fmt: skip
-    print(f"\n{'backend':<12} {'step p50':>9} {'step p99':>9} {'frame p99':>10} {'perc p50':>9} "
-          f"{'perc p99':>9} {'perc %':>7} {'nmpc %':>7} {'patch %':>8}")  # fmt: skip
+            print(
+                f"perception batch 1 alone: p50 {np.percentile(ts, 50):.2f} ms, p99 "
+                f"{np.percentile(ts, 99):.2f} ms ({len(ts)} calls)"
+            )
+    print(
+        f"\n{'backend':<12} {'step p50':>9} {'step p99':>9} {'frame p99':>10} {'perc p50':>9} "
+        f"{'perc p99':>9} {'perc %':>7} {'nmpc %':>7} {'patch %':>8}"
+    )
     for backend, r in results.items():
         st = r["stages"]
         share = {k: st.get(k, {}).get("share", 0.0) * 100 for k in ("perception", "nmpc", "patch")}
-        print(f"{backend:<12} {st['step']['p50_ms']:>9.2f} {st['step']['p99_ms']:>9.2f} "
-              f"{st.get('step_frame', st['step'])['p99_ms']:>10.2f} "
-              f"{r['perception_batch1_ms']['p50']:>9.2f} {r['perception_batch1_ms']['p99']:>9.2f} "
-              f"{share['perception']:>7.1f} {share['nmpc']:>7.1f} {share['patch']:>8.1f}")  # fmt: skip
-    out = {"bundle": str(rb.bundle.root), "log": str(args.log), "threads": args.threads,
-           "backbone": args.backbone or spec.net.get("backbone"), "repeats": args.repeats,
-           "params": int(sum(p.numel() for p in eager_model.parameters())) if eager_model
-           is not None else None, "nmpc": next((n for n in rb.notes if "NMPC" in n), None),
-           "control_hz": rb.control_hz, "backends": results}  # fmt: skip
+        print(
+            f"{backend:<12} {st['step']['p50_ms']:>9.2f} {st['step']['p99_ms']:>9.2f} "
+            f"{st.get('step_frame', st['step'])['p99_ms']:>10.2f} "
+            f"{r['perception_batch1_ms']['p50']:>9.2f} {r['perception_batch1_ms']['p99']:>9.2f} "
+            f"{share['perception']:>7.1f} {share['nmpc']:>7.1f} {share['patch']:>8.1f}"
+        )
+    out = {
+        "bundle": str(rb.bundle.root),
+        "log": str(args.log),
+        "threads": args.threads,
+        "backbone": args.backbone or spec.net.get("backbone"),
+        "repeats": args.repeats,
+        "params": int(sum(p.numel() for p in eager_model.parameters()))
+        if eager_model is not None
+        else None,
+        "nmpc": next((n for n in rb.notes if "NMPC" in n), None),
+        "control_hz": rb.control_hz,
+        "backends": results,
+    }
     write_result(args.out, out, args=args, seed=args.seed, data=[args.log])
     print(f"wrote {args.out}")
     return 0

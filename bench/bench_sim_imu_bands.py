@@ -107,9 +107,11 @@ def main(argv: list[str] | None = None) -> int:
                     band_rms(x[400:], 200.0, 0.5, 12.0),
                     band_rms(x[400:], 200.0, 15.0, 100.0),
                 )
-                bands[name] = {"mean_speed": round(speed, 3),
-                               "rms_below_12hz": dict(zip(CHANNELS, np.round(low, 5).tolist())),
-                               "rms_15_100hz": dict(zip(CHANNELS, np.round(high, 5).tolist()))}  # fmt: skip
+                bands[name] = {
+                    "mean_speed": round(speed, 3),
+                    "rms_below_12hz": dict(zip(CHANNELS, np.round(low, 5).tolist())),
+                    "rms_15_100hz": dict(zip(CHANNELS, np.round(high, 5).tolist())),
+                }
                 print(f"{name:17s} {speed:5.2f}  " + " ".join(f"{v:6.4f}" for v in low)
                       + f"   {high[2]:.4f} {high[4]:.4f}")  # fmt: skip
     out = {"seconds_per_drive": args.seconds, "bands": bands, "classifier": {}}

@@ -138,9 +138,18 @@ def real_study(name: str, storage: str) -> int:
     print(f"  overhead / training                {100 * m['overhead_ratio']:.1f} %")
     print(f"  overhead without the test pass     {100 * m['overhead_ratio_excluding_test']:.1f} %")
     dest = RESULTS.with_name(f"sweep_{name}.json")
-    write_result(dest, {"study": name, "storage": storage, "overhead": ov,
-                        "load_avg": os.getloadavg()[0], "cpu_count": os.cpu_count()},
-                 args={"study": name, "storage": storage}, data=storage)  # fmt: skip
+    write_result(
+        dest,
+        {
+            "study": name,
+            "storage": storage,
+            "overhead": ov,
+            "load_avg": os.getloadavg()[0],
+            "cpu_count": os.cpu_count(),
+        },
+        args={"study": name, "storage": storage},
+        data=storage,
+    )
     print(f"wrote {dest}")
     return 0
 
@@ -178,14 +187,18 @@ def main() -> int:
     load0 = os.getloadavg()[0]
     ov = overhead(args)
     m = ov["median"]
-    print(f"per trial (median of {len(ov['trials'])}), cpu_smoke network, {args.n_train} samples x "
-          f"{args.epochs} epochs:")  # fmt: skip
+    print(
+        f"per trial (median of {len(ov['trials'])}), cpu_smoke network, {args.n_train} samples x "
+        f"{args.epochs} epochs:"
+    )
     for k, v in m.items():
         if k.endswith("_s"):
             print(f"  {k:30s} {v:8.2f}")
     print(f"  overhead / training (this run)     {100 * m['overhead_ratio']:.1f} %")
-    print(f"  overhead / {args.reference_train_s:.0f} s training      "
-          f"{100 * m['overhead_ratio_at_reference']:.1f} %")  # fmt: skip
+    print(
+        f"  overhead / {args.reference_train_s:.0f} s training      "
+        f"{100 * m['overhead_ratio_at_reference']:.1f} %"
+    )
     result = {
         "overhead": ov,
         "settings": vars(args),
@@ -197,8 +210,10 @@ def main() -> int:
     }
     if not args.skip_workers:
         w1, w2 = workers(1), workers(2)
-        print(f"smoke spec (4 trials): 1 worker {w1:.1f} s, 2 workers {w2:.1f} s "
-              f"(speed-up {w1 / w2:.2f}x)")  # fmt: skip
+        print(
+            f"smoke spec (4 trials): 1 worker {w1:.1f} s, 2 workers {w2:.1f} s "
+            f"(speed-up {w1 / w2:.2f}x)"
+        )
         result["smoke_wall_s"] = {"workers_1": w1, "workers_2": w2, "speedup": w1 / w2}
     result["load_avg_end"] = os.getloadavg()[0]
     write_result(RESULTS, result, args=args, seed=0)

@@ -88,12 +88,16 @@ def main(argv: list[str] | None = None) -> int:
     a.extra = extra
     torch.set_num_threads(max(1, min(os.cpu_count() or 1, torch.get_num_threads())))
     base = [
-        "--config", str(conf_path("experiment", "cls5.yaml")),
-        "--config", str(conf_path("profile", f"{a.profile}.yaml")),
-        "--data.init_args.sources", a.data,
-        "--trainer.enable_progress_bar", "false",
+        "--config",
+        str(conf_path("experiment", "cls5.yaml")),
+        "--config",
+        str(conf_path("profile", f"{a.profile}.yaml")),
+        "--data.init_args.sources",
+        a.data,
+        "--trainer.enable_progress_bar",
+        "false",
         *a.extra,
-    ]  # fmt: skip
+    ]
     results: dict[str, dict] = {}
     for name in a.models.split(","):
         if name == "svm_pca":

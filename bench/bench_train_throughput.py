@@ -132,8 +132,10 @@ def main(argv: list[str] | None = None) -> int:
         order = [("bare", bare_loop, bare), ("lightning", lightning_loop, lit)]
         for _name, fn, acc in order if r % 2 == 0 else order[::-1]:
             acc.append(fn(cfg, batches, a.warmup))
-        print(f"round {r}: bare {bare[-1][0]:.1f} samples/s ({bare[-1][1]:.1f}/CPU s), "
-              f"lightning {lit[-1][0]:.1f} samples/s ({lit[-1][1]:.1f}/CPU s)")  # fmt: skip
+        print(
+            f"round {r}: bare {bare[-1][0]:.1f} samples/s ({bare[-1][1]:.1f}/CPU s), "
+            f"lightning {lit[-1][0]:.1f} samples/s ({lit[-1][1]:.1f}/CPU s)"
+        )
     b, l_ = statistics.median(x[0] for x in bare), statistics.median(x[0] for x in lit)
     bc, lc = statistics.median(x[1] for x in bare), statistics.median(x[1] for x in lit)
     res = {

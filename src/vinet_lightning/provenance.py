@@ -47,10 +47,23 @@ __all__ = [
 
 # distributions whose versions are recorded when installed (read from metadata, not imported)
 PACKAGES = (
-    "vinet_lightning", "torch", "torchvision", "lightning", "numpy", "scipy", "scikit-learn",
-    "casadi", "mlflow", "optuna", "onnxruntime", "opencv-python-headless", "opencv-python",
-    "mcap", "mcap-ros2-support", "jsonargparse",
-)  # fmt: skip
+    "vinet_lightning",
+    "torch",
+    "torchvision",
+    "lightning",
+    "numpy",
+    "scipy",
+    "scikit-learn",
+    "casadi",
+    "mlflow",
+    "optuna",
+    "onnxruntime",
+    "opencv-python-headless",
+    "opencv-python",
+    "mcap",
+    "mcap-ros2-support",
+    "jsonargparse",
+)
 
 REPO = Path(__file__).resolve().parents[2]  # src/vinet_lightning/provenance.py -> repository
 

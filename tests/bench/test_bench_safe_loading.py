@@ -36,9 +36,14 @@ def _bench(name: str):
 def test_modality_reliance_refuses_a_crafted_checkpoint(tmp_path, capsys):
     marker = tmp_path / "marker"
     evil = tmp_path / "evil.ckpt"
-    torch.save({"state_dict": {}, "vinet": {"net": {}, "class_names": ["a", "b"]},
-                "VINetDataModule": {"imu_mean": [0.0], "imu_std": [1.0],
-                                    "payload": _Payload(marker)}}, evil)  # fmt: skip
+    torch.save(
+        {
+            "state_dict": {},
+            "vinet": {"net": {}, "class_names": ["a", "b"]},
+            "VINetDataModule": {"imu_mean": [0.0], "imu_std": [1.0], "payload": _Payload(marker)},
+        },
+        evil,
+    )
     # the payload is real: a full unpickle runs it
     code = f"import torch; torch.load({str(evil)!r}, weights_only=False)"
     subprocess.run([sys.executable, "-c", code], check=False, capture_output=True, timeout=120)

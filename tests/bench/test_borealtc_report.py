@@ -26,20 +26,48 @@ def _bench():
 
 
 def _outer(fold: int, seed: int, chosen: str = "f16e8", data: str = "abc", **changes) -> dict:
-    r = {"protocol": "protocol", "setting": "protocol", "model": "spectral", "channels": 10,
-         "fold": fold, "seed": seed, "tag": "nested", "kind": "outer", "class_names": ["A", "B"],
-         "confusion": [[3, 1], [0, 4]], "acc": 0.875, "test_windows": 8, "train_windows": 20,
-         "val_windows": 2, "best_epoch": 0, "val_acc": 0.5, "lr": 1e-3, "wall_s": 1.0,
-         "chosen": chosen, "candidates": CANDS, "inner_folds": 2, **CANDS[chosen],
-         "provenance": {"commit": "c" * 40, "data": {"fingerprint": data}}}  # fmt: skip
+    r = {
+        "protocol": "protocol",
+        "setting": "protocol",
+        "model": "spectral",
+        "channels": 10,
+        "fold": fold,
+        "seed": seed,
+        "tag": "nested",
+        "kind": "outer",
+        "class_names": ["A", "B"],
+        "confusion": [[3, 1], [0, 4]],
+        "acc": 0.875,
+        "test_windows": 8,
+        "train_windows": 20,
+        "val_windows": 2,
+        "best_epoch": 0,
+        "val_acc": 0.5,
+        "lr": 1e-3,
+        "wall_s": 1.0,
+        "chosen": chosen,
+        "candidates": CANDS,
+        "inner_folds": 2,
+        **CANDS[chosen],
+        "provenance": {"commit": "c" * 40, "data": {"fingerprint": data}},
+    }
     r.update(changes)
     return r
 
 
 def _inner(outer_fold: int, j: int, candidate: str, acc: float) -> dict:
-    return {"protocol": "protocol", "setting": "protocol", "model": "spectral", "channels": 10,
-            "kind": "inner", "outer_fold": outer_fold, "fold": j, "candidate": candidate,
-            "acc": acc, "tag": f"inner_{candidate}"}  # fmt: skip
+    return {
+        "protocol": "protocol",
+        "setting": "protocol",
+        "model": "spectral",
+        "channels": 10,
+        "kind": "inner",
+        "outer_fold": outer_fold,
+        "fold": j,
+        "candidate": candidate,
+        "acc": acc,
+        "tag": f"inner_{candidate}",
+    }
 
 
 def _inner_choosing(fold: int, best: str) -> list[dict]:
@@ -61,9 +89,13 @@ def _report(tmp_path: Path, records: list[dict], capsys) -> tuple[int, str]:
 @pytest.fixture
 def good() -> list[dict]:
     return [
-        _outer(0, 0), _outer(0, 1), _outer(1, 0, "f32e12"), _outer(1, 1, "f32e12"),
-        *_inner_choosing(0, "f16e8"), *_inner_choosing(1, "f32e12"),
-    ]  # fmt: skip
+        _outer(0, 0),
+        _outer(0, 1),
+        _outer(1, 0, "f32e12"),
+        _outer(1, 1, "f32e12"),
+        *_inner_choosing(0, "f16e8"),
+        *_inner_choosing(1, "f32e12"),
+    ]
 
 
 def test_a_consistent_nested_row_is_reported(tmp_path, capsys, good):

@@ -50,8 +50,11 @@ def test_euclidean_centroid_hub_and_cosine():
     # it; an unknown terrain labelled "a" lies off the known terrains' axis, in a's direction:
     # z-scored Euclidean distance sends it to the hub (its projection on a's centroid is less
     # than half that centroid's length), the cosine of the centred features to "a"
-    train = {"a": rng.normal([2, 0, 0], 0.05, (20, 3)), "b": rng.normal([-2, 0, 0], 0.05, (20, 3)),
-             "hub": rng.normal([0, 0, 0.3], 0.05, (20, 3))}  # fmt: skip
+    train = {
+        "a": rng.normal([2, 0, 0], 0.05, (20, 3)),
+        "b": rng.normal([-2, 0, 0], 0.05, (20, 3)),
+        "hub": rng.normal([0, 0, 0.3], 0.05, (20, 3)),
+    }
     test = {"u": rng.normal([0.6, 0.6, 0.1], 0.02, (10, 3))}
     classes = ["a", "b", "hub"]
     eu = probe._nearest_centroid(train, test, {"u": "a"}, classes, "euclidean")

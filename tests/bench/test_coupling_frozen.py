@@ -29,14 +29,23 @@ def _cell(imu: float, image: float, fusion: float) -> dict:
 def _dataset(gains, imu=0.5):
     seeds = {str(i): _cell(imu, 0.4, imu + g) for i, g in enumerate(gains)}
     g = np.asarray(gains)
-    return {**seeds, "gain": {"values": gains, "mean": float(g.mean()),
-                              "ci95": 4.303 * float(g.std(ddof=1)) / 3**0.5}}  # fmt: skip
+    return {
+        **seeds,
+        "gain": {
+            "values": gains,
+            "mean": float(g.mean()),
+            "ci95": 4.303 * float(g.std(ddof=1)) / 3**0.5,
+        },
+    }
 
 
 def test_prediction_verdicts():
     bcf = _bench()
-    res = {"paper_rho0": _dataset([0.01, -0.01, 0.0]), "paper_rho0.5": _dataset([0.05, 0.06, 0.07]),
-           "paper_rho1": _dataset([0.10, 0.12, 0.11])}  # fmt: skip
+    res = {
+        "paper_rho0": _dataset([0.01, -0.01, 0.0]),
+        "paper_rho0.5": _dataset([0.05, 0.06, 0.07]),
+        "paper_rho1": _dataset([0.10, 0.12, 0.11]),
+    }
     text = "\n".join(bcf._predictions(res))
     assert (
         "P1 (|G| < 0.05 under permuted and at rho 0): confirmed for rho 0; the rest not run" in text

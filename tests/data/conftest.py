@@ -13,9 +13,13 @@ from vinet_lightning.testing.synthetic_logs import SynthLog, write_synthetic_log
 
 # speeds differ per terrain so the PWM statistics of train and test splits differ
 DATASET = {
-    "black_carpet": 0.30, "concrete": 0.35, "grass": 0.40, "soil": 0.45, "mulch": 0.50,
+    "black_carpet": 0.30,
+    "concrete": 0.35,
+    "grass": 0.40,
+    "soil": 0.45,
+    "mulch": 0.50,
     "asphalt": 0.60,
-}  # fmt: skip
+}
 
 
 @pytest.fixture(scope="session")
@@ -23,8 +27,17 @@ def synth_dataset(tmp_path_factory) -> Path:
     """Six 12 s single-terrain logs (5 known terrains, 1 unknown)."""
     root = tmp_path_factory.mktemp("synth")
     for k, (name, v) in enumerate(DATASET.items()):
-        cfg = SynthLog(duration_s=12.0, v=v, imu_hz=100.0, stripes=[(-1e9, name)], camera_hz=5.0, seed=k,
-                       width=128, height=96, fx=88.0)  # fmt: skip
+        cfg = SynthLog(
+            duration_s=12.0,
+            v=v,
+            imu_hz=100.0,
+            stripes=[(-1e9, name)],
+            camera_hz=5.0,
+            seed=k,
+            width=128,
+            height=96,
+            fx=88.0,
+        )
         write_synthetic_log(root / f"{name}.mcap", cfg)
     return root
 

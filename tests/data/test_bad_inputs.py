@@ -22,15 +22,21 @@ def _log(tmp_path, name="log.mcap", **kw):
 
 def test_missing_required_topic(tmp_path, prep):
     p = _log(tmp_path, topics={"odom": "/wheel_odom"})
-    with pytest.raises(LogError, match=r"log\.mcap: required topic '/odom' \(odom\) has no messages; "
-                       r"topics in the log: .*/wheel_odom"):  # fmt: skip
+    with pytest.raises(
+        LogError,
+        match=r"log\.mcap: required topic '/odom' \(odom\) has no messages; "
+        r"topics in the log: .*/wheel_odom",
+    ):
         process_log(p, prep)
 
 
 def test_unknown_message_type(tmp_path, prep):
     p = _log(tmp_path)
-    with pytest.raises(LogError, match=r"log\.mcap: topic /terrain/ground_truth \(imu\) has message type "
-                       r"'std_msgs/msg/String'; expected sensor_msgs/msg/Imu"):  # fmt: skip
+    with pytest.raises(
+        LogError,
+        match=r"log\.mcap: topic /terrain/ground_truth \(imu\) has message type "
+        r"'std_msgs/msg/String'; expected sensor_msgs/msg/Imu",
+    ):
         load_streams(p, {"imu": "/terrain/ground_truth"}, require=("imu",))
 
 
@@ -44,8 +50,11 @@ def test_unknown_schema_on_a_mapped_topic(tmp_path, prep):
         sid = w.register_msgdef("acme_msgs/msg/Shake", "float64 level")
         w.write_message("/imu/data", sid, {"level": 1.0}, log_time=5, publish_time=5)
         w.finish()
-    with pytest.raises(LogError, match=r"weird\.mcap: topic /imu/data \(imu\) has message type "
-                       r"'acme_msgs/msg/Shake'"):  # fmt: skip
+    with pytest.raises(
+        LogError,
+        match=r"weird\.mcap: topic /imu/data \(imu\) has message type "
+        r"'acme_msgs/msg/Shake'",
+    ):
         process_log(p, prep)
 
 
@@ -64,8 +73,10 @@ def test_nan_or_inf_in_imu(tmp_path, prep, quiet, bad):
     p = _log(tmp_path, imu_nan_at_s=3.0, imu_bad_value=bad)
     st = load_streams(p)
     assert np.isfinite(st.imu).all()
-    assert any("topic /imu/data: 1 message(s) with NaN/inf dropped (first at t=1003.000 s)" in x
-               for x in st.warnings)  # fmt: skip
+    assert any(
+        "topic /imu/data: 1 message(s) with NaN/inf dropped (first at t=1003.000 s)" in x
+        for x in st.warnings
+    )
     s = process_log(p, prep)
     assert len(s.index) > 0 and np.isfinite(s.imu).all()
 
@@ -87,8 +98,11 @@ def test_imu_gap_drops_windows_across_it(tmp_path, prep, quiet):
 
 def test_missing_camera_info(tmp_path, prep):
     p = _log(tmp_path, camera_info=False)
-    with pytest.raises(LogError, match=r"log\.mcap: topic /camera/camera_info \(camera info\) has no "
-                       r"messages but /camera/image/compressed has 40 frames"):  # fmt: skip
+    with pytest.raises(
+        LogError,
+        match=r"log\.mcap: topic /camera/camera_info \(camera info\) has no "
+        r"messages but /camera/image/compressed has 40 frames",
+    ):
         process_log(p, prep)
     # the documented remedy: intrinsics in the topic map
     cfg = SynthLog()
@@ -103,8 +117,11 @@ def test_missing_camera_info(tmp_path, prep):
 
 def test_missing_camera_extrinsics(tmp_path, prep, quiet):
     p = _log(tmp_path, tf_static=False)
-    with pytest.raises(LogError, match=r"log\.mcap: no transform base_link -> camera_optical_frame in "
-                       r"/tf_static .*set camera_extrinsics in the topic map"):  # fmt: skip
+    with pytest.raises(
+        LogError,
+        match=r"log\.mcap: no transform base_link -> camera_optical_frame in "
+        r"/tf_static .*set camera_extrinsics in the topic map",
+    ):
         process_log(p, prep)
 
 
@@ -128,10 +145,14 @@ def test_terrain_without_navigation_label(tmp_path, synth_dataset, synth_cache):
     doc = yaml.safe_load(open("conf/labels/paper.yaml"))
     del doc["labels"]["asphalt"]
     table.write_text(yaml.safe_dump(doc))
-    dm = VINetDataModule(str(synth_dataset), split="cls5", label_table=str(table),
-                         cache_dir=synth_cache, block_s=4.0)  # fmt: skip
-    with pytest.raises(ConfigError, match=r"no navigation label for terrain 'asphalt' \(first sample: "
-                       r".*asphalt\.mcap at t=\d+\.\d+ s\); add it under `labels:`"):  # fmt: skip
+    dm = VINetDataModule(
+        str(synth_dataset), split="cls5", label_table=str(table), cache_dir=synth_cache, block_s=4.0
+    )
+    with pytest.raises(
+        ConfigError,
+        match=r"no navigation label for terrain 'asphalt' \(first sample: "
+        r".*asphalt\.mcap at t=\d+\.\d+ s\); add it under `labels:`",
+    ):
         dm.setup("fit")
 
 

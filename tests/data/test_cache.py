@@ -21,8 +21,18 @@ from vinet_lightning.testing.synthetic_logs import SynthLog, write_synthetic_log
 def tiny(tmp_path_factory):
     d = tmp_path_factory.mktemp("tiny")
     for k, name in enumerate(("concrete", "grass", "mulch")):
-        write_synthetic_log(d / f"{name}.mcap", SynthLog(duration_s=5.0, stripes=[(-1e9, name)],
-                            camera_hz=5.0, width=96, height=72, fx=66.0, seed=k))  # fmt: skip
+        write_synthetic_log(
+            d / f"{name}.mcap",
+            SynthLog(
+                duration_s=5.0,
+                stripes=[(-1e9, name)],
+                camera_hz=5.0,
+                width=96,
+                height=72,
+                fx=66.0,
+                seed=k,
+            ),
+        )
     return d
 
 
@@ -209,8 +219,9 @@ def test_damage_of_entries_built_now_is_reported_with_the_full_list(damaged, pre
     assert "damaged" not in capsys.readouterr().err
     # fit / test build through the datamodule's prepare_data: the same report
     fresh = str(Path(prep.cache_dir).parent / "cache2")
-    dm = VINetDataModule(sources=str(damaged), cache_dir=fresh, split="all_known", num_workers=0,
-                         prepare_workers=1)  # fmt: skip
+    dm = VINetDataModule(
+        sources=str(damaged), cache_dir=fresh, split="all_known", num_workers=0, prepare_workers=1
+    )
     dm.prepare_data()
     err = capsys.readouterr().err
     assert "1 of the 2 cache entries built now" in err and "warnings.json" in err

@@ -138,8 +138,9 @@ def test_a_foreign_catalog_splits_its_own_terrains(tmp_path):
     log_id, t, terrain = _synthetic_index()
     rename = {"mulch": "gravel", "soil": "sand", "asphalt": "snow"}
     terrain = np.array([rename.get(x, x) for x in terrain])
-    cat = load_catalog(str(_write(tmp_path, {"name": "r", "known": ["gravel", "sand"],
-                                              "unknown": ["snow"]})))  # fmt: skip
+    cat = load_catalog(
+        str(_write(tmp_path, {"name": "r", "known": ["gravel", "sand"], "unknown": ["snow"]}))
+    )
     ku = assign_splits(log_id, t, terrain, SplitSpec("known_unknown"), cat)
     assert set(terrain[(ku == TRAIN) | (ku == VAL)]) == {"gravel", "sand"}
     assert set(terrain[ku == TEST]) == {"snow"}

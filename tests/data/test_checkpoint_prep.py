@@ -17,16 +17,26 @@ from vinet_lightning.preprocess.settings import (
     load_prep_config,
     prep_config_from_resolved,
     settings_diff,
-)  # fmt: skip
+)
 
 # every run-time setting away from conf/data/default.yaml (window 40 at 25 Hz: 1.6 s)
 TRAINED = {
-    "imu_rate_hz": 25.0, "window": 40, "filter_order": 3, "cutoff_ratio": 0.7,
-    "rotate_imu_to_base": True, "max_imu_gap_s": 0.12,
-    "patch": {"side_m": 0.45, "lookahead_s": 1.8, "min_lookahead_m": 0.55, "max_lookahead_m": 0.9,
-              "min_speed": 0.04, "jpeg_reduce": False},
+    "imu_rate_hz": 25.0,
+    "window": 40,
+    "filter_order": 3,
+    "cutoff_ratio": 0.7,
+    "rotate_imu_to_base": True,
+    "max_imu_gap_s": 0.12,
+    "patch": {
+        "side_m": 0.45,
+        "lookahead_s": 1.8,
+        "min_lookahead_m": 0.55,
+        "max_lookahead_m": 0.9,
+        "min_speed": 0.04,
+        "jpeg_reduce": False,
+    },
     "pairing": {"mode": "nearest", "max_distance_m": 0.12},
-}  # fmt: skip
+}
 
 
 @pytest.fixture(scope="module")
@@ -41,14 +51,36 @@ def trained(tmp_path_factory, synth_dataset):
     out = tmp_path_factory.mktemp("ckpt_prep")
     conf = out / "prep.yaml"
     conf.write_text(yaml.safe_dump({**TRAINED, "cache_dir": str(out / "cache"), "workers": 1}))
-    dm = VINetDataModule(str(synth_dataset), prep_config=str(conf), block_s=4.0, guard_s=2.0,
-                         batch_size=8, num_workers=0)  # fmt: skip
-    net = VINetConfig(num_classes=5, backbone="mobilenetv3_small_050", patch_size=128, imu_dims=8,
-                      window=40, shared_dim=32, attn_dim=16, imu_hidden=8, head_hidden=16)  # fmt: skip
+    dm = VINetDataModule(
+        str(synth_dataset),
+        prep_config=str(conf),
+        block_s=4.0,
+        guard_s=2.0,
+        batch_size=8,
+        num_workers=0,
+    )
+    net = VINetConfig(
+        num_classes=5,
+        backbone="mobilenetv3_small_050",
+        patch_size=128,
+        imu_dims=8,
+        window=40,
+        shared_dim=32,
+        attn_dim=16,
+        imu_hidden=8,
+        head_hidden=16,
+    )
     torch.manual_seed(0)
-    trainer = pl.Trainer(max_steps=1, accelerator="cpu", logger=False, enable_checkpointing=False,
-                         enable_progress_bar=False, enable_model_summary=False,
-                         limit_val_batches=0, default_root_dir=out)  # fmt: skip
+    trainer = pl.Trainer(
+        max_steps=1,
+        accelerator="cpu",
+        logger=False,
+        enable_checkpointing=False,
+        enable_progress_bar=False,
+        enable_model_summary=False,
+        limit_val_batches=0,
+        default_root_dir=out,
+    )
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # Lightning's few-workers / small-dataset notes
         trainer.fit(VINetModule(net=net), datamodule=dm)
@@ -111,8 +143,9 @@ def test_contradicting_prep_is_one_clear_error(trained, loaded):
     assert str(path) in msg and "leave --prep out" in msg
     assert "patch.side_m: trained 0.45, --prep 0.5" in msg and "imu_rate_hz" in msg
     with pytest.raises(UserError, match=r"cutoff_ratio: trained 0.7, --prep 0.8"):
-        VINetPredictor(path, list(KNOWN_TERRAINS), dm.prep.replace(cutoff_ratio=0.8),
-                       checkpoint=loaded)  # fmt: skip
+        VINetPredictor(
+            path, list(KNOWN_TERRAINS), dm.prep.replace(cutoff_ratio=0.8), checkpoint=loaded
+        )
 
 
 def test_old_checkpoint_falls_back_with_a_warning(trained, loaded, tmp_path):
@@ -143,13 +176,15 @@ def test_old_checkpoint_falls_back_with_a_warning(trained, loaded, tmp_path):
         VINetPredictor(path, list(KNOWN_TERRAINS), checkpoint=alien)
 
 
-def test_restored_state_of_other_preprocessing_names_the_difference(trained, synth_dataset,
-                                                                    synth_cache):  # fmt: skip
+def test_restored_state_of_other_preprocessing_names_the_difference(
+    trained, synth_dataset, synth_cache
+):
     """fit/test with a checkpoint of another preprocessing config: the split is recomputed and
     the warning says which settings differ."""
     _, dm = trained
-    other = VINetDataModule(str(synth_dataset), cache_dir=synth_cache, block_s=4.0, guard_s=2.0,
-                            num_workers=0)  # fmt: skip
+    other = VINetDataModule(
+        str(synth_dataset), cache_dir=synth_cache, block_s=4.0, guard_s=2.0, num_workers=0
+    )
     other.load_state_dict(dm.state_dict())
     with pytest.warns(UserWarning, match=r"preprocessing differs: .*patch\.side_m.*window"):
         other.setup("fit")

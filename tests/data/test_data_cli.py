@@ -16,15 +16,30 @@ def two_logs(tmp_path_factory):
     write_synthetic_log(
         d / "a.mcap", SynthLog(duration_s=6.0, camera_hz=5.0, stripes=[(-1e9, "grass")])
     )
-    write_synthetic_log(d / "b.mcap", SynthLog(duration_s=6.0, camera_hz=5.0, stripes=[(-1e9, "asphalt")],
-                                               imu_gap_s=(3.0, 3.5)))  # fmt: skip
+    write_synthetic_log(
+        d / "b.mcap",
+        SynthLog(duration_s=6.0, camera_hz=5.0, stripes=[(-1e9, "asphalt")], imu_gap_s=(3.0, 3.5)),
+    )
     return d
 
 
 def test_prepare_prints_summary_and_json(two_logs, tmp_path, capsys):
     out = tmp_path / "summary.json"
-    assert main(["prepare", str(two_logs), "--cache-dir", str(tmp_path / "c"), "--workers", "1",
-                 "--json", str(out)]) == 0  # fmt: skip
+    assert (
+        main(
+            [
+                "prepare",
+                str(two_logs),
+                "--cache-dir",
+                str(tmp_path / "c"),
+                "--workers",
+                "1",
+                "--json",
+                str(out),
+            ]
+        )
+        == 0
+    )
     text = capsys.readouterr().out
     assert "2 logs (2 built now)" in text
     assert "terrain" in text and "cls5" in text and "cls11" in text

@@ -144,9 +144,11 @@ def test_worker_batches_equal_in_process_batches(synth_dataset, synth_cache):
 def test_camera_less_log_serves_imu_only_models(synth_dataset, synth_cache, tmp_path):
     from vinet_lightning.testing.synthetic_logs import SynthLog, write_synthetic_log
 
-    nocam = write_synthetic_log(tmp_path / "soil_excite.mcap", SynthLog(
-        duration_s=12.0, v=0.45, camera=False, stripes=[(-1e9, "soil")], imu_hz=100.0),
-        metadata={"vinet_sim": {"terrains": "soil"}})  # fmt: skip
+    nocam = write_synthetic_log(
+        tmp_path / "soil_excite.mcap",
+        SynthLog(duration_s=12.0, v=0.45, camera=False, stripes=[(-1e9, "soil")], imu_hz=100.0),
+        metadata={"vinet_sim": {"terrains": "soil"}},
+    )
     sources = [str(synth_dataset), str(nocam)]
     imu_dm = VINetDataModule(
         sources, cache_dir=synth_cache, modality="imu", block_s=4.0, guard_s=2.0

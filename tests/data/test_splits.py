@@ -84,8 +84,9 @@ def test_kfold_holds_every_block_out_exactly_once(samples):
     k = 4
     held = np.zeros(len(t), int)
     for f in range(k):
-        sp = assign_splits(log_id, t, terrain, SplitSpec("cls11", block_s=10.0, guard_s=0.0,
-                                                         folds=k, fold=f))  # fmt: skip
+        sp = assign_splits(
+            log_id, t, terrain, SplitSpec("cls11", block_s=10.0, guard_s=0.0, folds=k, fold=f)
+        )
         held += sp == TEST
         share = (sp == TEST).sum() / (sp >= 0).sum()
         assert 0.15 < share < 0.35

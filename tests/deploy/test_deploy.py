@@ -27,8 +27,13 @@ def _reseal(root, **changes) -> None:
 
 def test_bundle_holds_every_format_and_setting(bundle):
     m = json.loads((bundle / MANIFEST).read_text())
-    assert m["schema"] == SCHEMA and m["class_names"] == ["black_carpet", "concrete", "grass",
-                                                            "soil", "mulch"]  # fmt: skip
+    assert m["schema"] == SCHEMA and m["class_names"] == [
+        "black_carpet",
+        "concrete",
+        "grass",
+        "soil",
+        "mulch",
+    ]
     assert set(m["formats"]) == {"torchscript"}  # the default: the user's format only
     # asphalt (unknown) is navigated by one of the model's controllers (the run's label table)
     assert m["catalog"]["name"] == "paper" and m["label_map"]["asphalt"] in m["class_names"]
@@ -155,16 +160,38 @@ def test_no_controllers_or_a_missing_class_stops_the_build_leaving_nothing(
     out = tmp_path / "dist"
     # a model version without controllers
     with pytest.raises(SystemExit):
-        main(["--ckpt", str(ckpt), "--out", str(out), "--data", str(root / "logs"),
-              "--formats", "torchscript"])  # fmt: skip
+        main(
+            [
+                "--ckpt",
+                str(ckpt),
+                "--out",
+                str(out),
+                "--data",
+                str(root / "logs"),
+                "--formats",
+                "torchscript",
+            ]
+        )
     assert "has no controllers; its classes need black_carpet" in capsys.readouterr().err
     # controllers lacking a class the model predicts
     partial = tmp_path / "partial"
     shutil.copytree(ctl, partial)
     shutil.rmtree(partial / "mulch")
     with pytest.raises(SystemExit):
-        main(["--ckpt", str(ckpt), "--controllers", str(partial), "--out", str(out),
-              "--data", str(root / "logs"), "--formats", "torchscript"])  # fmt: skip
+        main(
+            [
+                "--ckpt",
+                str(ckpt),
+                "--controllers",
+                str(partial),
+                "--out",
+                str(out),
+                "--data",
+                str(root / "logs"),
+                "--formats",
+                "torchscript",
+            ]
+        )
     assert "no controller for mulch" in capsys.readouterr().err
     leftovers = list(out.iterdir()) if out.exists() else []
     assert leftovers == [], leftovers  # no finished-looking bundle, no temporary folder
@@ -184,8 +211,19 @@ def test_build_from_the_registry_champion(trained, tmp_path, monkeypatch, capsys
     assert "has no controllers" in capsys.readouterr().err
     registry(["register", "--ckpt", str(ckpt), "--controllers", str(ctl)])
     registry(["promote", "vinet", "latest", "--alias", "champion", "--force"])
-    assert main(["--model", "vinet@champion", "--out", str(tmp_path / "dist"),
-                 "--formats", "torchscript"]) == 0  # fmt: skip
+    assert (
+        main(
+            [
+                "--model",
+                "vinet@champion",
+                "--out",
+                str(tmp_path / "dist"),
+                "--formats",
+                "torchscript",
+            ]
+        )
+        == 0
+    )
     m = json.loads((tmp_path / "dist" / "vinet-v1" / MANIFEST).read_text())
     assert m["model"]["name"] == "vinet" and m["model"]["version"] == "1"
     assert "champion" in m["model"]["aliases"] and m["model"]["run_id"]

@@ -139,8 +139,10 @@ def test_signatures(bundle, tmp_path, capsys):
     err = _refused(root, capsys, "--key", str(keys / "b.key.pub"))
     assert "SHA256SUMS.sig: the signature made with another key" in err
     # a resealed edit (new hashes everywhere) passes the checksums but not the signature
-    _reseal(root, navigation={**json.loads((root / MANIFEST).read_text())["navigation"],
-                              "grass": "mulch"})  # fmt: skip
+    _reseal(
+        root,
+        navigation={**json.loads((root / MANIFEST).read_text())["navigation"], "grass": "mulch"},
+    )
     err = _refused(root, capsys, "--key", str(keys / "a.key.pub"))
     assert "does not match the bundle's checksums" in err
     # a damaged signature file

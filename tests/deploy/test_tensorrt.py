@@ -44,8 +44,20 @@ def test_without_cuda_tensorrt_is_one_error_before_any_work(trained, tmp_path, c
     _, ckpt, ctl = trained
     out = tmp_path / "dist"
     with pytest.raises(SystemExit) as exit_:
-        main(["--ckpt", str(ckpt), "--controllers", str(ctl), "--out", str(out),
-              "--formats", "torchscript", "onnx", "tensorrt"])  # fmt: skip
+        main(
+            [
+                "--ckpt",
+                str(ckpt),
+                "--controllers",
+                str(ctl),
+                "--out",
+                str(out),
+                "--formats",
+                "torchscript",
+                "onnx",
+                "tensorrt",
+            ]
+        )
     assert exit_.value.code == 2
     err = capsys.readouterr().err
     assert (

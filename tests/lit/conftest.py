@@ -14,13 +14,19 @@ torch.set_num_threads(2)
 SYNTHETIC = str(conf_path("experiment", "synthetic.yaml"))
 # a tiny run: 1 epoch of 2 batches; no progress bars in test logs
 QUICK = [
-    "--trainer.max_epochs", "1",
-    "--trainer.enable_progress_bar", "false",
-    "--trainer.enable_model_summary", "false",
-    "--data.init_args.n_train", "32",
-    "--data.init_args.n_val", "16",
-    "--data.init_args.n_test", "16",
-]  # fmt: skip
+    "--trainer.max_epochs",
+    "1",
+    "--trainer.enable_progress_bar",
+    "false",
+    "--trainer.enable_model_summary",
+    "false",
+    "--data.init_args.n_train",
+    "32",
+    "--data.init_args.n_val",
+    "16",
+    "--data.init_args.n_test",
+    "16",
+]
 
 
 @pytest.fixture

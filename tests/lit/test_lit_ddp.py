@@ -25,8 +25,12 @@ def _fit_test(workdir, name: str, extra: list[str]) -> tuple[dict, dict]:
         # the CLI as a user runs it: Lightning's DDP launcher starts the second process itself
         proc = subprocess.run(
             [sys.executable, "-m", "vinet_lightning", stage, *args, *ckpt],
-            cwd=workdir, env=env, capture_output=True, text=True, timeout=300,
-        )  # fmt: skip
+            cwd=workdir,
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=300,
+        )
         assert proc.returncode == 0, proc.stderr[-3000:]
     res = json.loads((workdir / root / "figures/test_results.json").read_text())
     ckpt = torch.load(workdir / root / "checkpoints/best.ckpt", weights_only=True)

@@ -13,16 +13,31 @@ from vinet_lightning.config import conf_path
 CLS5 = str(conf_path("experiment", "cls5.yaml"))
 SMOKE = str(conf_path("profile", "cpu_smoke.yaml"))
 # 5 known terrains and one unknown one (asphalt: navigation label in conf/labels/paper.yaml)
-SPEEDS = {"black_carpet": 0.30, "concrete": 0.35, "grass": 0.40, "soil": 0.45, "mulch": 0.50,
-          "asphalt": 0.60}  # fmt: skip
+SPEEDS = {
+    "black_carpet": 0.30,
+    "concrete": 0.35,
+    "grass": 0.40,
+    "soil": 0.45,
+    "mulch": 0.50,
+    "asphalt": 0.60,
+}
 
 
 def _write(root, names, duration_s):
     from vinet_lightning.testing.synthetic_logs import SynthLog, write_synthetic_log
 
     for k, name in enumerate(names):
-        cfg = SynthLog(duration_s=duration_s, v=SPEEDS[name], imu_hz=100.0, stripes=[(-1e9, name)],
-                       camera_hz=3.0, seed=k, width=128, height=96, fx=88.0)  # fmt: skip
+        cfg = SynthLog(
+            duration_s=duration_s,
+            v=SPEEDS[name],
+            imu_hz=100.0,
+            stripes=[(-1e9, name)],
+            camera_hz=3.0,
+            seed=k,
+            width=128,
+            height=96,
+            fx=88.0,
+        )
         write_synthetic_log(root / f"{name}.mcap", cfg)
     return root
 
@@ -35,13 +50,22 @@ def logs(tmp_path_factory):
 
 def _args(sources, workdir) -> list[str]:
     return [
-        "--config", CLS5, "--config", SMOKE, *QUICK[:6],
-        "--data.init_args.sources", str(sources),
-        "--data.init_args.cache_dir", str(workdir / "cache"),
-        "--data.init_args.prepare_workers", "1",
-        "--data.init_args.block_s", "5",
-        "--model.net.backbone", "test_efficientnet",
-    ]  # fmt: skip
+        "--config",
+        CLS5,
+        "--config",
+        SMOKE,
+        *QUICK[:6],
+        "--data.init_args.sources",
+        str(sources),
+        "--data.init_args.cache_dir",
+        str(workdir / "cache"),
+        "--data.init_args.prepare_workers",
+        "1",
+        "--data.init_args.block_s",
+        "5",
+        "--model.net.backbone",
+        "test_efficientnet",
+    ]
 
 
 @pytest.mark.slow

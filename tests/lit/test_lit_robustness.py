@@ -26,8 +26,15 @@ def test_ctrl_c_leaves_a_checkpoint_that_fit_resumes(workdir, mlflow_client, kee
     # 2 batches per epoch; Ctrl-C at global step 3 (epoch 1, second batch)
     three = [*QUICK, "--trainer.max_epochs", "3"]
     with pytest.raises(SystemExit) as info:
-        main(["fit", "--config", SYNTHETIC, *three,
-              "--trainer.callbacks+=lit_helpers.KeyboardInterruptAt"])  # fmt: skip
+        main(
+            [
+                "fit",
+                "--config",
+                SYNTHETIC,
+                *three,
+                "--trainer.callbacks+=lit_helpers.KeyboardInterruptAt",
+            ]
+        )
     assert info.value.code == 1
     ckpt = workdir / "runs/synthetic/checkpoints/interrupted.ckpt"
     assert ckpt.is_file()
@@ -36,8 +43,17 @@ def test_ctrl_c_leaves_a_checkpoint_that_fit_resumes(workdir, mlflow_client, kee
     saved = torch.load(ckpt, map_location="cpu", weights_only=True)
     assert saved["global_step"] == 3 and saved["optimizer_states"]
 
-    main(["fit", "--config", SYNTHETIC, *three, "--ckpt_path", str(ckpt),
-          "--trainer.callbacks+=lit_helpers.RecordTrainStart"])  # fmt: skip
+    main(
+        [
+            "fit",
+            "--config",
+            SYNTHETIC,
+            *three,
+            "--ckpt_path",
+            str(ckpt),
+            "--trainer.callbacks+=lit_helpers.RecordTrainStart",
+        ]
+    )
     start = json.loads((workdir / "train_start.json").read_text())
     assert start == {"global_step": 3, "epoch": 1}  # resumed, not restarted
     last = torch.load(workdir / "runs/synthetic/checkpoints/last.ckpt", weights_only=True)
@@ -51,8 +67,17 @@ def test_ctrl_c_leaves_a_checkpoint_that_fit_resumes(workdir, mlflow_client, kee
 
 def test_fresh_fit_does_not_resume_silently(workdir, keep_sigint):
     with pytest.raises(SystemExit):
-        main(["fit", "--config", SYNTHETIC, *QUICK, "--trainer.max_epochs", "3",
-              "--trainer.callbacks+=lit_helpers.KeyboardInterruptAt"])  # fmt: skip
+        main(
+            [
+                "fit",
+                "--config",
+                SYNTHETIC,
+                *QUICK,
+                "--trainer.max_epochs",
+                "3",
+                "--trainer.callbacks+=lit_helpers.KeyboardInterruptAt",
+            ]
+        )
     main(
         ["fit", "--config", SYNTHETIC, *QUICK, "--trainer.callbacks+=lit_helpers.RecordTrainStart"]
     )
@@ -82,8 +107,13 @@ def test_same_config_and_data_give_the_same_metrics(workdir, monkeypatch):
 
 def test_checkpoint_of_another_model_or_modality_is_refused(workdir, capsys):
     foreign = workdir / "boring.ckpt"
-    trainer = pl.Trainer(max_steps=1, logger=False, enable_checkpointing=False,
-                         enable_progress_bar=False, enable_model_summary=False)  # fmt: skip
+    trainer = pl.Trainer(
+        max_steps=1,
+        logger=False,
+        enable_checkpointing=False,
+        enable_progress_bar=False,
+        enable_model_summary=False,
+    )
     trainer.fit(BoringModel())
     trainer.save_checkpoint(foreign)
     with pytest.raises(SystemExit) as info:

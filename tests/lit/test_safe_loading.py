@@ -29,8 +29,14 @@ class _Payload:
 
 def craft(path: Path, marker: Path) -> Path:
     """A file laid out like a VINet checkpoint with the payload among its sections."""
-    torch.save({"state_dict": {}, "vinet": {"net": {}, "class_names": ["a", "b"]},
-                "hyper_parameters": {"payload": _Payload(marker)}}, path)  # fmt: skip
+    torch.save(
+        {
+            "state_dict": {},
+            "vinet": {"net": {}, "class_names": ["a", "b"]},
+            "hyper_parameters": {"payload": _Payload(marker)},
+        },
+        path,
+    )
     return path
 
 
@@ -58,10 +64,17 @@ def test_readers_refuse_it(evil):
     from vinet_lightning.registry.pyfunc_model import VINetPyfunc
 
     path, marker = evil
-    for call in (lambda: read_checkpoint_dict(path), lambda: load_vinet_checkpoint(path),
-                 lambda: read_checkpoint(path), lambda: VINetPyfunc().load(str(path))):  # fmt: skip
-        with pytest.raises(CheckpointRefused, match=r"refused: it holds the pickled global "
-                           r"`(builtins\.)?exec`.*nothing in it was run") as info:  # fmt: skip
+    for call in (
+        lambda: read_checkpoint_dict(path),
+        lambda: load_vinet_checkpoint(path),
+        lambda: read_checkpoint(path),
+        lambda: VINetPyfunc().load(str(path)),
+    ):
+        with pytest.raises(
+            CheckpointRefused,
+            match=r"refused: it holds the pickled global "
+            r"`(builtins\.)?exec`.*nothing in it was run",
+        ) as info:
             call()
         assert str(path) in str(info.value)
         assert "\n" not in str(info.value)
@@ -83,8 +96,9 @@ def test_training_cli_refuses_it(workdir, evil, capsys, stage):
     from vinet_lightning.__main__ import main
 
     path, marker = evil
-    _cli_refuses(main, [stage, *SYNTHETIC_QUICK, "--ckpt_path", str(path)], marker, capsys,
-                 "--ckpt_path")  # fmt: skip
+    _cli_refuses(
+        main, [stage, *SYNTHETIC_QUICK, "--ckpt_path", str(path)], marker, capsys, "--ckpt_path"
+    )
     assert not (workdir / "runs").exists()  # nothing was built or trained
 
 
@@ -94,10 +108,28 @@ def test_registry_and_deploy_refuse_it(workdir, evil, capsys):
 
     path, marker = evil
     uri = f"sqlite:///{workdir / 'registry.db'}"
-    _cli_refuses(registry, ["--tracking-uri", uri, "register", "--ckpt", str(path),
-                            "--controllers", str(workdir)], marker, capsys, "checkpoint")  # fmt: skip
-    _cli_refuses(deploy, ["build", "--ckpt", str(path), "--controllers", str(workdir),
-                          "--out", str(workdir / "dist")], marker, capsys, "checkpoint")  # fmt: skip
+    _cli_refuses(
+        registry,
+        ["--tracking-uri", uri, "register", "--ckpt", str(path), "--controllers", str(workdir)],
+        marker,
+        capsys,
+        "checkpoint",
+    )
+    _cli_refuses(
+        deploy,
+        [
+            "build",
+            "--ckpt",
+            str(path),
+            "--controllers",
+            str(workdir),
+            "--out",
+            str(workdir / "dist"),
+        ],
+        marker,
+        capsys,
+        "checkpoint",
+    )
     assert not (workdir / "dist").exists()
 
 

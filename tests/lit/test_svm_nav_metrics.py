@@ -24,14 +24,18 @@ def _windows(rng, n: int, amp: float) -> np.ndarray:
 
 def test_svm_test_split_has_majority_balanced_and_regret():
     rng = np.random.default_rng(0)
-    train = {"imu": np.r_[_windows(rng, 30, 0.1), _windows(rng, 30, 3.0)],
-             "label": np.r_[np.zeros(30, int), np.ones(30, int)]}  # fmt: skip
+    train = {
+        "imu": np.r_[_windows(rng, 30, 0.1), _windows(rng, 30, 3.0)],
+        "label": np.r_[np.zeros(30, int), np.ones(30, int)],
+    }
     train["semantic"] = train["label"].copy()
     # test: 6 felt windows (label carpet) that look like carpet, 2 gravel (label soil) that look
     # like carpet too: the SVM says carpet for all 8
-    test = {"imu": np.r_[_windows(rng, 6, 0.1), _windows(rng, 2, 0.1)],
-            "label": np.r_[np.zeros(6, int), np.ones(2, int)],
-            "semantic": np.r_[np.full(6, 2), np.full(2, 3)]}  # fmt: skip
+    test = {
+        "imu": np.r_[_windows(rng, 6, 0.1), _windows(rng, 2, 0.1)],
+        "label": np.r_[np.zeros(6, int), np.ones(2, int)],
+        "semantic": np.r_[np.full(6, 2), np.full(2, 3)],
+    }
     cfg = SVMPCAConfig(pca_variance=0.9)
     res = evaluate_svm(train, {"test": test}, CLASSES, TERRAINS, cfg, EVIDENCE)["test"]
     assert res["acc"] == pytest.approx(6 / 8)

@@ -90,12 +90,26 @@ def _zero(data: bytes, offset: int, n: int = 4096) -> bytes:
 
 
 NAMES = [  # the cases besides one bit flip in each chunk (chunk_flips)
-    "flip_header_opcode", "flip_header_length", "flip_header_crc", "flip_header_compression",
-    "flip_header_time", "flip_summary", "flip_summary_schema", "flip_footer", "flip_footer_crc",
-    "zero_block", "zero_block_first", "trunc_in_chunk", "trunc_in_first_chunk",
-    "trunc_in_summary", "trunc_after_data_end", "noindex_flip_chunk0",
-    "noindex_flip_header_length", "noindex_flip_header_opcode", "noindex_zero_block",
-]  # fmt: skip
+    "flip_header_opcode",
+    "flip_header_length",
+    "flip_header_crc",
+    "flip_header_compression",
+    "flip_header_time",
+    "flip_summary",
+    "flip_summary_schema",
+    "flip_footer",
+    "flip_footer_crc",
+    "zero_block",
+    "zero_block_first",
+    "trunc_in_chunk",
+    "trunc_in_first_chunk",
+    "trunc_in_summary",
+    "trunc_after_data_end",
+    "noindex_flip_chunk0",
+    "noindex_flip_header_length",
+    "noindex_flip_header_opcode",
+    "noindex_zero_block",
+]
 
 
 def chunk_flips(o: Original) -> list[Case]:

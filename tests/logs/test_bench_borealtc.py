@@ -24,12 +24,33 @@ def _bench():
 
 
 def _record(fold: int, seed: int, **changes) -> dict:
-    r = {"protocol": "protocol", "setting": "protocol", "model": "spectral", "channels": 10,
-         "fold": fold, "seed": seed, "tag": "nested", "class_names": ["A", "B"],
-         "confusion": [[3, 1], [0, 4]], "acc": 0.875, "test_windows": 8, "train_windows": 20,
-         "val_windows": 2, "best_epoch": 0, "val_acc": 0.5, "epochs": 8, "lr": 1e-3,
-         "filters": 16, "wall_s": 1.0, "chosen": "f16e8", "inner_folds": 2,
-         "candidates": {"f16e8": {"filters": 16, "epochs": 8}, "f32e12": {"filters": 32, "epochs": 12}}}  # fmt: skip
+    r = {
+        "protocol": "protocol",
+        "setting": "protocol",
+        "model": "spectral",
+        "channels": 10,
+        "fold": fold,
+        "seed": seed,
+        "tag": "nested",
+        "class_names": ["A", "B"],
+        "confusion": [[3, 1], [0, 4]],
+        "acc": 0.875,
+        "test_windows": 8,
+        "train_windows": 20,
+        "val_windows": 2,
+        "best_epoch": 0,
+        "val_acc": 0.5,
+        "epochs": 8,
+        "lr": 1e-3,
+        "filters": 16,
+        "wall_s": 1.0,
+        "chosen": "f16e8",
+        "inner_folds": 2,
+        "candidates": {
+            "f16e8": {"filters": 16, "epochs": 8},
+            "f32e12": {"filters": 32, "epochs": 12},
+        },
+    }
     r.update(changes)
     return r
 
@@ -42,9 +63,19 @@ def test_report_refuses_a_row_whose_seeds_disagree(tmp_path, capsys):
     for fold, best in ((0, "f16e8"), (1, "f32e12")):  # the inner folds that make those choices
         for j in range(2):
             for cand in ("f16e8", "f32e12"):
-                recs.append({"kind": "inner", "protocol": "protocol", "setting": "protocol",
-                             "model": "spectral", "channels": 10, "outer_fold": fold, "fold": j,
-                             "candidate": cand, "acc": 0.9 if cand == best else 0.8})  # fmt: skip
+                recs.append(
+                    {
+                        "kind": "inner",
+                        "protocol": "protocol",
+                        "setting": "protocol",
+                        "model": "spectral",
+                        "channels": 10,
+                        "outer_fold": fold,
+                        "fold": j,
+                        "candidate": cand,
+                        "acc": 0.9 if cand == best else 0.8,
+                    }
+                )
     for i, r in enumerate(recs):
         (runs / f"r{i}.json").write_text(json.dumps(r))
     # folds may pick different candidates: the row is reported
@@ -70,10 +101,27 @@ def test_nested_protocol_on_fixture_partitions(imported, tmp_path, capsys):  # n
     bench = _bench()
     root, _, _ = imported
     out, cache = tmp_path / "out", tmp_path / "cache"
-    argv = ["nested", "--parts", str(root / "parts"),
-            "--cache", str(cache), "--out", str(out), "--folds", "0", "--inner-folds", "2",
-            "--seeds", "0", "1", "--batch", "16", "--candidates", "small:filters=4,epochs=1",
-            "big:filters=8,epochs=2"]  # fmt: skip
+    argv = [
+        "nested",
+        "--parts",
+        str(root / "parts"),
+        "--cache",
+        str(cache),
+        "--out",
+        str(out),
+        "--folds",
+        "0",
+        "--inner-folds",
+        "2",
+        "--seeds",
+        "0",
+        "1",
+        "--batch",
+        "16",
+        "--candidates",
+        "small:filters=4,epochs=1",
+        "big:filters=8,epochs=2",
+    ]
     assert bench.main(argv) == 0
     runs = out / "runs"
     inner = sorted(runs.glob("*_inner*"))

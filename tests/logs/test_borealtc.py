@@ -93,8 +93,9 @@ def test_rates_come_from_the_time_column_and_columns_from_the_header(tmp_path):
     head = lines[0].split(",")
     order = [head.index(c) for c in ("az", "time", "wx", "ay", "wz", "ax", "wy")]
     rows = [",".join(x.split(",")[i] for i in order) for x in lines[1::2]]  # every 2nd: 50 Hz
-    (src / "imu_00.csv").write_text("az,time,wx,ay,wz,ax,wy,extra\n"
-                                    + "\n".join(r + ",0" for r in rows) + "\n")  # fmt: skip
+    (src / "imu_00.csv").write_text(
+        "az,time,wx,ay,wz,ax,wy,extra\n" + "\n".join(r + ",0" for r in rows) + "\n"
+    )
     shutil.copy(FIXTURES / "SNOW" / "pro_00.csv", src / "pro_00.csv")
     import_borealtc(tmp_path / "src", tmp_path / "out", progress=False)
     st = load_streams(tmp_path / "out" / "SNOW" / "SNOW_00.mcap", "borealtc")
@@ -128,19 +129,34 @@ def _break(src: Path, name: str, fn) -> Path:
 @pytest.mark.parametrize(
     ("name", "fn", "match"),
     [
-        ("imu_00.csv", lambda ls: [ls[0].replace(",az", "")] + [x.rsplit(",", 1)[0] for x in ls[1:]],
-         r"imu_00\.csv:1: missing column\(s\) az"),
-        ("pro_00.csv", lambda ls: [*ls[:5], ls[5].replace(ls[5].split(",")[3], "fast"), *ls[6:]],
-         r"pro_00\.csv:6: column velL: 'fast' is not a finite number"),
-        ("imu_00.csv", lambda ls: [*ls[:10], ls[11], ls[10], *ls[12:]],
-         r"imu_00\.csv:12: time goes backwards"),
-        ("imu_00.csv", lambda ls: [*ls[:7], ls[7].replace(ls[7].split(",")[2], "nan"), *ls[8:]],
-         r"imu_00\.csv:8: column wy: 'nan' is not a finite number"),
-        ("pro_00.csv", lambda ls: [*ls[:3], "0.5,1.0", *ls[4:]],
-         r"pro_00\.csv:4: 2 field\(s\), the header has 5"),
+        (
+            "imu_00.csv",
+            lambda ls: [ls[0].replace(",az", "")] + [x.rsplit(",", 1)[0] for x in ls[1:]],
+            r"imu_00\.csv:1: missing column\(s\) az",
+        ),
+        (
+            "pro_00.csv",
+            lambda ls: [*ls[:5], ls[5].replace(ls[5].split(",")[3], "fast"), *ls[6:]],
+            r"pro_00\.csv:6: column velL: 'fast' is not a finite number",
+        ),
+        (
+            "imu_00.csv",
+            lambda ls: [*ls[:10], ls[11], ls[10], *ls[12:]],
+            r"imu_00\.csv:12: time goes backwards",
+        ),
+        (
+            "imu_00.csv",
+            lambda ls: [*ls[:7], ls[7].replace(ls[7].split(",")[2], "nan"), *ls[8:]],
+            r"imu_00\.csv:8: column wy: 'nan' is not a finite number",
+        ),
+        (
+            "pro_00.csv",
+            lambda ls: [*ls[:3], "0.5,1.0", *ls[4:]],
+            r"pro_00\.csv:4: 2 field\(s\), the header has 5",
+        ),
         ("imu_00.csv", lambda ls: ls[:1], r"imu_00\.csv: a header but no data rows"),
     ],
-)  # fmt: skip
+)
 def test_malformed_csv_is_one_error_naming_file_and_line(tmp_path, name, fn, match):
     from vinet_lightning.logs.importers.borealtc import import_borealtc
 
@@ -171,11 +187,20 @@ def test_datamodule_reads_the_logs_with_6_8_10_channels(imported, tmp_path):
     shapes = {}
     for c in (6, 8, 10):
         dm = VINetDataModule(
-            str(root / "runs"), terrains="borealtc", split="all_known", topics="borealtc",
-            prep_config=str(conf_path("data", "borealtc_vinet.yaml")), modality="imu",
-            imu_channels=c, cache_dir=str(tmp_path / "cache"), num_workers=0, block_s=2.0,
-            guard_s=0.0, prepare_workers=1, batch_size=16,
-        )  # fmt: skip
+            str(root / "runs"),
+            terrains="borealtc",
+            split="all_known",
+            topics="borealtc",
+            prep_config=str(conf_path("data", "borealtc_vinet.yaml")),
+            modality="imu",
+            imu_channels=c,
+            cache_dir=str(tmp_path / "cache"),
+            num_workers=0,
+            block_s=2.0,
+            guard_s=0.0,
+            prepare_workers=1,
+            batch_size=16,
+        )
         dm.setup("fit")
         assert dm.class_names == list(TERRAINS)
         batch = next(iter(dm.train_dataloader()))
@@ -183,10 +208,17 @@ def test_datamodule_reads_the_logs_with_6_8_10_channels(imported, tmp_path):
         assert np.isfinite(batch["imu"].numpy()).all() and len(dm.imu_mean) == c
     assert shapes == {6: (60, 6), 8: (60, 8), 10: (60, 10)}
     dm = VINetDataModule(
-        str(root / "runs"), terrains="borealtc", split="all_known", topics="borealtc",
-        prep_config=str(conf_path("data", "borealtc_vinet.yaml")), modality="imu",
-        imu_channels=12, cache_dir=str(tmp_path / "cache"), num_workers=0, prepare_workers=1,
-    )  # fmt: skip
+        str(root / "runs"),
+        terrains="borealtc",
+        split="all_known",
+        topics="borealtc",
+        prep_config=str(conf_path("data", "borealtc_vinet.yaml")),
+        modality="imu",
+        imu_channels=12,
+        cache_dir=str(tmp_path / "cache"),
+        num_workers=0,
+        prepare_workers=1,
+    )
     with pytest.raises(ConfigError, match="imu_channels: 12, but the cache holds 10 channels"):
         dm.setup("fit")
 
@@ -197,11 +229,20 @@ def test_partitions_give_windows_inside_them(imported, tmp_path):
     root, _, parts = imported
     assert len(parts.written) == 20  # floor(5.99 s / 2.9 s) = 2 partitions per run
     dm = VINetDataModule(
-        str(root / "parts"), terrains="borealtc", split="by_log", topics="borealtc",
-        prep_config=str(conf_path("data", "borealtc.yaml")), modality="imu", imu_channels=10,
-        cache_dir=str(tmp_path / "cache"), num_workers=0, folds=2, fold=0, val_fraction=0.0,
+        str(root / "parts"),
+        terrains="borealtc",
+        split="by_log",
+        topics="borealtc",
+        prep_config=str(conf_path("data", "borealtc.yaml")),
+        modality="imu",
+        imu_channels=10,
+        cache_dir=str(tmp_path / "cache"),
+        num_workers=0,
+        folds=2,
+        fold=0,
+        val_fraction=0.0,
         prepare_workers=1,
-    )  # fmt: skip
+    )
     dm.setup("fit")
     for e in dm.entries:
         idx = np.load(e.dir / "index.npy")
@@ -218,15 +259,29 @@ def test_one_fold_smoke_run_of_the_experiment(imported, workdir, mlflow_client):
 
     root = imported[0]
     args = [
-        "--config", str(conf_path("experiment", "borealtc.yaml")),
-        "--trainer.max_epochs", "1", "--trainer.enable_progress_bar", "false",
-        "--data.init_args.sources", str(root / "parts"),
-        "--data.init_args.prep_config", str(conf_path("data", "borealtc.yaml")),
-        "--data.init_args.cache_dir", str(workdir / "cache"),
-        "--data.init_args.folds", "2", "--data.init_args.val_fraction", "0.3",
-        "--data.init_args.prepare_workers", "1", "--data.init_args.batch_size", "16",
-        "--trainer.default_root_dir", str(workdir / "runs"),
-    ]  # fmt: skip
+        "--config",
+        str(conf_path("experiment", "borealtc.yaml")),
+        "--trainer.max_epochs",
+        "1",
+        "--trainer.enable_progress_bar",
+        "false",
+        "--data.init_args.sources",
+        str(root / "parts"),
+        "--data.init_args.prep_config",
+        str(conf_path("data", "borealtc.yaml")),
+        "--data.init_args.cache_dir",
+        str(workdir / "cache"),
+        "--data.init_args.folds",
+        "2",
+        "--data.init_args.val_fraction",
+        "0.3",
+        "--data.init_args.prepare_workers",
+        "1",
+        "--data.init_args.batch_size",
+        "16",
+        "--trainer.default_root_dir",
+        str(workdir / "runs"),
+    ]
     main(["fit", *args])
     best = workdir / "runs" / "checkpoints" / "best.ckpt"
     main(["test", *args, "--ckpt_path", str(best)])

@@ -96,8 +96,9 @@ def test_unsupported_encoding_names_topic(tmp_path):
 
 @pytest.mark.parametrize("storage", ["mcap", "sqlite3"])
 def test_rosbag2_directory(tmp_path, storage):
-    bag = write_synthetic_log(tmp_path / f"bag_{storage}", SynthLog(duration_s=2.0), writer="rosbags",
-                              storage=storage)  # fmt: skip
+    bag = write_synthetic_log(
+        tmp_path / f"bag_{storage}", SynthLog(duration_s=2.0), writer="rosbags", storage=storage
+    )
     assert (bag / "metadata.yaml").is_file()
     log = read_log(bag)
     assert log.kind == "rosbag2"

@@ -91,8 +91,11 @@ def _check_repair(c, tmp_path):
 
 
 def test_repair_keeps_metadata_schemas_and_an_intact_log_whole(tmp_path):
-    src = write_synthetic_log(tmp_path / "m.mcap", SynthLog(duration_s=2.0),
-                              metadata={"vinet_sim": {"world": "x", "seed": "3"}})  # fmt: skip
+    src = write_synthetic_log(
+        tmp_path / "m.mcap",
+        SynthLog(duration_s=2.0),
+        metadata={"vinet_sim": {"world": "x", "seed": "3"}},
+    )
     out = tmp_path / "same.mcap"
     res = repair_log(src, out)
     assert res.intact and res.metadata == 1 and res.schemas == res.channels == 7
@@ -143,10 +146,22 @@ def test_repair_the_partial_file_of_a_killed_recorder(tmp_path, capsys):
     two_chunks = 2.5 * load_recorder_settings().writer_chunk_size()
     out = tmp_path / "long.mcap"
     proc = subprocess.Popen(
-        [sys.executable, "-m", "vinet_lightning.sim", "record", "--world", "concrete",
-         "--duration", "60", "--out", str(out), "--quiet"],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-    )  # fmt: skip
+        [
+            sys.executable,
+            "-m",
+            "vinet_lightning.sim",
+            "record",
+            "--world",
+            "concrete",
+            "--duration",
+            "60",
+            "--out",
+            str(out),
+            "--quiet",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
     deadline = time.monotonic() + 120
     try:
         while True:

@@ -69,8 +69,20 @@ def test_vinet_predictions_are_pooled_over_runs():
         "5.0 ms (best.ckpt)"
     )
     # soil: 8 soil, 2 mulch over both runs; grass: not in the labels, its own name
-    assert lines[1].split() == ["patch", "on", "soil", "(label", "soil", ")", "10",
-                                "predictions:", "soil", "0.80,", "mulch", "0.20"]  # fmt: skip
+    assert lines[1].split() == [
+        "patch",
+        "on",
+        "soil",
+        "(label",
+        "soil",
+        ")",
+        "10",
+        "predictions:",
+        "soil",
+        "0.80,",
+        "mulch",
+        "0.20",
+    ]
     assert lines[2].endswith("4 predictions: m 1.00") and "(label grass" in lines[2]
     assert len(lines) == 3  # the baseline has no classifier
 

@@ -16,26 +16,49 @@ from vinet_lightning.preprocess.settings import load_prep_config
 
 def _spec(prep_path=None, channels=8, **net):
     prep = load_prep_config(prep_path).resolved()
-    cfg = VINetConfig(num_classes=2, imu_dims=channels, window=prep["window"],
-                      patch_size=prep["patch"]["size_px"], **net)  # fmt: skip
-    dm = {"prep": prep, "imu_mean": [0.1] * channels, "imu_std": [2.0] * channels,
-          "imu_channels": channels, "class_names": ["a", "b"], "label_map": {"x": "a"}}  # fmt: skip
+    cfg = VINetConfig(
+        num_classes=2,
+        imu_dims=channels,
+        window=prep["window"],
+        patch_size=prep["patch"]["size_px"],
+        **net,
+    )
+    dm = {
+        "prep": prep,
+        "imu_mean": [0.1] * channels,
+        "imu_std": [2.0] * channels,
+        "imu_channels": channels,
+        "class_names": ["a", "b"],
+        "label_map": {"x": "a"},
+    }
     return spec_of(dataclasses.asdict(cfg), {"class_names": ["a", "b"]}, dm, "test")
 
 
 def test_borealtc_ten_channel_layout():
     from vinet_lightning.config import conf_path
 
-    spec = _spec(conf_path("data", "borealtc.yaml"), channels=10, modality="imu",
-                 imu_encoder="spectral")  # fmt: skip
+    spec = _spec(
+        conf_path("data", "borealtc.yaml"), channels=10, modality="imu", imu_encoder="spectral"
+    )
     names = [c.name for c in spec.channels]
-    assert names == ["ax", "ay", "az", "wx", "wy", "wz", "/wheels.velocity[0]",
-                     "/wheels.velocity[1]", "/wheels.effort[0]", "/wheels.effort[1]"]  # fmt: skip
+    assert names == [
+        "ax",
+        "ay",
+        "az",
+        "wx",
+        "wy",
+        "wz",
+        "/wheels.velocity[0]",
+        "/wheels.velocity[1]",
+        "/wheels.effort[0]",
+        "/wheels.effort[1]",
+    ]
     assert [c.unit for c in spec.channels[:6]] == ["m/s^2"] * 3 + ["rad/s"] * 3
     imu = spec.input_layout()["imu"]
     assert imu["shape"] == [-1, 170, 10]  # D of conf/data/borealtc.yaml, C = 10
-    assert imu["layout"].endswith("/wheels.effort[0] (as logged (held)), /wheels.effort[1] "
-                                  "(as logged (held))")  # fmt: skip
+    assert imu["layout"].endswith(
+        "/wheels.effort[0] (as logged (held)), /wheels.effort[1] (as logged (held))"
+    )
     assert "pwm_left" not in imu["layout"]  # the old fixed 8-channel layout
     assert imu["rate_hz"] == 100.0
     # the BorealTC IMU is not rotated: its channels say so
@@ -63,8 +86,17 @@ def test_bad_fields_name_themselves():
     with pytest.raises(
         ConfigError, match=r"manifest\.channels\[2\]: missing required field 'unit'"
     ):
-        PerceptionSpec.from_dict({**d, "channels": [*d["channels"][:2], {"name": "az",
-                                  "source": "/imu"}, *d["channels"][3:]]}, "manifest")  # fmt: skip
+        PerceptionSpec.from_dict(
+            {
+                **d,
+                "channels": [
+                    *d["channels"][:2],
+                    {"name": "az", "source": "/imu"},
+                    *d["channels"][3:],
+                ],
+            },
+            "manifest",
+        )
     with pytest.raises(ConfigError, match=r"manifest: unknown field\(s\) colour"):
         PerceptionSpec.from_dict({**d, "colour": 1}, "manifest")
 
@@ -88,8 +120,15 @@ def test_network_geometry_comes_from_the_data():
     a = net.resolved(patch_size=32, imu_dims=8, window=60)
     b = net.resolved(patch_size=32, imu_dims=8, window=40)
     assert (a.kept_steps, b.kept_steps) == (50, 33)
-    shapes = [{k: tuple(v.shape) for k, v in VINet(dataclasses.replace(
-        c, backbone="test_efficientnet")).state_dict().items()} for c in (a, b)]  # fmt: skip
+    shapes = [
+        {
+            k: tuple(v.shape)
+            for k, v in VINet(dataclasses.replace(c, backbone="test_efficientnet"))
+            .state_dict()
+            .items()
+        }
+        for c in (a, b)
+    ]
     assert shapes[0] != shapes[1]
     assert np.all([shapes[0][k] == shapes[1][k] for k in shapes[0] if "imu" not in k])
 
@@ -103,11 +142,18 @@ def test_one_time_upgrade_of_an_older_checkpoint(tmp_path, capsys):
     from vinet_lightning.lit.checkpoint import main, read_checkpoint_dict, spec_from_checkpoint
 
     spec = _spec()
-    old = {"state_dict": {"w": torch.ones(2)},
-           "vinet": {"net": spec.net, "class_names": ["a", "b"]},
-           "VINetDataModule": {"prep": spec.preprocessing, "imu_mean": list(spec.imu_mean),
-                               "imu_std": list(spec.imu_std), "imu_channels": 8,
-                               "label_map": {"x": "a"}, "class_names": ["a", "b"]}}  # fmt: skip
+    old = {
+        "state_dict": {"w": torch.ones(2)},
+        "vinet": {"net": spec.net, "class_names": ["a", "b"]},
+        "VINetDataModule": {
+            "prep": spec.preprocessing,
+            "imu_mean": list(spec.imu_mean),
+            "imu_std": list(spec.imu_std),
+            "imu_channels": 8,
+            "label_map": {"x": "a"},
+            "class_names": ["a", "b"],
+        },
+    }
     torch.save(old, tmp_path / "old.ckpt")
     assert main(["upgrade", str(tmp_path / "old.ckpt"), str(tmp_path / "new.ckpt")]) == 0
     assert "spec D=60, C=8, patch 128 px, pairing nearest" in capsys.readouterr().out

@@ -12,9 +12,11 @@ import pytest
 from vinet_lightning.config import repo_root
 from vinet_lightning.preprocess.code_digest import code_digest, sample_modules
 
-_PRINT = ("from vinet_lightning.preprocess.settings import load_prep_config; "
-          "import vinet_lightning; print(vinet_lightning.__file__); "
-          "print(load_prep_config().fingerprint())")  # fmt: skip
+_PRINT = (
+    "from vinet_lightning.preprocess.settings import load_prep_config; "
+    "import vinet_lightning; print(vinet_lightning.__file__); "
+    "print(load_prep_config().fingerprint())"
+)
 
 
 @pytest.fixture
@@ -29,8 +31,14 @@ def tree(tmp_path):
 
 def _fingerprint(tree) -> str:
     env = {"PYTHONPATH": str(tree / "src"), "PATH": "/usr/bin:/bin", "HF_HUB_OFFLINE": "1"}
-    out = subprocess.run([sys.executable, "-c", _PRINT], env=env, capture_output=True, text=True,
-                         check=True, cwd=tree).stdout.split()  # fmt: skip
+    out = subprocess.run(
+        [sys.executable, "-c", _PRINT],
+        env=env,
+        capture_output=True,
+        text=True,
+        check=True,
+        cwd=tree,
+    ).stdout.split()
     assert out[0].startswith(str(tree / "src")), out  # the copy, not the installed package
     return out[1]
 

@@ -65,15 +65,31 @@ def test_imu_window_values_follow_the_log(striped, prep):
 @pytest.mark.parametrize("encoding", ["rgb8", "bgr8", "mono8"])
 def test_other_robot_rosbags_log_reads_through_topic_map(tmp_path, prep, encoding):
     """rosbags-written rosbag2 (mcap storage), other topic names, IMU at 100 Hz, raw images."""
-    names = {"image": "/front_cam/image_raw", "camera_info": "/front_cam/camera_info",
-             "imu": "/mti/imu", "odom": "/wheel/odometry", "pwm": "/motors/pwm",
-             "terrain": "/labels/terrain", "tf_static": "/tf_static"}  # fmt: skip
-    cfg = SynthLog(duration_s=8.0, v=0.4, stripes=STRIPES, camera_hz=5.0, imu_hz=100.0,
-                   raw_image=encoding, topics=names)  # fmt: skip
+    names = {
+        "image": "/front_cam/image_raw",
+        "camera_info": "/front_cam/camera_info",
+        "imu": "/mti/imu",
+        "odom": "/wheel/odometry",
+        "pwm": "/motors/pwm",
+        "terrain": "/labels/terrain",
+        "tf_static": "/tf_static",
+    }
+    cfg = SynthLog(
+        duration_s=8.0,
+        v=0.4,
+        stripes=STRIPES,
+        camera_hz=5.0,
+        imu_hz=100.0,
+        raw_image=encoding,
+        topics=names,
+    )
     bag = write_synthetic_log(tmp_path / "robot_bag", cfg, writer="rosbags", storage="mcap")
     tmap = tmp_path / "acme.yaml"
-    tmap.write_text(yaml.safe_dump({"name": "acme", "time_base": "header", "plan": None,
-                                    "cmd_vel": None, **names}))  # fmt: skip
+    tmap.write_text(
+        yaml.safe_dump(
+            {"name": "acme", "time_base": "header", "plan": None, "cmd_vel": None, **names}
+        )
+    )
     s = process_log(bag, prep.replace(topics=str(tmap)))
     assert s.info["kind"] == "rosbag2" and len(s.index) >= 10
     for i in range(len(s.index)):
@@ -82,18 +98,24 @@ def test_other_robot_rosbags_log_reads_through_topic_map(tmp_path, prep, encodin
             want = np.full(3, want @ [0.299, 0.587, 0.114])
         assert np.abs(_mean_rgb(s, i) - want).max() < 12
     # same samples as the 200 Hz log in our own naming: IMU resampled to the same 30 Hz grid
-    ref = process_log(write_synthetic_log(tmp_path / "ref.mcap", SynthLog(
-        duration_s=8.0, v=0.4, stripes=STRIPES, camera_hz=5.0)), prep)  # fmt: skip
-    common, a, b = np.intersect1d(np.round(s.index["t"], 3), np.round(ref.index["t"], 3),
-                                  return_indices=True)  # fmt: skip
+    ref = process_log(
+        write_synthetic_log(
+            tmp_path / "ref.mcap", SynthLog(duration_s=8.0, v=0.4, stripes=STRIPES, camera_hz=5.0)
+        ),
+        prep,
+    )
+    common, a, b = np.intersect1d(
+        np.round(s.index["t"], 3), np.round(ref.index["t"], 3), return_indices=True
+    )
     assert len(common) >= 0.8 * len(ref.index)
     assert np.allclose(s.imu[a][:, :, 6:], ref.imu[b][:, :, 6:], atol=1e-6)
     assert np.abs(s.imu[a][:, :, 2].mean(1) - ref.imu[b][:, :, 2].mean(1)).max() < 0.05
 
 
 def test_imu_only_log_gives_imu_only_samples(tmp_path, prep):
-    p = write_synthetic_log(tmp_path / "nocam.mcap", SynthLog(duration_s=8.0, camera=False,
-                                                              stripes=[(-1e9, "soil")]))  # fmt: skip
+    p = write_synthetic_log(
+        tmp_path / "nocam.mcap", SynthLog(duration_s=8.0, camera=False, stripes=[(-1e9, "soil")])
+    )
     s = process_log(p, prep.replace(labels={"sidecar": None}))
     # no camera, no ground-truth messages (they come with frames): labelled by a sidecar instead
     assert len(s.index) == 0 and s.dropped["no_terrain_label"] > 0

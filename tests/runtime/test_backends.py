@@ -33,8 +33,10 @@ def exported(trained, bundle, tmp_path_factory):
         image, imu = z["image"], z["imu"]
     out = tmp_path_factory.mktemp("backends")
     ti, tu = torch.from_numpy(image), torch.from_numpy(imu)
-    files = {"torchscript": ex.export_torchscript(model, out / "model.ts"),
-             "pt2": ex.export_pt2(model, ti, tu, out / "model.pt2")}  # fmt: skip
+    files = {
+        "torchscript": ex.export_torchscript(model, out / "model.ts"),
+        "pt2": ex.export_pt2(model, ti, tu, out / "model.pt2"),
+    }
     if ex.onnx_available():
         files["onnx"] = ex.export_onnx(model, ti, tu, out / "model.onnx")
     return spec, Perception.eager(spec, model), files, image, imu

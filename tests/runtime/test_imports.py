@@ -6,8 +6,18 @@ import json
 import subprocess
 import sys
 
-TRAINING = ("lightning", "pytorch_lightning", "mlflow", "optuna", "timm", "sklearn", "gpytorch",
-            "jsonargparse", "matplotlib", "pandas")  # fmt: skip
+TRAINING = (
+    "lightning",
+    "pytorch_lightning",
+    "mlflow",
+    "optuna",
+    "timm",
+    "sklearn",
+    "gpytorch",
+    "jsonargparse",
+    "matplotlib",
+    "pandas",
+)
 
 
 def test_runtime_modules_import_no_training_stack():

@@ -63,8 +63,13 @@ class Augment:
             if self.rotate_deg > 0:
                 a = (torch.rand(b, generator=self._g) * 2 - 1) * math.radians(self.rotate_deg)
                 c, s = torch.cos(a), torch.sin(a)
-                theta = torch.stack([torch.stack([c, -s, torch.zeros(b)], 1),
-                                     torch.stack([s, c, torch.zeros(b)], 1)], 1)  # fmt: skip
+                theta = torch.stack(
+                    [
+                        torch.stack([c, -s, torch.zeros(b)], 1),
+                        torch.stack([s, c, torch.zeros(b)], 1),
+                    ],
+                    1,
+                )
                 grid = F.affine_grid(theta, list(img.shape), align_corners=False)
                 img = F.grid_sample(img, grid, padding_mode="reflection", align_corners=False)
             img = img.clamp_(0, 1)

@@ -219,8 +219,11 @@ def build_cache(
     metas = {lg: _complete_meta(root / d) for lg, d in digests.items()}
     # logs never hashed go to the workers whole (hash, then build unless the entry exists), so
     # hashing overlaps preprocessing instead of holding the workers back
-    jobs = [(_write_entry, (str(lg), cfg, str(root / digests[lg]))) for lg in logs
-            if lg in digests and metas[lg] is None]  # fmt: skip
+    jobs = [
+        (_write_entry, (str(lg), cfg, str(root / digests[lg])))
+        for lg in logs
+        if lg in digests and metas[lg] is None
+    ]
     jobs += [(_hash_and_write, (str(lg), cfg, str(root))) for lg in unhashed]
     results = _run(jobs, nw, progress) if jobs else []
     errors, built, new_warnings = [], 0, {}
@@ -274,8 +277,12 @@ def _hash_and_write(log: str, cfg: PrepConfig, root: str) -> dict[str, Any]:
     digest = log_hash(Path(log), memo)
     final = Path(root) / digest
     done = _complete_meta(final) is not None
-    return {"log": log, "digest": digest, "memo": memo,
-            "result": None if done else _write_entry(log, cfg, str(final))}  # fmt: skip
+    return {
+        "log": log,
+        "digest": digest,
+        "memo": memo,
+        "result": None if done else _write_entry(log, cfg, str(final)),
+    }
 
 
 def _run(jobs: list[tuple[Any, tuple]], workers: int, progress: bool) -> list[dict[str, Any]]:

@@ -186,10 +186,15 @@ class VINetDataModule(L.LightningDataModule):
         else:
             if self._restored:
                 diff = settings_diff(self._restored.get("prep") or {}, self.prep.resolved())
-                why = (f" (preprocessing differs: {', '.join(diff)})"
-                       if self._restored.get("prep") and diff else "")  # fmt: skip
-                warnings.warn(f"restored datamodule state is for another cache{why}; split "
-                              "recomputed", stacklevel=2)  # fmt: skip
+                why = (
+                    f" (preprocessing differs: {', '.join(diff)})"
+                    if self._restored.get("prep") and diff
+                    else ""
+                )
+                warnings.warn(
+                    f"restored datamodule state is for another cache{why}; split recomputed",
+                    stacklevel=2,
+                )
             split = np.full(len(index), -1, dtype=np.int8)
             rows = np.flatnonzero(usable)
             split[rows] = assign_splits(
@@ -234,9 +239,10 @@ class VINetDataModule(L.LightningDataModule):
         with their sample counts) or returned, sorted, to be left out (``unlisted: drop``)."""
         names, counts = np.unique(terrain, return_counts=True)
         lacking = self.catalog.lacking(
-            dict(zip(names.tolist(), counts.tolist())), self.unlisted,
+            dict(zip(names.tolist(), counts.tolist())),
+            self.unlisted,
             "leave their samples out with --data.init_args.unlisted drop",
-        )  # fmt: skip
+        )
         if lacking:
             warnings.warn(
                 f"terrain catalog {self.catalog.name!r}: left out samples of terrains it lacks: "
@@ -329,10 +335,17 @@ class VINetDataModule(L.LightningDataModule):
             self.setup()
         aug = Augment(seed=self.seed) if augment else None
         return CachedBatches(
-            self.entries, self.split_rows[split], self._labels, self._semantic,
-            np.asarray(self.imu_mean), np.asarray(self.imu_std), self.imu_channels,
-            with_image=self.modality != "imu", patch_px=self.prep.patch.size_px, augment=aug,
-        )  # fmt: skip
+            self.entries,
+            self.split_rows[split],
+            self._labels,
+            self._semantic,
+            np.asarray(self.imu_mean),
+            np.asarray(self.imu_std),
+            self.imu_channels,
+            with_image=self.modality != "imu",
+            patch_px=self.prep.patch.size_px,
+            augment=aug,
+        )
 
     def _loader(self, split: str, train: bool) -> DataLoader:
         ds = self.dataset(split, augment=train and self.augment)
@@ -340,9 +353,13 @@ class VINetDataModule(L.LightningDataModule):
             len(ds), self.batch_size, train, self.seed, train and self.drop_last
         )
         return VINetLoader(
-            ds, batch_size=None, sampler=sampler, num_workers=self.num_workers,
-            persistent_workers=self.num_workers > 0, pin_memory=False,
-        )  # fmt: skip
+            ds,
+            batch_size=None,
+            sampler=sampler,
+            num_workers=self.num_workers,
+            persistent_workers=self.num_workers > 0,
+            pin_memory=False,
+        )
 
     def train_dataloader(self) -> DataLoader:
         """Shuffled (seeded) training batches, augmented if ``augment``."""

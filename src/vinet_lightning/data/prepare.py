@@ -57,10 +57,17 @@ def prepare(
     )
     terrain = index["terrain"].astype(str)
     cam = index["img"] >= 0  # the datamodule's default modality (both) splits camera samples
-    table: dict = {"logs": len(cs.entries), "built": cs.built, "samples": len(index),
-                   "camera_samples": int(cam.sum()), "cache": str(cs.root),
-                   "fingerprint": cs.fingerprint, "splits": {}, "catalog": catalog.to_dict(),
-                   "imu_only": dict(Counter(terrain[~cam].tolist()))}  # fmt: skip
+    table: dict = {
+        "logs": len(cs.entries),
+        "built": cs.built,
+        "samples": len(index),
+        "camera_samples": int(cam.sum()),
+        "cache": str(cs.root),
+        "fingerprint": cs.fingerprint,
+        "splits": {},
+        "catalog": catalog.to_dict(),
+        "imu_only": dict(Counter(terrain[~cam].tolist())),
+    }
     present = Counter(t for t in terrain.tolist() if t)
     lacking = catalog.lacking(present, unlisted, "pass --unlisted drop")
     table["not_in_catalog"] = lacking
@@ -91,15 +98,19 @@ def prepare(
     )
     lines += [hdr, "-" * len(hdr)]
     for n in names:
-        row = (f"{n:<{width}}{catalog.role(n) or 'MISSING':<9}"
-               f"{int((cam & (terrain == n)).sum()):>7}{int((~cam & (terrain == n)).sum()):>9}")  # fmt: skip
+        row = (
+            f"{n:<{width}}{catalog.role(n) or 'MISSING':<9}"
+            f"{int((cam & (terrain == n)).sum()):>7}{int((~cam & (terrain == n)).sum()):>9}"
+        )
         for spec in specs:
             c = table["splits"][spec.name]
             row += f" | {' ' * len(spec.name)} " + "".join(f"{c[s].get(n, 0):>6}" for s in SPLITS)
         lines.append(row)
     if lacking:
-        lines.append(f"not in catalog {catalog.name!r} (left out of every split): "
-                     + ", ".join(f"{n} ({c})" for n, c in lacking.items()))  # fmt: skip
+        lines.append(
+            f"not in catalog {catalog.name!r} (left out of every split): "
+            + ", ".join(f"{n} ({c})" for n, c in lacking.items())
+        )
     lines.append(
         "dropped (frames, or IMU-only anchors): "
         + (", ".join(f"{k}: {v}" for k, v in sorted(dropped.items())) or "none")

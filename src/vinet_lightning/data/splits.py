@@ -263,7 +263,8 @@ def _guard(log_id: np.ndarray, t: np.ndarray, split: np.ndarray, guard_s: float)
                 continue
             lower = rows[(split[rows] >= 0) & (split[rows] < code)]
             j = np.clip(np.searchsorted(tc, t[lower]), 1, max(len(tc) - 1, 1))
-            near = np.minimum(np.abs(tc[np.minimum(j, len(tc) - 1)] - t[lower]),
-                              np.abs(tc[j - 1] - t[lower]))  # fmt: skip
+            near = np.minimum(
+                np.abs(tc[np.minimum(j, len(tc) - 1)] - t[lower]), np.abs(tc[j - 1] - t[lower])
+            )
             out[lower[near < guard_s]] = NONE
     return out

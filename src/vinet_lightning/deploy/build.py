@@ -100,8 +100,15 @@ def _resolve_source(opt: BuildOptions, tmp: Path) -> _Source:
         if not ckpt.is_file():
             raise UserError(f"--ckpt {ckpt}: no such file")
         configs = [Path(opt.config)] if opt.config else []
-        return _Source(ckpt, Path(opt.controllers) if opt.controllers else None, configs,
-                       ckpt.stem, None, None, [])  # fmt: skip
+        return _Source(
+            ckpt,
+            Path(opt.controllers) if opt.controllers else None,
+            configs,
+            ckpt.stem,
+            None,
+            None,
+            [],
+        )
     if not opt.model and not opt.version:
         raise UserError("name the model: --model vinet@champion, --version N, or --ckpt FILE")
     from vinet_lightning.registry.versions import fetch_version
@@ -165,8 +172,9 @@ def parity_samples(
     except UserError:
         raise
     except Exception as exc:
-        raise UserError(f"the run's datamodule {class_path} cannot be rebuilt here ({exc}); "
-                        "pass --data LOGS") from None  # fmt: skip
+        raise UserError(
+            f"the run's datamodule {class_path} cannot be rebuilt here ({exc}); pass --data LOGS"
+        ) from None
     try:
         dm.setup("validate")
         loader = dm.val_dataloader()
@@ -199,8 +207,11 @@ def _export_perception(model, image, imu, pdir: Path, opt: BuildOptions, say) ->
     with torch.no_grad():
         ref = model(ti, tu).cpu().numpy()
     tol = 1e-2 if opt.half else FP32_TOL
-    parity: dict[str, Any] = {"samples": len(image), "tolerance": tol,
-                              "dtype": "float16" if opt.half else "float32"}  # fmt: skip
+    parity: dict[str, Any] = {
+        "samples": len(image),
+        "tolerance": tol,
+        "dtype": "float16" if opt.half else "float32",
+    }
     files: dict[str, str] = {}
 
     def check(fmt: str, run: Callable[[np.ndarray, np.ndarray], np.ndarray | None]) -> None:
@@ -234,12 +245,16 @@ def _export_perception(model, image, imu, pdir: Path, opt: BuildOptions, say) ->
             files["pt2_aoti"] = "perception/model.aoti.pt2"
             check("pt2_aoti", lambda i, u: ex.run_aoti(pdir / "model.aoti.pt2", i, u))
             if not isinstance(parity["pt2_aoti"], dict):
-                raise BundleError("the AOTInductor package does not load on the machine that "
-                                  "compiled it")  # fmt: skip
+                raise BundleError(
+                    "the AOTInductor package does not load on the machine that compiled it"
+                )
             from vinet_lightning.control.nmpc_compiled import host_target
 
-            parity["pt2_aoti"].update(target=host_target(), torch=torch.__version__,
-                                      compile_s=round(time.perf_counter() - t0, 1))  # fmt: skip
+            parity["pt2_aoti"].update(
+                target=host_target(),
+                torch=torch.__version__,
+                compile_s=round(time.perf_counter() - t0, 1),
+            )
         else:
             opt.notes.append(f"pt2: the torch.export program ({ex.AOTI_NOTE})")
     if "onnx" in opt.formats:
@@ -266,8 +281,10 @@ def _export_tensorrt(pdir: Path, exported: dict[str, Any], opt: BuildOptions, sa
     from vinet_lightning.deploy import export as ex
 
     if "onnx" not in exported["formats"]:
-        raise UserError("--formats tensorrt: the engine is built from the ONNX file, which was "
-                        f"not built ({exported['parity'].get('onnx')})")  # fmt: skip
+        raise UserError(
+            "--formats tensorrt: the engine is built from the ONNX file, which was "
+            f"not built ({exported['parity'].get('onnx')})"
+        )
     say("perception: TensorRT FP16 engine from the ONNX")
     ex.export_tensorrt(pdir / "model.onnx", pdir / "model.engine")
     with np.load(pdir / "parity.npz", allow_pickle=False) as z:
@@ -276,14 +293,20 @@ def _export_tensorrt(pdir: Path, exported: dict[str, Any], opt: BuildOptions, sa
     d1 = ex.max_abs_diff(ex.run_tensorrt(pdir / "model.engine", image[:1], imu[:1]), ref[:1])
     say(f"  tensorrt     max |Δp| vs eager = {d:.2e} (batch 1: {d1:.2e}; fp16)")
     if not max(d, d1) <= ex.TRT_FP16_TOL:
-        raise BundleError(f"the TensorRT FP16 engine differs from eager PyTorch by "
-                          f"{max(d, d1):.3e} (> {ex.TRT_FP16_TOL:g}); not building it")  # fmt: skip
+        raise BundleError(
+            f"the TensorRT FP16 engine differs from eager PyTorch by "
+            f"{max(d, d1):.3e} (> {ex.TRT_FP16_TOL:g}); not building it"
+        )
     import tensorrt
 
     exported["formats"]["tensorrt"] = "perception/model.engine"
-    exported["parity"]["tensorrt"] = {"max_abs_diff": d, "batch1": d1, "dtype": "float16",
-                                      "tolerance": ex.TRT_FP16_TOL,
-                                      "tensorrt": tensorrt.__version__}  # fmt: skip
+    exported["parity"]["tensorrt"] = {
+        "max_abs_diff": d,
+        "batch1": d1,
+        "dtype": "float16",
+        "tolerance": ex.TRT_FP16_TOL,
+        "tensorrt": tensorrt.__version__,
+    }
 
 
 def check_tensorrt(opt: BuildOptions) -> None:
@@ -335,8 +358,9 @@ def controller_checks(
     gp_meta = json.loads((ctl_dir / "manifest.json").read_text("utf-8")).get("gp_export") or {}
     gp_tol = float(gp_meta.get("mean_tolerance", GP_TOL))
     s = ctl.nmpc.settings
-    vv, ww = np.meshgrid(np.linspace(s.u_min[0], s.u_max[0], 7),
-                         np.linspace(s.u_min[1], s.u_max[1], 7))  # fmt: skip
+    vv, ww = np.meshgrid(
+        np.linspace(s.u_min[0], s.u_max[0], 7), np.linspace(s.u_min[1], s.u_max[1], 7)
+    )
     u = np.stack([vv.ravel(), ww.ravel()], 1)
     fitted = ctl.gp.predict(u, return_var=False)[0]  # the mean (the controller then clips)
     ts_mean = None
@@ -349,8 +373,10 @@ def controller_checks(
             ts_mean = gp_ts(torch.from_numpy(u))[0].numpy()
         d_ts = float(np.abs(ts_mean - fitted).max())
         if not d_ts <= gp_tol:
-            raise BundleError(f"{ctl_dir}: gp.pt differs from the fitted GP by {d_ts:.3e} PWM "
-                              f"(> {gp_tol:g}) on a 7x7 grid of u")  # fmt: skip
+            raise BundleError(
+                f"{ctl_dir}: gp.pt differs from the fitted GP by {d_ts:.3e} PWM "
+                f"(> {gp_tol:g}) on a 7x7 grid of u"
+            )
         out["gp_torchscript_max_abs_diff"] = d_ts
     x0, x_ref, u_ref = _nmpc_problem(ctl)
     # this checks the answer, not the speed of the machine that builds or verifies the bundle: a
@@ -361,16 +387,26 @@ def controller_checks(
     if res.status != "ok":
         raise BundleError(f"{ctl_dir}: the NMPC did not solve the stored problem ({res.fault})")
     if check_file is None:
-        return {**out, "_u": res.u, "_plan": res.plan, "_gp": fitted, "_x0": x0,
-                "_x_ref": x_ref, "_u_ref": u_ref, "_grid": u}  # fmt: skip
+        return {
+            **out,
+            "_u": res.u,
+            "_plan": res.plan,
+            "_gp": fitted,
+            "_x0": x0,
+            "_x_ref": x_ref,
+            "_u_ref": u_ref,
+            "_grid": u,
+        }
     with np.load(check_file, allow_pickle=False) as z:
         want_u, want_plan, want_gp = z["u"], z["plan"], z["gp_pwm"]
     d_u = float(np.abs(res.u - want_u).max())
     d_plan = float(np.abs(res.plan - want_plan).max()) if res.plan is not None else 0.0
     out["gp_max_abs_diff"] = d_gp = float(np.abs(fitted - want_gp).max())  # the runtime's GP
     if not d_gp <= GP_TOL:
-        raise BundleError(f"{ctl_dir}: the GP (gp.json + gp.npz) answers the stored grid of u "
-                          f"differently by {d_gp:.3e} PWM (> {GP_TOL:g})")  # fmt: skip
+        raise BundleError(
+            f"{ctl_dir}: the GP (gp.json + gp.npz) answers the stored grid of u "
+            f"differently by {d_gp:.3e} PWM (> {GP_TOL:g})"
+        )
     d_gp_stored = float(np.abs(ts_mean - want_gp).max()) if ts_mean is not None else 0.0
     figs = {}
     if compiled is not None:  # the same problem through the compiled solver, same warm start
@@ -378,10 +414,13 @@ def controller_checks(
         ctl.nmpc.use_compiled(compiled)
         rc = ctl.nmpc.step(x0, x_ref, u_ref)
         if rc.status != "ok":
-            raise BundleError(f"{ctl_dir}: the compiled NMPC did not solve the stored problem "
-                              f"({rc.fault})")  # fmt: skip
-        figs = {"compiled_u_max_abs_diff": float(np.abs(rc.u - want_u).max()),
-                "compiled_plan_max_abs_diff": float(np.abs(rc.plan - want_plan).max())}  # fmt: skip
+            raise BundleError(
+                f"{ctl_dir}: the compiled NMPC did not solve the stored problem ({rc.fault})"
+            )
+        figs = {
+            "compiled_u_max_abs_diff": float(np.abs(rc.u - want_u).max()),
+            "compiled_plan_max_abs_diff": float(np.abs(rc.plan - want_plan).max()),
+        }
         if not max(figs.values()) <= NMPC_TOL:
             raise BundleError(
                 f"{ctl_dir}: the compiled NMPC answers the stored problem differently from the "
@@ -394,8 +433,9 @@ def controller_checks(
             f"{d_u:.3e}, |Δplan| {d_plan:.3e} > {NMPC_TOL:g})"
         )
     if not d_gp_stored <= gp_tol:
-        raise BundleError(f"{ctl_dir}: gp.pt differs from the stored GP answers by "
-                          f"{d_gp_stored:.3e}")  # fmt: skip
+        raise BundleError(
+            f"{ctl_dir}: gp.pt differs from the stored GP answers by {d_gp_stored:.3e}"
+        )
     return {**out, "nmpc_u_max_abs_diff": d_u, "nmpc_plan_max_abs_diff": d_plan, **figs}
 
 
@@ -434,8 +474,9 @@ def _lean_controller(ctl_dir: Path, man: dict, opt: BuildOptions) -> dict[str, A
         from vinet_lightning.control.gp_export import export_torchscript
         from vinet_lightning.control.terrain_gp import TerrainGP
 
-        figs = export_torchscript(TerrainGP.load(ctl_dir), ctl_dir / "gp.pt",
-                                  _GP_VARIANCE[opt.gp_variance], opt.gp_rank)  # fmt: skip
+        figs = export_torchscript(
+            TerrainGP.load(ctl_dir), ctl_dir / "gp.pt", _GP_VARIANCE[opt.gp_variance], opt.gp_rank
+        )
         files.append("gp.pt")
         man["gp_export"] = figs
     files.sort()
@@ -458,8 +499,14 @@ def _compile_nmpc(dst: Path, need: list[str], opt: BuildOptions, say):
         load_compiled,
     )
 
-    settings = {t: from_dict(NMPCSettings, json.loads((dst / t / "nmpc.json").read_text("utf-8")),
-                             str(dst / t / "nmpc.json")) for t in need}  # fmt: skip
+    settings = {
+        t: from_dict(
+            NMPCSettings,
+            json.loads((dst / t / "nmpc.json").read_text("utf-8")),
+            str(dst / t / "nmpc.json"),
+        )
+        for t in need
+    }
     keys = {s.structure_key() for s in settings.values()}
     why = None
     if len(keys) != 1:
@@ -484,14 +531,22 @@ def _compile_nmpc(dst: Path, need: list[str], opt: BuildOptions, say):
         shutil.copy2(cs.library, lib)
         source_sha256 = sha256_file(cs.source)
     cs = dataclasses.replace(cs, library=lib)
-    say(f"NMPC: solver generated and compiled ({cs.compiler}, {cs.target}) in "
-        f"{time.perf_counter() - t0:.1f} s")  # fmt: skip
-    entry = {**cs.describe(), "library": "nmpc/" + cs.library.name,
-             "source_sha256": source_sha256, "structure": list(next(iter(keys))),
-             "controllers": list(need)}  # fmt: skip
+    say(
+        f"NMPC: solver generated and compiled ({cs.compiler}, {cs.target}) in "
+        f"{time.perf_counter() - t0:.1f} s"
+    )
+    entry = {
+        **cs.describe(),
+        "library": "nmpc/" + cs.library.name,
+        "source_sha256": source_sha256,
+        "structure": list(next(iter(keys))),
+        "controllers": list(need),
+    }
     if not cs.target.startswith(host_target()):
-        opt.notes.append(f"the compiled NMPC is for {cs.target}, this machine is "
-                         f"{host_target()}: checked on the target by `deploy verify`")  # fmt: skip
+        opt.notes.append(
+            f"the compiled NMPC is for {cs.target}, this machine is "
+            f"{host_target()}: checked on the target by `deploy verify`"
+        )
         return entry, None
     return entry, load_compiled(cs.library)
 
@@ -512,8 +567,10 @@ def _copy_controllers(card, src_dir: Path | None, dst: Path, opt: BuildOptions, 
             raise UserError(f"controller {t}: {exc}") from None
         lacking = [f for f in CONTROLLER_FILES if f not in man.get("files", [])]
         if lacking:
-            raise UserError(f"{src_dir / t / 'manifest.json'}: lists no {', '.join(lacking)}; "
-                            "refit the controllers with nav fit")  # fmt: skip
+            raise UserError(
+                f"{src_dir / t / 'manifest.json'}: lists no {', '.join(lacking)}; "
+                "refit the controllers with nav fit"
+            )
         (dst / t).mkdir(parents=True)
         for f in CONTROLLER_FILES:
             shutil.copy2(src_dir / t / f, dst / t / f)
@@ -523,9 +580,16 @@ def _copy_controllers(card, src_dir: Path | None, dst: Path, opt: BuildOptions, 
     for t in need:
         say(f"controller {t}: GP and NMPC checks")
         res = controller_checks(dst / t)
-        np.savez_compressed(dst / t / "check.npz", x0=res.pop("_x0"), x_ref=res.pop("_x_ref"),
-                 u_ref=res.pop("_u_ref"), u=res.pop("_u"), plan=res.pop("_plan"),
-                 grid=res.pop("_grid"), gp_pwm=res.pop("_gp"))  # fmt: skip
+        np.savez_compressed(
+            dst / t / "check.npz",
+            x0=res.pop("_x0"),
+            x_ref=res.pop("_x_ref"),
+            u_ref=res.pop("_u_ref"),
+            u=res.pop("_u"),
+            plan=res.pop("_plan"),
+            grid=res.pop("_grid"),
+            gp_pwm=res.pop("_gp"),
+        )
         figures[t] |= res | controller_checks(dst / t, dst / t / "check.npz", compiled)
     return figures, compiled_entry
 
@@ -538,10 +602,13 @@ def _scheduler(card, opt: BuildOptions) -> dict[str, Any]:
     fallback = opt.fallback or s.fallback or need[0]  # null in conf: the first controller (p0)
     if fallback not in need:
         if opt.fallback:
-            raise UserError(f"--fallback {opt.fallback}: not one of the controllers "
-                            f"{', '.join(need)}")  # fmt: skip
-        opt.notes.append(f"scheduler fallback {s.fallback!r} (conf/control/scheduler.yaml) is "
-                         f"not a controller of this model; using {need[0]!r}")  # fmt: skip
+            raise UserError(
+                f"--fallback {opt.fallback}: not one of the controllers {', '.join(need)}"
+            )
+        opt.notes.append(
+            f"scheduler fallback {s.fallback!r} (conf/control/scheduler.yaml) is "
+            f"not a controller of this model; using {need[0]!r}"
+        )
         fallback = need[0]
     return {**dataclasses.asdict(s), "fallback": fallback}
 
@@ -552,9 +619,13 @@ def _producer() -> dict[str, str]:
 
     import vinet_lightning
 
-    return {"python": platform.python_version(), "torch": torch.__version__,
-            "casadi": casadi.__version__, "numpy": np.__version__,
-            "vinet_lightning": vinet_lightning.__version__}  # fmt: skip
+    return {
+        "python": platform.python_version(),
+        "torch": torch.__version__,
+        "casadi": casadi.__version__,
+        "numpy": np.__version__,
+        "vinet_lightning": vinet_lightning.__version__,
+    }
 
 
 def build_bundle(opt: BuildOptions, say: Callable[[str], None] = print) -> Path:
@@ -578,8 +649,10 @@ def build_bundle(opt: BuildOptions, say: Callable[[str], None] = print) -> Path:
         tarball = out.with_name(out.name + ".tar.gz")
         check_overwrite(out, opt.force)
         check_overwrite(tarball, opt.force)
-        say(f"model {name}: classes {', '.join(card.class_names)} (catalog "
-            f"{card.catalog.get('name')})")  # fmt: skip
+        say(
+            f"model {name}: classes {', '.join(card.class_names)} (catalog "
+            f"{card.catalog.get('name')})"
+        )
         _need_controllers(card, src.controllers)  # before any slow work
         check_tensorrt(opt)
         if opt.sign:
@@ -597,30 +670,45 @@ def build_bundle(opt: BuildOptions, say: Callable[[str], None] = print) -> Path:
             (b / "perception").mkdir(parents=True)
             exported = _export_perception(model, image, imu, b / "perception", opt, say)
             _export_tensorrt(b / "perception", exported, opt, say)
-            ctl_figures, nmpc_compiled = _copy_controllers(card, src.controllers,
-                                                           b / "controllers", opt, say)  # fmt: skip
+            ctl_figures, nmpc_compiled = _copy_controllers(
+                card, src.controllers, b / "controllers", opt, say
+            )
             net = card.net
             manifest = {
                 "schema": SCHEMA,
                 "created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
-                "model": {"name": src.name, "version": src.version, "run_id": src.run_id
-                          or card.mlflow_run_id, "aliases": src.aliases,
-                          "checkpoint_sha256": card.checkpoint_sha256, "net": net},
+                "model": {
+                    "name": src.name,
+                    "version": src.version,
+                    "run_id": src.run_id or card.mlflow_run_id,
+                    "aliases": src.aliases,
+                    "checkpoint_sha256": card.checkpoint_sha256,
+                    "net": net,
+                },
                 "catalog": card.catalog,
                 "class_names": list(card.class_names),
                 "label_map": card.label_map,
                 "navigation": {c: card.navigation_class(c) for c in card.class_names},
                 "topics": spec.preprocessing.get("topics"),
-                "rates": {"imu_hz": spec.imu_rate_hz,
-                          "control_hz": round(1.0 / _first_ts(b / "controllers"), 6)},
+                "rates": {
+                    "imu_hz": spec.imu_rate_hz,
+                    "control_hz": round(1.0 / _first_ts(b / "controllers"), 6),
+                },
                 "preprocessing": spec.preprocessing,
                 "perception": spec.to_dict(),
-                "pairing": {"trained": spec.pairing, "run_time": "same_time",
-                            "note": spec.skew_note("same_time")},
+                "pairing": {
+                    "trained": spec.pairing,
+                    "run_time": "same_time",
+                    "note": spec.skew_note("same_time"),
+                },
                 "inputs": spec.input_layout(),
                 "output": "class probabilities (B, n), float32, in class_names order",
-                "normalization": {"imu_mean": list(spec.imu_mean), "imu_std": list(spec.imu_std),
-                                  "imu_channels": spec.imu_channels, "inside_model": True},
+                "normalization": {
+                    "imu_mean": list(spec.imu_mean),
+                    "imu_std": list(spec.imu_std),
+                    "imu_channels": spec.imu_channels,
+                    "inside_model": True,
+                },
                 "scheduler": _scheduler(card, opt),
                 "controllers": {t: f"controllers/{t}" for t in card.controllers_needed},
                 "controller_checks": ctl_figures,
@@ -632,7 +720,7 @@ def build_bundle(opt: BuildOptions, say: Callable[[str], None] = print) -> Path:
                 "producer": _producer(),
                 "min_torch": MIN_TORCH,
                 "notes": list(opt.notes) + [n for n in [spec.skew_note("same_time")] if n],
-            }  # fmt: skip
+            }
             manifest["files"] = hash_tree(b)
             write_manifest(b, manifest)  # canonical: any later edit of a field changes its hash
             write_sums(b)
@@ -645,8 +733,9 @@ def build_bundle(opt: BuildOptions, say: Callable[[str], None] = print) -> Path:
             load_bundle(b)  # the bundle as the robot will read it, before it is published
         make_tarball(out, tarball)
     size = sum(p.stat().st_size for p in out.rglob("*") if p.is_file())
-    say(f"bundle {out} ({size / 1e6:.1f} MB) and {tarball.name} in "
-        f"{time.perf_counter() - t0:.1f} s")  # fmt: skip
+    say(
+        f"bundle {out} ({size / 1e6:.1f} MB) and {tarball.name} in {time.perf_counter() - t0:.1f} s"
+    )
     for n in opt.notes:
         say(f"note: {n}")
     return out

@@ -139,8 +139,10 @@ def _load(root: Path, check_hashes: bool, public_key, unpacked) -> Bundle:
 
     man = root / MANIFEST
     if not man.is_file():
-        raise BundleError(f"{root}: not a robot bundle (no {MANIFEST}); build one with "
-                          "`python -m vinet_lightning.deploy --model NAME@ALIAS`")  # fmt: skip
+        raise BundleError(
+            f"{root}: not a robot bundle (no {MANIFEST}); build one with "
+            "`python -m vinet_lightning.deploy --model NAME@ALIAS`"
+        )
     if check_hashes:
         manifest = check_tree(root, on_extra=check_no_pickle)
     else:
@@ -173,8 +175,10 @@ def _safe_members(tarball: Path, tf: tarfile.TarFile) -> str:
     for m in tf.getmembers():
         parts = m.name.split("/")
         if m.name.startswith("/") or ".." in parts or not (m.isfile() or m.isdir()):
-            raise BundleError(f"{tarball}: member {m.name!r} is a link, a device or outside the "
-                              "bundle folder; refusing the archive")  # fmt: skip
+            raise BundleError(
+                f"{tarball}: member {m.name!r} is a link, a device or outside the "
+                "bundle folder; refusing the archive"
+            )
         tops.add(parts[0])
     if len(tops) != 1:
         raise BundleError(f"{tarball}: expected one top folder, found {sorted(tops)}")

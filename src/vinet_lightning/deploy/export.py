@@ -28,7 +28,7 @@ __all__ = [
     "run_tensorrt",
     "run_torchscript",
     "tensorrt_unavailable",
-]  # fmt: skip
+]
 
 #: TensorRT 10 parses ONNX opsets up to 20; 18 is the first with the current reduce ops
 ONNX_OPSET = 18
@@ -70,8 +70,9 @@ def run_torchscript(path: Path, image: np.ndarray, imu: np.ndarray, device: str 
 def export_pt2(model: torch.nn.Module, image: torch.Tensor, imu: torch.Tensor, path: Path) -> Path:
     """``torch.export`` with a dynamic batch dimension, saved as ``.pt2``."""
     batch = torch.export.Dim("batch", min=1, max=1024)
-    ep = torch.export.export(model, (image, imu),
-                             dynamic_shapes={"image": {0: batch}, "imu": {0: batch}})  # fmt: skip
+    ep = torch.export.export(
+        model, (image, imu), dynamic_shapes={"image": {0: batch}, "imu": {0: batch}}
+    )
     torch.export.save(ep, str(path))
     return path
 
@@ -131,10 +132,15 @@ def export_onnx(model: torch.nn.Module, image: torch.Tensor, imu: torch.Tensor, 
     with warnings.catch_warnings(), redirect_stdout(io.StringIO()):
         warnings.simplefilter("ignore")
         prog = torch.onnx.export(
-            model, (image, imu), dynamo=True, opset_version=ONNX_OPSET,
-            input_names=["image", "imu"], output_names=["probabilities"],
-            dynamic_shapes={"image": {0: batch}, "imu": {0: batch}}, verbose=False,
-        )  # fmt: skip
+            model,
+            (image, imu),
+            dynamo=True,
+            opset_version=ONNX_OPSET,
+            input_names=["image", "imu"],
+            output_names=["probabilities"],
+            dynamic_shapes={"image": {0: batch}, "imu": {0: batch}},
+            verbose=False,
+        )
         if prog is None:
             raise BundleError("torch.onnx.export returned no program")
         prog.save(str(path))
@@ -204,8 +210,10 @@ def run_tensorrt(path: Path, image: np.ndarray, imu: np.ndarray) -> np.ndarray |
     runtime = trt.Runtime(trt.Logger(trt.Logger.ERROR))
     engine = runtime.deserialize_cuda_engine(Path(path).read_bytes())
     if engine is None:
-        raise BundleError(f"{path}: not a TensorRT engine for this GPU / TensorRT version; "
-                          "rebuild it on this machine")  # fmt: skip
+        raise BundleError(
+            f"{path}: not a TensorRT engine for this GPU / TensorRT version; "
+            "rebuild it on this machine"
+        )
     ctx = engine.create_execution_context()
     feeds = {"image": torch.from_numpy(image).cuda(), "imu": torch.from_numpy(imu).cuda()}
     out = None
@@ -217,8 +225,7 @@ def run_tensorrt(path: Path, image: np.ndarray, imu: np.ndarray) -> np.ndarray |
     for i in range(engine.num_io_tensors):
         name = engine.get_tensor_name(i)
         if engine.get_tensor_mode(name) == trt.TensorIOMode.OUTPUT:
-            out = torch.empty(tuple(ctx.get_tensor_shape(name)), dtype=torch.float32,
-                              device="cuda")  # fmt: skip
+            out = torch.empty(tuple(ctx.get_tensor_shape(name)), dtype=torch.float32, device="cuda")
             ctx.set_tensor_address(name, out.data_ptr())
     stream = torch.cuda.current_stream()
     if not ctx.execute_async_v3(stream.cuda_stream):

@@ -27,7 +27,7 @@ __all__ = [
     "check_tree",
     "write_manifest",
     "write_sums",
-]  # fmt: skip
+]
 
 MANIFEST = "manifest.json"
 SUMS = "SHA256SUMS"
@@ -60,8 +60,10 @@ def _tree(root: Path) -> list[str]:
     for p in sorted(root.rglob("*")):
         rel = p.relative_to(root).as_posix()
         if p.is_symlink() or not (p.is_file() or p.is_dir()):
-            raise IntegrityError(f"{root}: {rel} is a link or a special file; bundles hold only "
-                                 "regular files (copy the bundle again)")  # fmt: skip
+            raise IntegrityError(
+                f"{root}: {rel} is a link or a special file; bundles hold only "
+                "regular files (copy the bundle again)"
+            )
         if p.is_file():
             out.append(rel)
     return out
@@ -80,9 +82,11 @@ def read_sums(root: Path) -> dict[str, str]:
     """``path -> sha256`` of ``root/SHA256SUMS``; IntegrityError when missing or malformed."""
     path = root / SUMS
     if not path.is_file():
-        raise IntegrityError(f"{root}: no {SUMS} (built before bundles carried checksums, or "
-                             f"removed); rebuild the bundle with `python -m "
-                             f"vinet_lightning.deploy`")  # fmt: skip
+        raise IntegrityError(
+            f"{root}: no {SUMS} (built before bundles carried checksums, or "
+            f"removed); rebuild the bundle with `python -m "
+            f"vinet_lightning.deploy`"
+        )
     sums: dict[str, str] = {}
     try:
         text = path.read_text("utf-8")
@@ -99,8 +103,10 @@ def read_sums(root: Path) -> dict[str, str]:
             or m.group(2).startswith("/")
             or ".." in m.group(2).split("/")
         ):
-            raise IntegrityError(f"{path}: line {i} is not `<sha256>  <relative path>` (or "
-                                 "repeats a path); the checksum file is damaged")  # fmt: skip
+            raise IntegrityError(
+                f"{path}: line {i} is not `<sha256>  <relative path>` (or "
+                "repeats a path); the checksum file is damaged"
+            )
         sums[m.group(2)] = m.group(1)
     if "".join(f"{h}  {r}\n" for r, h in sums.items()) != text or list(sums) != sorted(sums):
         raise IntegrityError(f"{path}: not in the form the build writes; it is damaged")
@@ -118,15 +124,19 @@ def check_tree(root: Path, on_extra=None) -> dict[str, Any]:
     for rel in sorted(set(on_disk) - set(sums)):
         if on_extra is not None:
             on_extra(root / rel, f"{root}: {rel}")
-        raise IntegrityError(f"{root}: {rel} is not listed in {SUMS}; remove it (a bundle holds "
-                             "exactly the files it was built with)")  # fmt: skip
+        raise IntegrityError(
+            f"{root}: {rel} is not listed in {SUMS}; remove it (a bundle holds "
+            "exactly the files it was built with)"
+        )
     for rel, want in sums.items():
         p = root / rel
         if not p.is_file():
             raise IntegrityError(f"{root}: {rel} is missing (listed in {SUMS})")
         if sha256_file(p) != want:
-            raise IntegrityError(f"{root}: {rel}: sha256 differs from {SUMS} (changed or damaged "
-                                 "after the build); rebuild or copy the bundle again")  # fmt: skip
+            raise IntegrityError(
+                f"{root}: {rel}: sha256 differs from {SUMS} (changed or damaged "
+                "after the build); rebuild or copy the bundle again"
+            )
     man = root / MANIFEST
     raw = man.read_text("utf-8")
     try:

@@ -19,21 +19,53 @@ from vinet_lightning.deploy.integrity import BundleError
 
 __all__ = ["ALLOWED_GLOBALS", "PickleRefused", "check_no_pickle", "pickle_globals"]
 
-_STORAGES = {f"{t}Storage" for t in ("Double", "Float", "Half", "BFloat16", "Long", "Int",
-                                     "Short", "Char", "Byte", "Bool", "ComplexDouble",
-                                     "ComplexFloat", "QInt8", "QUInt8", "QInt32")}  # fmt: skip
+_STORAGES = {
+    f"{t}Storage"
+    for t in (
+        "Double",
+        "Float",
+        "Half",
+        "BFloat16",
+        "Long",
+        "Int",
+        "Short",
+        "Char",
+        "Byte",
+        "Bool",
+        "ComplexDouble",
+        "ComplexFloat",
+        "QInt8",
+        "QUInt8",
+        "QInt32",
+    )
+}
 #: module -> names TorchScript archives may reference (besides ``__torch__.*`` class types)
 ALLOWED_GLOBALS: dict[str, frozenset[str]] = {
     "torch": frozenset(_STORAGES),
     "torch._utils": frozenset({"_rebuild_tensor_v2", "_rebuild_qtensor"}),
     "collections": frozenset({"OrderedDict"}),
-    "torch.jit._pickle": frozenset({"build_intlist", "build_tensorlist", "build_doublelist",
-                                    "build_boollist", "build_complexlist",
-                                    "build_tensor_from_id", "restore_type_tag"}),
-}  # fmt: skip
+    "torch.jit._pickle": frozenset(
+        {
+            "build_intlist",
+            "build_tensorlist",
+            "build_doublelist",
+            "build_boollist",
+            "build_complexlist",
+            "build_tensor_from_id",
+            "restore_type_tag",
+        }
+    ),
+}
 _PICKLE_EXT = {".pkl", ".pickle", ".joblib", ".pck", ".dill"}
-_STRING_OPS = {"STRING", "BINSTRING", "SHORT_BINSTRING", "UNICODE", "BINUNICODE",
-               "SHORT_BINUNICODE", "BINUNICODE8"}  # fmt: skip
+_STRING_OPS = {
+    "STRING",
+    "BINSTRING",
+    "SHORT_BINSTRING",
+    "UNICODE",
+    "BINUNICODE",
+    "SHORT_BINUNICODE",
+    "BINUNICODE8",
+}
 # opcodes that call or look up something other than a plain global: never in TorchScript output
 _REFUSED_OPS = {"EXT1", "EXT2", "EXT4"}
 
@@ -118,8 +150,9 @@ def _check_npy(data: bytes, where: str) -> None:
     except ValueError as exc:
         raise PickleRefused(f"{where}: a damaged numpy array header ({exc})") from None
     if dtype.hasobject:
-        raise PickleRefused(f"{where}: a numpy array of Python objects (pickled); "
-                            "bundles hold no pickle")  # fmt: skip
+        raise PickleRefused(
+            f"{where}: a numpy array of Python objects (pickled); bundles hold no pickle"
+        )
 
 
 def _is_torchscript(names: list[str]) -> bool:
@@ -163,11 +196,15 @@ def check_no_pickle(path: Path, rel: str) -> None:
         if globs is None:
             continue  # not a pickle (raw tensor bytes, code, JSON, ...)
         if not torchscript and _is_real_pickle(blob):
-            raise PickleRefused(f"{rel}: a zip with pickled data ({name}) that is not a "
-                                "TorchScript archive (torch.save output?); bundles hold no "
-                                "pickle")  # fmt: skip
+            raise PickleRefused(
+                f"{rel}: a zip with pickled data ({name}) that is not a "
+                "TorchScript archive (torch.save output?); bundles hold no "
+                "pickle"
+            )
         # in any zip, even where the bytes only parse as a pickle by chance: no foreign global
         bad = [g for g in globs if not _allowed(g)]
         if bad:
-            raise PickleRefused(f"{where}: pickles the global {bad[0]}, which TorchScript does "
-                                "not write; refusing the file (nothing was loaded)")  # fmt: skip
+            raise PickleRefused(
+                f"{where}: pickles the global {bad[0]}, which TorchScript does "
+                "not write; refusing the file (nothing was loaded)"
+            )

@@ -45,10 +45,12 @@ def generate_keypair(private: str | os.PathLike[str], force: bool = False) -> tu
     check_overwrite(priv_path, force)
     check_overwrite(pub_path, force)
     key = Ed25519PrivateKey.generate()
-    pem = key.private_bytes(serialization.Encoding.PEM, serialization.PrivateFormat.PKCS8,
-                            serialization.NoEncryption())  # fmt: skip
-    pub = key.public_key().public_bytes(serialization.Encoding.PEM,
-                                        serialization.PublicFormat.SubjectPublicKeyInfo)  # fmt: skip
+    pem = key.private_bytes(
+        serialization.Encoding.PEM, serialization.PrivateFormat.PKCS8, serialization.NoEncryption()
+    )
+    pub = key.public_key().public_bytes(
+        serialization.Encoding.PEM, serialization.PublicFormat.SubjectPublicKeyInfo
+    )
     with atomic_path(priv_path) as tmp:
         fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
         with os.fdopen(fd, "wb") as fh:
@@ -65,15 +67,22 @@ def _load(path: str | os.PathLike[str], private: bool):
     p = Path(path)
     what = "private" if private else "public"
     if not p.is_file():
-        raise UserError(f"{p}: no such {what} key file (make a pair with `python -m "
-                        "vinet_lightning.deploy keygen KEY`)")  # fmt: skip
+        raise UserError(
+            f"{p}: no such {what} key file (make a pair with `python -m "
+            "vinet_lightning.deploy keygen KEY`)"
+        )
     data = p.read_bytes()
     try:
-        key = (serialization.load_pem_private_key(data, password=None) if private
-               else serialization.load_pem_public_key(data))  # fmt: skip
+        key = (
+            serialization.load_pem_private_key(data, password=None)
+            if private
+            else serialization.load_pem_public_key(data)
+        )
     except (ValueError, TypeError) as exc:
-        raise UserError(f"{p}: not an unencrypted {what} key in PEM ({exc}); use the files "
-                        "`deploy keygen` writes") from None  # fmt: skip
+        raise UserError(
+            f"{p}: not an unencrypted {what} key in PEM ({exc}); use the files "
+            "`deploy keygen` writes"
+        ) from None
     want = ed25519.Ed25519PrivateKey if private else ed25519.Ed25519PublicKey
     if not isinstance(key, want):
         raise UserError(f"{p}: a {type(key).__name__}, not an Ed25519 {what} key")
@@ -92,8 +101,12 @@ def sign_bundle(root: Path, private_key: str | os.PathLike[str]) -> str:
     sig = key.sign(data)
     key.public_key().verify(sig, data)  # raises if the key pair is broken
     kid = key_id(key.public_key())
-    doc = {"algorithm": _ALG, "key_id": kid, "signs": SUMS,
-           "signature": base64.b64encode(sig).decode("ascii")}  # fmt: skip
+    doc = {
+        "algorithm": _ALG,
+        "key_id": kid,
+        "signs": SUMS,
+        "signature": base64.b64encode(sig).decode("ascii"),
+    }
     (root / SIGNATURE).write_text(json.dumps(doc, indent=2, sort_keys=True) + "\n", "utf-8")
     return kid
 
@@ -106,8 +119,10 @@ def verify_signature(root: Path, public_key: str | os.PathLike[str]) -> str:
     kid = key_id(pub)
     path = root / SIGNATURE
     if not path.is_file():
-        raise IntegrityError(f"{root}: no {SIGNATURE}, and a signature by key {kid} "
-                             f"({public_key}) is required; build it with `--sign KEY`")  # fmt: skip
+        raise IntegrityError(
+            f"{root}: no {SIGNATURE}, and a signature by key {kid} "
+            f"({public_key}) is required; build it with `--sign KEY`"
+        )
     try:
         doc = json.loads(path.read_text("utf-8"))
         sig = base64.b64decode(doc["signature"], validate=True)
@@ -120,8 +135,12 @@ def verify_signature(root: Path, public_key: str | os.PathLike[str]) -> str:
         pub.verify(sig, (root / SUMS).read_bytes())
     except InvalidSignature:
         other = doc.get("key_id")
-        why = (f"made with another key ({other})" if other != kid
-               else "does not match the bundle's checksums")  # fmt: skip
-        raise IntegrityError(f"{path}: the signature {why}; key {kid} ({public_key}) does not "
-                             "vouch for this bundle") from None  # fmt: skip
+        why = (
+            f"made with another key ({other})"
+            if other != kid
+            else "does not match the bundle's checksums"
+        )
+        raise IntegrityError(
+            f"{path}: the signature {why}; key {kid} ({public_key}) does not vouch for this bundle"
+        ) from None
     return kid

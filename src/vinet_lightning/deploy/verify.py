@@ -50,14 +50,17 @@ def _verify(b, say, allow_unchecked: set[str]) -> dict:
         )
     unknown = sorted(set(allow_unchecked) - set(m["formats"]))
     if unknown:
-        raise BundleError(f"--allow-unchecked {', '.join(unknown)}: not a format of this bundle "
-                          f"({', '.join(m['formats'])})")  # fmt: skip
+        raise BundleError(
+            f"--allow-unchecked {', '.join(unknown)}: not a format of this bundle "
+            f"({', '.join(m['formats'])})"
+        )
     with np.load(b.path("perception/parity.npz"), allow_pickle=False) as z:
         image, imu, want = z["image"], z["imu"], z["probabilities"]
     half = m.get("dtype") == "float16"
     tol = 1e-2 if half else FP32_TOL
-    device = "cuda" if m.get("device", "cpu").startswith("cuda") and torch.cuda.is_available() \
-        else "cpu"  # fmt: skip
+    device = (
+        "cuda" if m.get("device", "cpu").startswith("cuda") and torch.cuda.is_available() else "cpu"
+    )
     runners = {
         "torchscript": lambda p, i, u: ex.run_torchscript(p, i, u, device),
         "pt2": lambda p, i, u: ex.run_pt2(p, i, u, device),
@@ -70,8 +73,11 @@ def _verify(b, say, allow_unchecked: set[str]) -> dict:
         run = runners.get(fmt)
         got = None if run is None else run(b.path(rel), image, imu)
         if got is None:
-            why = ("unknown to this vinet_lightning" if run is None else "its runtime is "
-                   "missing, or it was built for another machine")  # fmt: skip
+            why = (
+                "unknown to this vinet_lightning"
+                if run is None
+                else "its runtime is missing, or it was built for another machine"
+            )
             if fmt not in allow_unchecked:
                 raise BundleError(
                     f"{b.root}: {rel}: format {fmt} cannot be checked here ({why}); install its "
@@ -89,16 +95,23 @@ def _verify(b, say, allow_unchecked: set[str]) -> dict:
         say(f"  {fmt:<12} max |Δp| vs the build's eager model = {d:.2e} (batch 1: {d1:.2e})")
         for what, diff in (("", d), (" at batch 1", d1)):
             if not diff <= fmt_tol:
-                raise BundleError(f"{b.root}: {rel}: outputs{what} differ from the stored ones by "
-                                  f"{diff:.3e} (> {fmt_tol:g}) on this machine")  # fmt: skip
+                raise BundleError(
+                    f"{b.root}: {rel}: outputs{what} differ from the stored ones by "
+                    f"{diff:.3e} (> {fmt_tol:g}) on this machine"
+                )
     compiled = _compiled_solver(b, say)
     for t, d in b.controllers.items():
         figs = controller_checks(d, d / "check.npz", compiled)
         out["controllers"][t] = figs
-        say(f"  controller {t:<14} GP |Δ| {figs['gp_max_abs_diff']:.1e}, NMPC |Δu| "
-            f"{figs['nmpc_u_max_abs_diff']:.1e}" + (f", compiled NMPC |Δu| "
-            f"{figs['compiled_u_max_abs_diff']:.1e}" if "compiled_u_max_abs_diff" in figs
-            else ""))  # fmt: skip
+        say(
+            f"  controller {t:<14} GP |Δ| {figs['gp_max_abs_diff']:.1e}, NMPC |Δu| "
+            f"{figs['nmpc_u_max_abs_diff']:.1e}"
+            + (
+                f", compiled NMPC |Δu| {figs['compiled_u_max_abs_diff']:.1e}"
+                if "compiled_u_max_abs_diff" in figs
+                else ""
+            )
+        )
     say(f"{b.root}: verified")
     return out
 
@@ -114,8 +127,10 @@ def _compiled_solver(b, say):
         say("  NMPC         portable solver only (no compiled solver in the bundle)")
         return None
     if not str(entry.get("target", "")).startswith(host_target()):
-        say(f"  NMPC         compiled for {entry.get('target')}, this machine is {host_target()}: "
-            "not checked here")  # fmt: skip
+        say(
+            f"  NMPC         compiled for {entry.get('target')}, this machine is {host_target()}: "
+            "not checked here"
+        )
         return None
     try:
         return load_compiled(b.path(entry["library"]))

@@ -167,8 +167,14 @@ def upgrade_checkpoint(src: str | Path, dst: str | Path) -> PerceptionSpec:
 
 #: what a weights-only checkpoint keeps of a full one (no optimizer, scheduler, loop or
 #: callback state: what a registered version needs to predict, not to resume training)
-_WEIGHTS_KEEP = ("state_dict", "hyper_parameters", "datamodule_hyper_parameters",
-                 "pytorch-lightning_version", "epoch", "global_step")  # fmt: skip
+_WEIGHTS_KEEP = (
+    "state_dict",
+    "hyper_parameters",
+    "datamodule_hyper_parameters",
+    "pytorch-lightning_version",
+    "epoch",
+    "global_step",
+)
 
 
 def weights_only_checkpoint(src: str | Path, dst: str | Path) -> str:
@@ -236,8 +242,10 @@ def main(argv: list[str] | None = None) -> int:
     @user_errors_exit
     def run() -> int:
         spec = upgrade_checkpoint(args.src, args.dst)
-        print(f"wrote {args.dst}: spec D={spec.window}, C={spec.imu_channels}, patch "
-              f"{spec.patch_px} px, pairing {spec.pairing}, classes {', '.join(spec.class_names)}")  # fmt: skip
+        print(
+            f"wrote {args.dst}: spec D={spec.window}, C={spec.imu_channels}, patch "
+            f"{spec.patch_px} px, pairing {spec.pairing}, classes {', '.join(spec.class_names)}"
+        )
         return 0
 
     return run()

@@ -127,8 +127,11 @@ class VINetModule(pl.LightningModule):
         patch size, its IMU channels C): one value, one home; the checkpoint then holds them."""
         geometry = data_geometry(dm)
         net = self.net_config
-        for key, have in (("patch_size", net.patch_size), ("imu_dims", net.imu_dims),
-                          ("window", net.window)):  # fmt: skip
+        for key, have in (
+            ("patch_size", net.patch_size),
+            ("imu_dims", net.imu_dims),
+            ("window", net.window),
+        ):
             if have is not None and have != geometry[key]:
                 raise ConfigError(
                     f"model.net.{key} is {have}, but the data ({type(dm).__name__}) gives "

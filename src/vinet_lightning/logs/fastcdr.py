@@ -58,9 +58,15 @@ def _q(d: tuple, i: int) -> NS:
 def _imu(buf: memoryview) -> Any:
     h, pos = _header(buf, 0)
     d, _ = _doubles(buf, pos, 37)
-    return NS(header=h, orientation=_q(d, 0), orientation_covariance=d[4:13],
-              angular_velocity=_v3(d, 13), angular_velocity_covariance=d[16:25],
-              linear_acceleration=_v3(d, 25), linear_acceleration_covariance=d[28:37])  # fmt: skip
+    return NS(
+        header=h,
+        orientation=_q(d, 0),
+        orientation_covariance=d[4:13],
+        angular_velocity=_v3(d, 13),
+        angular_velocity_covariance=d[16:25],
+        linear_acceleration=_v3(d, 25),
+        linear_acceleration_covariance=d[28:37],
+    )
 
 
 def _odom(buf: memoryview) -> Any:

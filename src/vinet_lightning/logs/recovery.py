@@ -35,8 +35,18 @@ _CODECS = {b"": "", b"zstd": "zstd", b"lz4": "lz4"}
 HEADER, FOOTER, SCHEMA, CHANNEL, MESSAGE, CHUNK, MESSAGE_INDEX = 1, 2, 3, 4, 5, 6, 7
 ATTACHMENT, METADATA, DATA_END = 9, 12, 15
 _SUMMARY_OPS = {8, 10, 11, 13, 14}  # chunk/attachment/metadata indexes, statistics, offsets
-_KNOWN_OPS = {HEADER, FOOTER, SCHEMA, CHANNEL, MESSAGE, CHUNK, MESSAGE_INDEX, ATTACHMENT,
-              METADATA, DATA_END} | _SUMMARY_OPS  # fmt: skip
+_KNOWN_OPS = {
+    HEADER,
+    FOOTER,
+    SCHEMA,
+    CHANNEL,
+    MESSAGE,
+    CHUNK,
+    MESSAGE_INDEX,
+    ATTACHMENT,
+    METADATA,
+    DATA_END,
+} | _SUMMARY_OPS
 
 
 @dataclass

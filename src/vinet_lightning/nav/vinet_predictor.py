@@ -57,7 +57,7 @@ def _resolve_prep(path: Path, trained: dict | None, prep):
         prep_config_from_resolved,
         setting_at,
         settings_diff,
-    )  # fmt: skip
+    )
 
     if trained is None:
         given = "--prep" if prep is not None else "conf/data/default.yaml"
@@ -155,8 +155,12 @@ class VINetPredictor:
 
         net = dataclasses.asdict(self.module.net_config)
         prep = self.trained_prep if self.trained_prep is not None else self.prep.resolved()
-        dm = {"prep": prep, "imu_mean": [float(v) for v in mean],
-              "imu_std": [float(v) for v in std], "imu_channels": self.channels}  # fmt: skip
+        dm = {
+            "prep": prep,
+            "imu_mean": [float(v) for v in mean],
+            "imu_std": [float(v) for v in std],
+            "imu_channels": self.channels,
+        }
         try:
             return spec_of(net, {"class_names": self.class_names}, dm, f"--ckpt {self.ckpt}")
         except ConfigError as exc:
@@ -216,8 +220,9 @@ class VINetPredictor:
         odom, imu, pwm = self.streams(until_s)
         msg = types.SimpleNamespace(format="jpeg", data=frame.jpeg)
         t_f = frame.stamp_ns * 1e-9  # log time base, as the reader gives it
-        sample = run_time_sample(t_f, msg, IMAGE_TYPE, self.cam, odom, imu, pwm, self.prep,
-                                 r_bi=self.r_bi)  # fmt: skip
+        sample = run_time_sample(
+            t_f, msg, IMAGE_TYPE, self.cam, odom, imu, pwm, self.prep, r_bi=self.r_bi
+        )
         self._pose_at_frame = [float(np.interp(t_f, odom[:, 0], odom[:, k])) for k in (1, 2, 3)]
         return sample
 
@@ -238,12 +243,19 @@ class VINetPredictor:
         cls = self.class_names[int(np.argmax(probs))]
         # t: control time of the prediction (s); until_s: streams used up to this time (s);
         # t_frame: the frame's log time (s, as the reader and the cache index give it)
-        rec: dict[str, Any] = {"t": t, "until_s": until_s, "t_frame": sample.t, "class": cls,
-                               "probs": probs}  # fmt: skip
+        rec: dict[str, Any] = {
+            "t": t,
+            "until_s": until_s,
+            "t_frame": sample.t,
+            "class": cls,
+            "probs": probs,
+        }
         x, y, yaw = self._pose_at_frame  # where the patch lies in the world (for evaluation)
         px, py, _ = sample.patch_pose
-        rec["centre"] = (x + math.cos(yaw) * px - math.sin(yaw) * py,
-                         y + math.sin(yaw) * px + math.cos(yaw) * py)  # fmt: skip
+        rec["centre"] = (
+            x + math.cos(yaw) * px - math.sin(yaw) * py,
+            y + math.sin(yaw) * px + math.cos(yaw) * py,
+        )
         if self.keep_inputs:  # the raw sample, as the robot's model gets it
             rec.update(patch=sample.patch, imu_raw=sample.imu[:, : self.channels])
         self.records.append(rec)

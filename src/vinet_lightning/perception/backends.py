@@ -99,9 +99,11 @@ def _pt2(path: Path, threads: int | None, aoti: Path | None = None) -> Runner:
         try:
             return _torch_runner(torch._inductor.aoti_load_package(str(aoti)))
         except Exception as exc:  # another machine's package: the portable program instead
-            warn_once(f"{aoti}: the AOTInductor package does not load here "
-                      f"({type(exc).__name__}: built for another CPU or torch); running the "
-                      f"exported program {path}")  # fmt: skip
+            warn_once(
+                f"{aoti}: the AOTInductor package does not load here "
+                f"({type(exc).__name__}: built for another CPU or torch); running the "
+                f"exported program {path}"
+            )
     return _torch_runner(torch.export.load(str(path)).module())
 
 
@@ -120,9 +122,12 @@ class Perception:
     # -- construction ----------------------------------------------------------------------
     @classmethod
     def from_files(
-        cls, spec: PerceptionSpec, formats: dict[str, Path], backend: str = "torchscript",
+        cls,
+        spec: PerceptionSpec,
+        formats: dict[str, Path],
+        backend: str = "torchscript",
         threads: int | None = 1,
-    ) -> Perception:  # fmt: skip
+    ) -> Perception:
         """The backend on the bundle's exported file of its format (``formats``: manifest
         format name -> path). One UserError for an unknown backend, a format the bundle lacks
         or a missing package."""
@@ -149,8 +154,9 @@ class Perception:
         return cls(spec, _torch_runner(module.eval()), "eager")
 
     # -- inference -------------------------------------------------------------------------
-    def check_inputs(self, image: np.ndarray | None, imu: np.ndarray | None
-                     ) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    def check_inputs(
+        self, image: np.ndarray | None, imu: np.ndarray | None
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Inputs of the spec's shapes (the single-branch networks' unused input may be None:
         zeros stand in). ValueError naming the input for anything else."""
         s = self.spec
@@ -172,10 +178,16 @@ class Perception:
             if n is not None and imu.shape[0] != n:
                 raise ValueError(f"VINet inputs: {n} patches but {imu.shape[0]} IMU windows")
             n = imu.shape[0]
-        img = (np.ascontiguousarray(image) if s.modality != "imu"
-               else np.zeros((n, 3, p, p), dtype=np.uint8))  # fmt: skip
-        win = (np.ascontiguousarray(imu[:, :, :c], dtype=np.float32) if s.modality != "image"
-               else np.zeros((n, d, c), dtype=np.float32))  # fmt: skip
+        img = (
+            np.ascontiguousarray(image)
+            if s.modality != "imu"
+            else np.zeros((n, 3, p, p), dtype=np.uint8)
+        )
+        win = (
+            np.ascontiguousarray(imu[:, :, :c], dtype=np.float32)
+            if s.modality != "image"
+            else np.zeros((n, d, c), dtype=np.float32)
+        )
         return img, win
 
     def predict(self, image: np.ndarray | None, imu: np.ndarray | None) -> np.ndarray:

@@ -43,8 +43,14 @@ class Channel:
 
 
 #: the six IMU channels, in the cache's order (specific force, then angular rate)
-IMU_CHANNELS = (("ax", "m/s^2"), ("ay", "m/s^2"), ("az", "m/s^2"),
-                ("wx", "rad/s"), ("wy", "rad/s"), ("wz", "rad/s"))  # fmt: skip
+IMU_CHANNELS = (
+    ("ax", "m/s^2"),
+    ("ay", "m/s^2"),
+    ("az", "m/s^2"),
+    ("wx", "rad/s"),
+    ("wy", "rad/s"),
+    ("wz", "rad/s"),
+)
 
 
 def imu_channels_of(prep: dict[str, Any], count: int) -> tuple[Channel, ...]:
@@ -167,11 +173,18 @@ class PerceptionSpec:
         """The model's inputs as the bundle manifest describes them."""
         chans = ", ".join(f"{c.name} ({c.unit})" for c in self.channels)
         return {
-            "image": {"dtype": "uint8", "shape": [-1, 3, self.patch_px, self.patch_px],
-                      "layout": "RGB, 0..255 (converted and normalised inside)"},
-            "imu": {"dtype": "float32", "shape": [-1, self.window, self.imu_channels],
-                    "layout": chans, "rate_hz": self.imu_rate_hz},
-        }  # fmt: skip
+            "image": {
+                "dtype": "uint8",
+                "shape": [-1, 3, self.patch_px, self.patch_px],
+                "layout": "RGB, 0..255 (converted and normalised inside)",
+            },
+            "imu": {
+                "dtype": "float32",
+                "shape": [-1, self.window, self.imu_channels],
+                "layout": chans,
+                "rate_hz": self.imu_rate_hz,
+            },
+        }
 
     def skew_note(self, run_time_pairing: str = "same_time") -> str | None:
         """A note when the robot pairs frames and windows otherwise than the training did."""
@@ -223,14 +236,19 @@ def require_spec(spec: PerceptionSpec | None, where: str) -> PerceptionSpec:
 def synthetic_preprocessing(net: dict[str, Any], dm: dict[str, Any]) -> dict[str, Any]:
     """The stand-in preprocessing of a datamodule that makes no samples from logs (synthetic
     tensors): the network's geometry, flagged ``synthetic`` (a robot bundle refuses it)."""
-    return {"synthetic": True, "window": int(net.get("window", 0)),
-            "imu_rate_hz": float(dm.get("imu_rate_hz") or 30.0),
-            "patch": {"size_px": int(net.get("patch_size", 0))},
-            "pairing": {"mode": "synthetic"}, "imu_filter": "none"}  # fmt: skip
+    return {
+        "synthetic": True,
+        "window": int(net.get("window", 0)),
+        "imu_rate_hz": float(dm.get("imu_rate_hz") or 30.0),
+        "patch": {"size_px": int(net.get("patch_size", 0))},
+        "pairing": {"mode": "synthetic"},
+        "imu_filter": "none",
+    }
 
 
-def spec_of(net: dict[str, Any], section: dict[str, Any], dm: dict[str, Any], where: str
-            ) -> PerceptionSpec:  # fmt: skip
+def spec_of(
+    net: dict[str, Any], section: dict[str, Any], dm: dict[str, Any], where: str
+) -> PerceptionSpec:
     """The spec of a training: the network's settings ``net``, the checkpoint's VINet section
     (class names, terrains, catalog) and the datamodule's saved state ``dm`` (resolved
     preprocessing, normalisation, channels, label map). A datamodule without preprocessing

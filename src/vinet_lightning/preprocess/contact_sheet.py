@@ -26,8 +26,13 @@ def contact_sheet(path: str | Path, cfg: PrepConfig, out: str | Path, n: int = 2
     pick = np.unique(np.linspace(0, m - 1, min(n, m)).round().astype(int)) if m else []
     cols = 6
     rows = max(1, -(-len(pick) // cols))
-    fig, axes = plt.subplots(2 * rows, cols, figsize=(2.2 * cols, 3.6 * rows),
-                             gridspec_kw={"height_ratios": [2, 1] * rows}, squeeze=False)  # fmt: skip
+    fig, axes = plt.subplots(
+        2 * rows,
+        cols,
+        figsize=(2.2 * cols, 3.6 * rows),
+        gridspec_kw={"height_ratios": [2, 1] * rows},
+        squeeze=False,
+    )
     for ax in axes.ravel():
         ax.set_axis_off()
     tt = np.arange(cfg.window) / cfg.imu_rate_hz

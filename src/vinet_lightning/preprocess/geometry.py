@@ -105,9 +105,15 @@ class Camera:
 
 
 def lookahead_point(
-    x: np.ndarray, y: np.ndarray, yaw: np.ndarray, v: np.ndarray, w: np.ndarray,
-    horizon_s: float, min_m: float, max_m: float,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+    x: np.ndarray,
+    y: np.ndarray,
+    yaw: np.ndarray,
+    v: np.ndarray,
+    w: np.ndarray,
+    horizon_s: float,
+    min_m: float,
+    max_m: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Where a unicycle at (x, y, yaw) with speed v, turn rate w arrives along its arc.
 
     The arc length is ``v * horizon_s`` clamped to [min_m, max_m] (so fast driving does not push
@@ -196,8 +202,9 @@ def patches_in_view(
     lft = np.stack([-np.sin(psi), np.cos(psi)], -1)
     h = side / 2
     signs = np.array([[1, 1], [1, -1], [-1, 1], [-1, -1]], dtype=float)  # (front, left) corners
-    xy = np.stack([cx, cy], -1)[:, None, :] + h * (signs[None, :, :1] * f[:, None, :]
-                                                    + signs[None, :, 1:] * lft[:, None, :])  # fmt: skip
+    xy = np.stack([cx, cy], -1)[:, None, :] + h * (
+        signs[None, :, :1] * f[:, None, :] + signs[None, :, 1:] * lft[:, None, :]
+    )
     pts = np.concatenate([xy, np.full((*xy.shape[:2], 1), ground_z)], -1).reshape(-1, 3)
     uv, z = cam.project(pts)
     uv, z = uv.reshape(-1, 4, 2), z.reshape(-1, 4)
@@ -208,15 +215,25 @@ def patches_in_view(
 
 
 def warp_patch(
-    img: np.ndarray, cam: Camera, h: np.ndarray, cx: float, cy: float, psi: float,
-    side: float, n: int, ground_z: float,
-) -> np.ndarray:  # fmt: skip
+    img: np.ndarray,
+    cam: Camera,
+    h: np.ndarray,
+    cx: float,
+    cy: float,
+    psi: float,
+    side: float,
+    n: int,
+    ground_z: float,
+) -> np.ndarray:
     """The (n, n, C) top-down patch: a perspective warp, or a remap when the lens distorts."""
     if not cam.distorted:
         return cv2.warpPerspective(
-            img, h, (n, n), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
+            img,
+            h,
+            (n, n),
+            flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
             borderMode=cv2.BORDER_REPLICATE,
-        )  # fmt: skip
+        )
     pts = patch_ground_points(cx, cy, psi, side, n).reshape(-1, 3) + np.array([0, 0, ground_z])
     uv, _ = cam.project(pts)
     mx = uv[:, 0].reshape(n, n).astype(np.float32)

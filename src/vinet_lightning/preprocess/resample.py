@@ -85,9 +85,14 @@ class CausalImuStream:
     (the runtime's ring buffer keeps the recent ones)."""
 
     def __init__(
-        self, rate_hz: float, max_gap_s: float, order: int = 4, cutoff_ratio: float = 0.8,
-        keep_finished: bool = True, emit=None,
-    ) -> None:  # fmt: skip
+        self,
+        rate_hz: float,
+        max_gap_s: float,
+        order: int = 4,
+        cutoff_ratio: float = 0.8,
+        keep_finished: bool = True,
+        emit=None,
+    ) -> None:
         self.rate_hz, self.max_gap_s = rate_hz, max_gap_s
         self.order, self.cutoff_ratio = order, cutoff_ratio
         self.keep_finished = keep_finished
@@ -208,9 +213,15 @@ class ImuResampler:
     """Filtered, gap-aware IMU that can be sampled at arbitrary window times."""
 
     def __init__(
-        self, t: np.ndarray, values: np.ndarray, rate_hz: float, max_gap_s: float,
-        order: int = 4, cutoff_ratio: float = 0.8, imu_filter: str = "causal",
-    ) -> None:  # fmt: skip
+        self,
+        t: np.ndarray,
+        values: np.ndarray,
+        rate_hz: float,
+        max_gap_s: float,
+        order: int = 4,
+        cutoff_ratio: float = 0.8,
+        imu_filter: str = "causal",
+    ) -> None:
         """``t`` (N,) increasing seconds, ``values`` (N, C); cutoff = cutoff_ratio · rate_hz / 2;
         ``imu_filter``: ``causal`` or ``zero_phase`` (module docstring)."""
         if imu_filter not in IMU_FILTERS:

@@ -50,9 +50,16 @@ __all__ = [
 ]
 
 INDEX_DTYPE = np.dtype(
-    [("t", "f8"), ("t_pair", "f8"), ("terrain", "U32"), ("img", "i8"), ("has_pwm", "?"),
-     ("dist", "f4"), ("speed", "f4")]
-)  # fmt: skip
+    [
+        ("t", "f8"),
+        ("t_pair", "f8"),
+        ("terrain", "U32"),
+        ("img", "i8"),
+        ("has_pwm", "?"),
+        ("dist", "f4"),
+        ("speed", "f4"),
+    ]
+)
 _ODOM_MAX_GAP_S = 0.25  # frame times farther than this from any odometry message: no pose
 
 
@@ -89,8 +96,9 @@ def process_log(path: str | Path, cfg: PrepConfig, tmap: TopicMap | None = None)
     tf = StaticTf()
     if tmap.tf_static:
         tf.add_messages(log.messages.get(tmap.tf_static, []))
-    imu = imu_resampler(st.imu, _imu_rotation(log, tmap, tf) if cfg.rotate_imu_to_base else None,
-                        cfg)  # fmt: skip
+    imu = imu_resampler(
+        st.imu, _imu_rotation(log, tmap, tf) if cfg.rotate_imu_to_base else None, cfg
+    )
     sidecar = load_sidecar(cfg.labels.sidecar) if cfg.labels.sidecar else None
     sem = st.semantic(sidecar)
     frames = log.messages.get(tmap.image, []) if tmap.image else []
@@ -163,9 +171,15 @@ def process_log(path: str | Path, cfg: PrepConfig, tmap: TopicMap | None = None)
     index["speed"] = np.interp(t_pair[sel], st.odom[:, 0], st.odom[:, 4]) if len(sel) else 0.0
     info["terrains"] = sorted(set(index["terrain"].tolist()))
     return LogSamples(
-        images=images, imu=imu_out, index=index, frames=len(frames) or len(anchors),
-        dropped=dict(drops.counts), examples=drops.examples, info=info, warnings=list(log.warnings),
-    )  # fmt: skip
+        images=images,
+        imu=imu_out,
+        index=index,
+        frames=len(frames) or len(anchors),
+        dropped=dict(drops.counts),
+        examples=drops.examples,
+        info=info,
+        warnings=list(log.warnings),
+    )
 
 
 def imu_resampler(imu: np.ndarray, r_bi: np.ndarray | None, cfg: PrepConfig) -> ImuResampler:
@@ -174,8 +188,15 @@ def imu_resampler(imu: np.ndarray, r_bi: np.ndarray | None, cfg: PrepConfig) -> 
     vals = imu[:, 1:].copy()
     if r_bi is not None:
         vals = rotate_imu(vals, r_bi)
-    return ImuResampler(imu[:, 0], vals, cfg.imu_rate_hz, cfg.max_imu_gap_s, cfg.filter_order,
-                        cfg.cutoff_ratio, cfg.imu_filter)  # fmt: skip
+    return ImuResampler(
+        imu[:, 0],
+        vals,
+        cfg.imu_rate_hz,
+        cfg.max_imu_gap_s,
+        cfg.filter_order,
+        cfg.cutoff_ratio,
+        cfg.imu_filter,
+    )
 
 
 def imu_pwm_windows(
@@ -184,8 +205,9 @@ def imu_pwm_windows(
     """Window times (M, D), IMU windows (M, D, 6) and their validity, PWM (rows t, then k
     fields: left, right by default) held at the same times (M, D, k) and its validity, for
     pairing times ``anchors``."""
-    times = window_times(np.asarray(anchors, dtype=np.float64), cfg.window, cfg.imu_rate_hz,
-                         centred)  # fmt: skip
+    times = window_times(
+        np.asarray(anchors, dtype=np.float64), cfg.window, cfg.imu_rate_hz, centred
+    )
     win, ok = imu.sample(times)
     pw, pw_ok = hold(pwm[:, 0], pwm[:, 1:], times)
     return times, win, ok, pw, pw_ok
@@ -204,9 +226,16 @@ class RunTimeSample:
 
 
 def run_time_sample(
-    t_frame: float, frame_msg: Any, img_type: str, cam: Camera, odom: np.ndarray,
-    imu: np.ndarray, pwm: np.ndarray, cfg: PrepConfig, r_bi: np.ndarray | None = None,
-) -> RunTimeSample:  # fmt: skip
+    t_frame: float,
+    frame_msg: Any,
+    img_type: str,
+    cam: Camera,
+    odom: np.ndarray,
+    imu: np.ndarray,
+    pwm: np.ndarray,
+    cfg: PrepConfig,
+    r_bi: np.ndarray | None = None,
+) -> RunTimeSample:
     """One frame's sample from the streams received so far, exactly as :func:`process_log`
     builds it with ``pairing.mode: same_time`` (patch from odometry v, ω and heading at the
     frame's time; IMU window ending at it, PWM held). Streams are :class:`Streams` arrays
@@ -260,9 +289,13 @@ def frame_pose(
 
 
 def frame_patch(
-    frame_msg: Any, img_type: str, cam: Camera, h: np.ndarray,
-    pose: tuple[float, float, float], cfg: PrepConfig,
-) -> np.ndarray:  # fmt: skip
+    frame_msg: Any,
+    img_type: str,
+    cam: Camera,
+    h: np.ndarray,
+    pose: tuple[float, float, float],
+    cfg: PrepConfig,
+) -> np.ndarray:
     """Decode one frame and warp its patch at ``pose`` (from :func:`frame_pose`) → (3, P, P)
     RGB uint8, as the cache stores it; ValueError when the image cannot be decoded."""
     return _patch(frame_msg, img_type, cam, h, *pose, cfg.patch)
@@ -348,8 +381,14 @@ def _cameras(log: LogData, tmap: TopicMap, tf: StaticTf, frames: list) -> list[C
             if key not in models:
                 if not any(key[2]):
                     raise LogError(f"{log.path}: topic {tmap.camera_info}: all-zero K matrix")
-                models[key] = Camera(key[0], key[1], np.array(key[2], float).reshape(3, 3),
-                                     np.array(key[3], float), r_cb, t_cb)  # fmt: skip
+                models[key] = Camera(
+                    key[0],
+                    key[1],
+                    np.array(key[2], float).reshape(3, 3),
+                    np.array(key[3], float),
+                    r_cb,
+                    t_cb,
+                )
             if body is not None:
                 by_payload[body] = models[key]
             out.append(models[key])
@@ -361,8 +400,9 @@ def _cameras(log: LogData, tmap: TopicMap, tf: StaticTf, frames: list) -> list[C
             "camera_intrinsics in the topic map"
         )
     ci = tmap.camera_intrinsics
-    cam = Camera(ci.width, ci.height, np.array(ci.k, float).reshape(3, 3), np.array(ci.d, float),
-                 r_cb, t_cb)  # fmt: skip
+    cam = Camera(
+        ci.width, ci.height, np.array(ci.k, float).reshape(3, 3), np.array(ci.d, float), r_cb, t_cb
+    )
     return [cam] * len(frames)
 
 
@@ -401,9 +441,14 @@ def _odom_at(odom: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, ...]:
 
 
 def _frame_anchors(
-    t_f: np.ndarray, order: np.ndarray, odom: np.ndarray, cams: list[Camera], cfg: PrepConfig,
-    drops: _Drops, topic: str,
-) -> tuple[np.ndarray, list[int], list]:  # fmt: skip
+    t_f: np.ndarray,
+    order: np.ndarray,
+    odom: np.ndarray,
+    cams: list[Camera],
+    cfg: PrepConfig,
+    drops: _Drops,
+    topic: str,
+) -> tuple[np.ndarray, list[int], list]:
     """Per usable frame: the pairing time, the frame's row, and (camera, patch pose, H, dist, t)."""
     p, pr = cfg.patch, cfg.pairing
     x, y, yaw, v, w, inside = _odom_at(odom, t_f)
@@ -425,13 +470,15 @@ def _frame_anchors(
         cands = s_nom[:, None]
     m, kc = cands.shape
     zero = np.zeros((m, kc))
-    qx, qy, qpsi = arc_point(zero, zero, zero, np.repeat(v[:, None], kc, 1),
-                             np.repeat(w[:, None], kc, 1), cands)  # fmt: skip
+    qx, qy, qpsi = arc_point(
+        zero, zero, zero, np.repeat(v[:, None], kc, 1), np.repeat(w[:, None], kc, 1), cands
+    )
     fit = np.zeros((m, kc), dtype=bool)
     for cam in {id(c): c for c in cams}.values():
         rows_c = np.flatnonzero([c is cam for c in cams])
-        fit[rows_c] = patches_in_view(cam, qx[rows_c].ravel(), qy[rows_c].ravel(),
-                                      qpsi[rows_c].ravel(), p.side_m, p.ground_z).reshape(-1, kc)  # fmt: skip
+        fit[rows_c] = patches_in_view(
+            cam, qx[rows_c].ravel(), qy[rows_c].ravel(), qpsi[rows_c].ravel(), p.side_m, p.ground_z
+        ).reshape(-1, kc)
     ot, ox, oy = odom[:, 0], odom[:, 1], odom[:, 2]
     anchors, rows, extra = [], [], []
     for i in order:
@@ -455,8 +502,9 @@ def _frame_anchors(
         dist = 0.0
         t_pair = t_f[i]
         if pr.mode == "nearest":
-            t_pair, dist = _closest_pass(ot, ox, oy, t_f[i], float(px), float(py), pr.max_distance_m,
-                                         pr.max_search_s)  # fmt: skip
+            t_pair, dist = _closest_pass(
+                ot, ox, oy, t_f[i], float(px), float(py), pr.max_distance_m, pr.max_search_s
+            )
             if t_pair is None:
                 # still closing in when odometry ends: the log is too short, not a miss
                 reason = "log_ends_before_patch" if dist < 0 else "patch_not_reached"
@@ -469,9 +517,15 @@ def _frame_anchors(
 
 
 def _closest_pass(
-    ot: np.ndarray, ox: np.ndarray, oy: np.ndarray, t: float, cx: float, cy: float,
-    bound: float, horizon: float,
-) -> tuple[float | None, float]:  # fmt: skip
+    ot: np.ndarray,
+    ox: np.ndarray,
+    oy: np.ndarray,
+    t: float,
+    cx: float,
+    cy: float,
+    bound: float,
+    horizon: float,
+) -> tuple[float | None, float]:
     """Time the odometry first passes closest to (cx, cy) after t (within ``bound`` m).
 
     Not reached: (None, min distance), or (None, -1.0) when the robot was still approaching
@@ -516,8 +570,9 @@ def _imu_only_anchors(
     return t[moving], [], []
 
 
-def _patch(msg: Any, msgtype: str, cam: Camera, h: np.ndarray, cx: float, cy: float, psi: float,
-           p: Any) -> np.ndarray:  # fmt: skip
+def _patch(
+    msg: Any, msgtype: str, cam: Camera, h: np.ndarray, cx: float, cy: float, psi: float, p: Any
+) -> np.ndarray:
     """Decode one frame (reduced when the patch allows) and warp it → (3, P, P) RGB uint8."""
     import cv2
 

@@ -15,8 +15,17 @@ from vinet_lightning.errors import ConfigError
 from vinet_lightning.logs.topics import TopicMap, load_topic_map
 from vinet_lightning.preprocess.code_digest import code_digest
 
-__all__ = ["RUN_TIME_EXEMPT", "LabelSettings", "PairingSettings", "PatchSettings",
-           "PrepConfig", "load_prep_config", "prep_config_from_resolved", "setting_at", "settings_diff"]  # fmt: skip
+__all__ = [
+    "RUN_TIME_EXEMPT",
+    "LabelSettings",
+    "PairingSettings",
+    "PatchSettings",
+    "PrepConfig",
+    "load_prep_config",
+    "prep_config_from_resolved",
+    "setting_at",
+    "settings_diff",
+]
 
 
 @dataclass(frozen=True)

@@ -151,9 +151,18 @@ class LiveSensors:
                 p, tw = m["pose"]["pose"], m["twist"]["twist"]
                 q = p["orientation"]
                 self._odom.append(
-                    (ns, p["position"]["x"], p["position"]["y"], q["x"], q["y"], q["z"], q["w"],
-                     tw["linear"]["x"], tw["angular"]["z"])
-                )  # fmt: skip
+                    (
+                        ns,
+                        p["position"]["x"],
+                        p["position"]["y"],
+                        q["x"],
+                        q["y"],
+                        q["z"],
+                        q["w"],
+                        tw["linear"]["x"],
+                        tw["angular"]["z"],
+                    )
+                )
             new = self._odom[n_old:]
             self._odom_ns = np.concatenate(
                 [self._odom_ns, np.array([r[0] for r in new], dtype=np.int64)]

@@ -246,8 +246,12 @@ def material_visual(m: Material, prior: MaterialPrior | None = None) -> Visual:
     variation = min(
         max(st.variation * (1.0 + 0.6 * m.looseness) * (1.0 - 0.6 * m.polish), 0.0), 1.0
     )
-    return Visual(family=family, colors=colors, scale_m=float(min(max(scale, 0.001), 2.0)),
-                  variation=float(variation))  # fmt: skip
+    return Visual(
+        family=family,
+        colors=colors,
+        scale_m=float(min(max(scale, 0.001), 2.0)),
+        variation=float(variation),
+    )
 
 
 # ---------------------------------------------------------------------------------------------

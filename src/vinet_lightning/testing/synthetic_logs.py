@@ -183,12 +183,19 @@ def _messages(cfg: SynthLog) -> list[tuple[int, str, str, dict]]:
         t_plan = np.arange(0, cfg.duration_s, 0.1)
         xp, yp, yawp, _ = _pose(cfg, t_plan)
         dx, dy = -np.sin(yawp) * cfg.plan_offset_m, np.cos(yawp) * cfg.plan_offset_m
-        poses = [{"header": hdr(t, "odom"), "pose": {
-            "position": {"x": float(xp[i] + dx[i]), "y": float(yp[i] + dy[i]), "z": 0.0},
-            "orientation": {"z": math.sin(yawp[i] / 2), "w": math.cos(yawp[i] / 2)}}}
-            for i, t in enumerate(t_plan)]  # fmt: skip
-        out.append((ns(0.0), "plan", "nav_msgs/msg/Path",
-                    {"header": hdr(0.0, "odom"), "poses": poses}))  # fmt: skip
+        poses = [
+            {
+                "header": hdr(t, "odom"),
+                "pose": {
+                    "position": {"x": float(xp[i] + dx[i]), "y": float(yp[i] + dy[i]), "z": 0.0},
+                    "orientation": {"z": math.sin(yawp[i] / 2), "w": math.cos(yawp[i] / 2)},
+                },
+            }
+            for i, t in enumerate(t_plan)
+        ]
+        out.append(
+            (ns(0.0), "plan", "nav_msgs/msg/Path", {"header": hdr(0.0, "odom"), "poses": poses})
+        )
     if cfg.controller:
         for t in np.arange(0, cfg.duration_s, 0.5):
             out.append((ns(t), "active", "std_msgs/msg/String", {"data": cfg.controller}))
@@ -212,11 +219,19 @@ def _messages(cfg: SynthLog) -> list[tuple[int, str, str, dict]]:
         ):
             t_stamp = t - 0.5
         order_key[len(out)] = ns(t)  # written when recorded, stamped earlier: time goes backwards
-        out.append((ns(t_stamp), "imu", "sensor_msgs/msg/Imu", {
-            "header": hdr(t_stamp, "imu_link"), "orientation": {"w": 1.0},
-            "angular_velocity": dict(zip("xyz", map(float, gyro))),
-            "linear_acceleration": dict(zip("xyz", map(float, vals))),
-        }))  # fmt: skip
+        out.append(
+            (
+                ns(t_stamp),
+                "imu",
+                "sensor_msgs/msg/Imu",
+                {
+                    "header": hdr(t_stamp, "imu_link"),
+                    "orientation": {"w": 1.0},
+                    "angular_velocity": dict(zip("xyz", map(float, gyro))),
+                    "linear_acceleration": dict(zip("xyz", map(float, vals))),
+                },
+            )
+        )
     t_pwm = np.arange(0, cfg.duration_s, 1 / cfg.pwm_hz)
     _, _, _, vp = _pose(cfg, t_pwm)
     for i, t in enumerate(t_pwm):
@@ -246,16 +261,40 @@ def _messages(cfg: SynthLog) -> list[tuple[int, str, str, dict]]:
                     "mono8": cv2.cvtColor(img, cv2.COLOR_RGB2GRAY),
                 }[cfg.raw_image]
                 ch = 1 if arr.ndim == 2 else 3
-                out.append((ns(t), "image", "sensor_msgs/msg/Image", {
-                    "header": h, "height": cfg.height, "width": cfg.width,
-                    "encoding": cfg.raw_image, "is_bigendian": 0, "step": cfg.width * ch,
-                    "data": np.ascontiguousarray(arr).tobytes()}))  # fmt: skip
+                out.append(
+                    (
+                        ns(t),
+                        "image",
+                        "sensor_msgs/msg/Image",
+                        {
+                            "header": h,
+                            "height": cfg.height,
+                            "width": cfg.width,
+                            "encoding": cfg.raw_image,
+                            "is_bigendian": 0,
+                            "step": cfg.width * ch,
+                            "data": np.ascontiguousarray(arr).tobytes(),
+                        },
+                    )
+                )
             if cfg.camera_info:
-                out.append((ns(t), "camera_info", "sensor_msgs/msg/CameraInfo", {
-                    "header": h, "height": cfg.height, "width": cfg.width,
-                    "distortion_model": "plumb_bob", "d": [0.0] * 5,
-                    "k": k.ravel().tolist(), "r": np.eye(3).ravel().tolist(),
-                    "p": np.hstack([k, np.zeros((3, 1))]).ravel().tolist()}))  # fmt: skip
+                out.append(
+                    (
+                        ns(t),
+                        "camera_info",
+                        "sensor_msgs/msg/CameraInfo",
+                        {
+                            "header": h,
+                            "height": cfg.height,
+                            "width": cfg.width,
+                            "distortion_model": "plumb_bob",
+                            "d": [0.0] * 5,
+                            "k": k.ravel().tolist(),
+                            "r": np.eye(3).ravel().tolist(),
+                            "p": np.hstack([k, np.zeros((3, 1))]).ravel().tolist(),
+                        },
+                    )
+                )
             name = cfg.stripes[terc[i]][1]
             out.append((ns(t), "terrain", "std_msgs/msg/String", {"data": name}))
     keys = [order_key.get(i, m[0]) for i, m in enumerate(out)]
@@ -327,9 +366,19 @@ def _build(store: Any, typ: str, value: dict) -> Any:
     return store.types[typ](**kwargs)
 
 
-_NP = {"float64": np.float64, "float32": np.float32, "uint8": np.uint8, "int32": np.int32,
-       "uint32": np.uint32, "int8": np.int8, "uint16": np.uint16, "int16": np.int16,
-       "int64": np.int64, "uint64": np.uint64, "bool": np.bool_}  # fmt: skip
+_NP = {
+    "float64": np.float64,
+    "float32": np.float32,
+    "uint8": np.uint8,
+    "int32": np.int32,
+    "uint32": np.uint32,
+    "int8": np.int8,
+    "uint16": np.uint16,
+    "int16": np.int16,
+    "int64": np.int64,
+    "uint64": np.uint64,
+    "bool": np.bool_,
+}
 
 
 def _field(store: Any, node: int, spec: Any, v: Any) -> Any:

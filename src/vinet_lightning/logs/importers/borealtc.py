@@ -208,8 +208,11 @@ def write_run(
     si = np.ones(len(ti), bool) if t_range is None else (ti >= t_range[0]) & (ti < t_range[1])
     sp = np.ones(len(tp), bool) if t_range is None else (tp >= t_range[0]) & (tp < t_range[1])
     events = [(round(ti[i] * 1e9), 0, "imu", int(i)) for i in np.flatnonzero(si)]
-    events += [(round(tp[i] * 1e9), k, key, int(i)) for i in np.flatnonzero(sp)
-               for k, key in ((1, "wheels"), (2, "odom"))]  # fmt: skip
+    events += [
+        (round(tp[i] * 1e9), k, key, int(i))
+        for i in np.flatnonzero(sp)
+        for k, key in ((1, "wheels"), (2, "odom"))
+    ]
     events.sort()
     meta = {
         "terrain": run.terrain,
@@ -301,8 +304,15 @@ def import_borealtc(
                 for j in range(n):
                     rng = (start + j * partition_s, start + (j + 1) * partition_s)
                     path = folder / f"{run.name}_p{j:03d}.mcap"
-                    write_run(run, path, imu, pro, rng, track_m,
-                              {"partition": str(j), "partition_s": str(partition_s)})  # fmt: skip
+                    write_run(
+                        run,
+                        path,
+                        imu,
+                        pro,
+                        rng,
+                        track_m,
+                        {"partition": str(j), "partition_s": str(partition_s)},
+                    )
                     res.written.append(path)
                 with atomic_path(done) as tmp:  # the run's partitions are all there
                     tmp.write_text(f"{n}\n")
