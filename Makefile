@@ -46,9 +46,13 @@ SIM_DATA ?= out/sim_default
 DEMO_SPLIT := --data.init_args.sources $(DEMO)/logs --data.init_args.terrains paper_material --data.init_args.label_table $(DEMO)/sim_eq1.yaml --data.init_args.block_s 5 --data.init_args.guard_s 2
 CLS5 := --config conf/experiment/cls5.yaml --config conf/profile/cpu_smoke.yaml
 # the demo: the material world (look and mechanics from one material) with pre-trained Lite0;
-# 2 epochs: known-terrain val/acc 0.98 after epoch 2 (out/demo_e, 2026-12-17), on validation data
-DEMO_CLS5 := --config conf/experiment/cls5.yaml --config conf/profile/pretrained.yaml --trainer.max_epochs 2
+# 1 epoch: known-terrain val/acc 0.96 after epoch 1 and 0.98 after epoch 2 (validation data of
+# out/demo_q, 2026-12-17); one epoch keeps the demo under 10 minutes
+DEMO_CLS5 := --config conf/experiment/cls5.yaml --config conf/profile/pretrained.yaml --trainer.max_epochs 1
 DEMO_LOG := $(DEMO)/logs/perception/m_transition_s0022.mcap
+# the demo's training and test use both cores (the demo runs alone; the one-thread default above
+# is for shared cores)
+DEMO_THREADS ?= 2
 
 demo: setup  ## the main job end to end on simulated data (into $(DEMO)/, about 10 min)
 	@echo "== 1/10 simulate: a small material-world dataset (look and mechanics from one material, rho 1, per-log appearance) -> $(DEMO)/logs"
@@ -62,9 +66,9 @@ demo: setup  ## the main job end to end on simulated data (into $(DEMO)/, about 
 	@echo "== 4/10 navigation labels for the unknown terrains by tracking RMSE (eq. 1)"
 	$(PY) -m vinet_lightning.nav label --controllers $(DEMO)/controllers --references circle lane_change figure_eight --out $(DEMO)/sim_eq1.yaml --force
 	@echo "== 5/10 train VINet (cls5, pretrained profile: EfficientNet-Lite0 ImageNet weights), logged to MLflow (registry/mlflow.db)"
-	$(PY) -m vinet_lightning fit $(DEMO_CLS5) $(DEMO_SPLIT) --trainer.default_root_dir $(DEMO)/runs/cls5
+	OMP_NUM_THREADS=$(DEMO_THREADS) $(PY) -m vinet_lightning fit $(DEMO_CLS5) $(DEMO_SPLIT) --trainer.default_root_dir $(DEMO)/runs/cls5
 	@echo "== 6/10 test on the unknown terrains against their navigation labels (test/acc beside test/majority_baseline)"
-	$(PY) -m vinet_lightning test $(DEMO_CLS5) $(DEMO_SPLIT) --trainer.default_root_dir $(DEMO)/runs/cls5 --ckpt_path $(DEMO)/runs/cls5/checkpoints/best.ckpt
+	OMP_NUM_THREADS=$(DEMO_THREADS) $(PY) -m vinet_lightning test $(DEMO_CLS5) $(DEMO_SPLIT) --trainer.default_root_dir $(DEMO)/runs/cls5 --ckpt_path $(DEMO)/runs/cls5/checkpoints/best.ckpt
 	@echo "== 7/10 register the model with its controllers and promote it to champion (conf/registry/demo_policy.yaml)"
 	$(PY) -m vinet_lightning.registry register --ckpt $(DEMO)/runs/cls5/checkpoints/best.ckpt --controllers $(DEMO)/controllers
 	$(PY) -m vinet_lightning.registry promote vinet latest --alias champion --policy conf/registry/demo_policy.yaml
@@ -73,7 +77,7 @@ demo: setup  ## the main job end to end on simulated data (into $(DEMO)/, about 
 	$(PY) -m vinet_lightning.deploy --model vinet@champion --out $(DEMO)/dist --force
 	$(PY) -m vinet_lightning.deploy verify $$(ls -td $(DEMO)/dist/vinet-v*/ | head -1)
 	@echo "== 9/10 navigate mulch -> soil -> artificial grass: the on-robot runtime from the verified bundle (and the oracle) vs single-terrain controllers"
-	$(PY) -m vinet_lightning.nav navigate --course m_mulch_soil_artificial_grass --controllers $(DEMO)/controllers --labels $(DEMO)/sim_eq1.yaml --references slalom lane_change --seeds 0 1 --bundle $$(ls -td $(DEMO)/dist/vinet-v*/ | head -1) --out-dir $(DEMO)/nav --force
+	$(PY) -m vinet_lightning.nav navigate --course m_mulch_soil_artificial_grass --controllers $(DEMO)/controllers --labels $(DEMO)/sim_eq1.yaml --references slalom lane_change --seeds 0 --bundle $$(ls -td $(DEMO)/dist/vinet-v*/ | head -1) --out-dir $(DEMO)/nav --force
 	@echo "== 10/10 on-robot runtime: replay a recorded log through the bundle's loop (decisions, faults, latency per stage)"
 	$(PY) -m vinet_lightning.runtime --bundle $$(ls -td $(DEMO)/dist/vinet-v*/ | head -1) --replay $(DEMO_LOG) --out $(DEMO)/runtime/replay.mcap
 	@echo "demo done: $(DEMO)/ (contact_sheet.png, nav/*.png, dist/, runtime/*.mcap); runs: make mlflow-ui"
