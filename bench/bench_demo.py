@@ -1,0 +1,126 @@
+"""`make demo`'s wall time, per step and in total (the README's aim: under 10 minutes here).
+
+Runs ``make demo DEMO=<dir>`` (the setup check included), stamps every output line with the time
+it arrived, and writes bench/results/demo_time.json with provenance: each of the ten steps'
+seconds (from its ``== k/10`` line to the next), the total, the load average before and after,
+and the demo's headline figures as printed (known-terrain val/acc from the promotion check,
+unknown-terrain test/acc and its majority baseline). Run it on an otherwise idle machine: the
+figure is only meaningful alone.
+
+    python bench/bench_demo.py --demo out/demo_bench
+    python bench/bench_demo.py --from-log /tmp/demo.log   # a log of `make demo` with
+                                                          # "HH:MM:SS " before each line
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime as dt
+import os
+import re
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+AIM_S = 600.0
+_STEP = re.compile(r"== (\d+)/10 (.*)")
+_FIGURES = {
+    "val_acc": re.compile(r"\[ ok \] val/acc >= [0-9.]+: ([0-9.]+)"),
+    "test_acc_unknown": re.compile(r"│\s+test/acc_unknown\s+│\s+([0-9.]+)"),
+    "test_majority_baseline": re.compile(r"│\s+test/majority_baseline\s+│\s+([0-9.]+)"),
+}
+
+
+def summarise(lines: list[tuple[float, str]], t_start: float, t_end: float) -> dict:
+    """Per-step seconds and the figures from (arrival time s, line) pairs."""
+    marks = []
+    for t, line in lines:
+        m = _STEP.search(line)
+        if m and (not marks or marks[-1][0] != int(m.group(1))):
+            marks.append((int(m.group(1)), m.group(2).split(":")[0].strip(), t))
+    steps = []
+    for i, (k, name, t) in enumerate(marks):
+        t_next = marks[i + 1][2] if i + 1 < len(marks) else t_end
+        steps.append({"step": k, "name": name, "seconds": round(t_next - t, 1)})
+    figures = {}
+    for key, rx in _FIGURES.items():
+        for _, line in lines:
+            m = rx.search(line)
+            if m:
+                figures[key] = float(m.group(1))
+                break
+    total = t_end - t_start
+    return {
+        "total_s": round(total, 1),
+        "setup_s": round(marks[0][2] - t_start, 1) if marks else None,
+        "steps": steps,
+        "figures": figures,
+        "aim_s": AIM_S,
+        "aim_met": total <= AIM_S,
+    }
+
+
+def _from_log(path: Path) -> tuple[list[tuple[float, str]], float, float]:
+    """Lines of a log stamped ``HH:MM:SS `` (one day; the last line's time ends the run)."""
+    out = []
+    for raw in path.read_text(errors="replace").replace("\r", "\n").splitlines():
+        m = re.match(r"(\d\d):(\d\d):(\d\d) (.*)", raw)
+        if m:
+            h, mi, s = (int(m.group(i)) for i in (1, 2, 3))
+            out.append((h * 3600 + mi * 60 + s, m.group(4)))
+    if not out:
+        raise SystemExit(f"error: {path}: no line starts with HH:MM:SS")
+    return out, out[0][0], out[-1][0]
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    ap.add_argument("--demo", default="out/demo_bench", help="the DEMO folder (overwritten)")
+    ap.add_argument("--from-log", type=Path, help="summarise a stamped log instead of running")
+    ap.add_argument("--out", default="bench/results/demo_time.json")
+    args = ap.parse_args()
+
+    from vinet_lightning.provenance import write_result
+
+    load_before = [round(x, 2) for x in os.getloadavg()]
+    if args.from_log:
+        lines, t0, t1 = _from_log(args.from_log)
+        how = f"summarised from {args.from_log} (a `make demo` run with stamped lines)"
+    else:
+        lines, t0 = [], time.monotonic()
+        cmd = ["make", "demo", f"DEMO={args.demo}"]
+        with subprocess.Popen(
+            cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, bufsize=1
+        ) as proc:
+            assert proc.stdout is not None
+            for line in proc.stdout:
+                lines.append((time.monotonic(), line.rstrip("\n")))
+                sys.stdout.write(f"{dt.datetime.now():%H:%M:%S} {line}")
+        t1 = time.monotonic()
+        if proc.returncode:
+            print(f"error: `{' '.join(cmd)}` exited with {proc.returncode}", file=sys.stderr)
+            return proc.returncode
+        how = f"`make demo DEMO={args.demo}`, run by this script"
+    result = summarise(lines, t0, t1)
+    result.update(
+        how=how,
+        loadavg_before=load_before,
+        loadavg_after=[round(x, 2) for x in os.getloadavg()],
+    )
+    for s in result["steps"]:
+        print(f"  {s['step']:>2}/10 {s['seconds']:7.1f} s  {s['name']}")
+    print(
+        f"total {result['total_s']:.1f} s (aim {AIM_S:.0f} s: "
+        f"{'met' if result['aim_met'] else 'not met'}); figures {result['figures']}"
+    )
+    path = write_result(args.out, result, args=vars(args))
+    print(f"wrote {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
