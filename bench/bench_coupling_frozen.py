@@ -24,12 +24,12 @@ fusion gain G = acc(fusion) - max(acc(IMU), acc(image)) per seed with a 95 % t-i
 from __future__ import annotations
 
 import argparse
-import math
-import re
 import time
 from pathlib import Path
 
 import numpy as np
+
+import coupling_verdicts as cv  # bench/: shared with bench_coupling_gain.py
 
 # dataset name prefix -> (catalog, label table)
 CATALOGS = {
@@ -90,10 +90,6 @@ def _fit_head(xtr, ytr, xva, yva):
         if best is None or acc > best[0]:
             best = (acc, c, m)
     return best
-
-
-def _t95(n: int) -> float:
-    return {1: math.nan, 2: 12.706, 3: 4.303, 4: 3.182, 5: 2.776}.get(n, 1.96)
 
 
 def run_cell(name: str, seed: int, lite0, feat_cache: dict, args) -> dict:
@@ -210,17 +206,10 @@ def main(argv=None) -> int:
                 + f"; majority {r['imu']['majority_baseline']:.3f}",
                 flush=True,
             )
-        g = [
-            r["fusion"]["acc_unknown"] - max(r["imu"]["acc_unknown"], r["image"]["acc_unknown"])
-            for r in res[name].values()
-        ]
-        k = len(g)
-        sd = float(np.std(g, ddof=1)) if k > 1 else math.nan
-        res[name]["gain"] = {
-            "values": g,
-            "mean": float(np.mean(g)),
-            "ci95": _t95(k) * sd / math.sqrt(k) if k > 1 else math.nan,
-        }
+        seeds = [r for k, r in res[name].items() if k != "gain"]
+        res[name]["gain"] = cv.gain(
+            {m: [r[m]["acc_unknown"] for r in seeds] for m in MODELS}, "fusion", "imu", "image"
+        )
         _write(out, res, args, t0, write_result)
     if not args.datasets:
         _write(out, res, args, t0, write_result)
@@ -277,112 +266,39 @@ def _write(out: Path, res: dict, args, t0: float, write_result) -> None:
     _plot_gain(res, out.with_name(out.stem + "_gain.png"))
 
 
-def _gain(res: dict, rho: str):
+def _catalogs(res: dict) -> dict[str, dict[str, dict]]:
+    """This bench's results as coupling_verdicts' catalogs: family (``paper`` of paper_rho1,
+    paper_authored) -> condition -> per-seed accuracies and gain."""
+    out: dict[str, dict[str, dict]] = {}
     for name, r in res.items():
-        m = re.search(r"rho([0-9.]*[0-9])", name)
-        if m and m.group(1) == rho and "gain" in r:
-            return r["gain"]
-    return None
+        seeds = [v for k, v in r.items() if k != "gain"]
+        out.setdefault(name.split("_")[0], {})[name] = {
+            "gain": r.get("gain"),
+            "acc": {m: [s[m]["acc_unknown"] for s in seeds if m in s] for m in MODELS},
+        }
+    return out
 
 
 def _predictions(res: dict) -> list[str]:
     """sweeps/coupling.yaml's predictions P1-P5 beside what this variant measured (the
     predictions are about VINet; here the fusion is a linear head on frozen features)."""
-    out = [
+    return [
         "## Predictions of sweeps/coupling.yaml beside this variant's outcome",
         "",
         "The predictions speak of VINet pre-trained; these rows use the frozen-feature linear "
         "heads above, so they test the same question with a different fusion.",
         "",
+        *cv.predictions(_catalogs(res), who="frozen Lite0 + IMU features, linear head"),
     ]
-    g = {r: _gain(res, r) for r in ("0", "0.5", "1")}
-    perm = next((r["gain"] for n, r in res.items() if "permuted" in n and "gain" in r), None)
-
-    def fmt(x):
-        return f"{x['mean']:+.3f} ± {x['ci95']:.3f}" if x else "not run"
-
-    cases = [("rho 0", g["0"]), ("permuted", perm)]
-    ran = [(k, v) for k, v in cases if v]
-    verdict = "undecided (not run)"
-    if ran:
-        inside = [abs(v["mean"]) < 0.05 for _, v in ran]
-        verdict = "confirmed" if all(inside) else "refuted"
-        if len(ran) < len(cases):
-            verdict += " for " + ", ".join(k for k, _ in ran) + "; the rest not run"
-    out.append(
-        f"- P1 (|G| < 0.05 under permuted and at rho 0): {verdict} — G(rho 0) "
-        f"{fmt(g['0'])}, G(permuted) {fmt(perm)}."
-    )
-    if all(g.values()):
-        a, b, c = (g[r]["mean"] for r in ("1", "0.5", "0"))
-        verdict = "confirmed" if a > b > c else "refuted"
-        out.append(
-            f"- P2 (G(1) > G(0.5) > G(0)): {verdict} for this variant — G(1) {fmt(g['1'])}, "
-            f"G(0.5) {fmt(g['0.5'])}, G(0) {fmt(g['0'])} (95 % intervals over seeds; "
-            "differences inside them are on par)."
-        )
-    else:
-        out.append("- P2: undecided (not every rho ran).")
-    out.append("- P3 (pre-training helps only where rho > 0): undecided — no scratch cells ran.")
-    imu = {}
-    for name, r in res.items():
-        if name.startswith("paper_rho"):
-            imu[name] = [v["imu"]["acc_unknown"] for k, v in r.items() if k != "gain"]
-    if len(imu) > 1:
-        means = {k: float(np.mean(v)) for k, v in imu.items()}
-        spread = max(means.values()) - min(means.values())
-        noise = max(float(np.std(v)) for v in imu.values())
-        same = spread <= max(noise, 1e-9)
-        out.append(
-            f"- P4 (IMU the same in every condition of a catalog): "
-            f"{'confirmed' if same else 'refuted'} — IMU unknown acc "
-            + ", ".join(f"{k} {v:.3f}" for k, v in means.items())
-            + f" (spread {spread:.3f}, largest seed std {noise:.3f})."
-        )
-    else:
-        out.append("- P4: undecided (fewer than two conditions of one catalog ran).")
-    out.append("- P5 (authored between rho 0 and rho 1): undecided — authored did not run.")
-    return out
 
 
 def _plot_gain(res: dict, path: Path) -> None:
-    """G against rho (material datasets paper_rho<r>) with 95 % intervals over seeds; the
-    authored and permuted datasets as separate points at the left."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    pts = []
-    for name, r in res.items():
-        if "gain" not in r:
-            continue
-        g = r["gain"]
-        ci = g["ci95"] if math.isfinite(g["ci95"]) else 0.0
-        rho = re.search(r"rho([0-9.]*[0-9])", name)
-        if rho:
-            pts.append((float(rho.group(1)), g["mean"], ci, name, "C0"))
-        else:
-            pts.append((-0.25 if "permuted" in name else -0.15, g["mean"], ci, name, "C1"))
-    if not pts:
-        return
-    fig, ax = plt.subplots(figsize=(5, 3.2))
-    for x, y, ci, name, c in pts:
-        ax.errorbar([x], [y], yerr=[ci], fmt="o", color=c, capsize=3)
-        ax.annotate(
-            name.removeprefix("paper_"),
-            (x, y),
-            textcoords="offset points",
-            xytext=(4, 4),
-            fontsize=7,
-        )
-    ax.axhline(0.0, color="0.6", lw=0.8)
-    ax.set_xlabel("rho (material coupling); left: authored / permuted")
-    ax.set_ylabel("G = acc(fusion) - max(IMU, image)")
-    ax.set_title("Fusion gain on unknown terrains (frozen Lite0, linear heads)", fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    """G against rho with 95 % intervals over seeds; authored and permuted at the left."""
+    series = {
+        f"{cat} (linear heads)": {c: s["gain"] for c, s in conds.items()}
+        for cat, conds in _catalogs(res).items()
+    }
+    cv.plot_gain(series, path, "Fusion gain on unknown terrains (frozen Lite0, linear heads)")
 
 
 if __name__ == "__main__":

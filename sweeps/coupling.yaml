@@ -32,6 +32,11 @@ description: Coupling study - fusion gain against the coupling of look and mecha
 base:
   - conf/experiment/cls5.yaml
 profile: cpu_smoke
+# Epochs: the profile's 4 for every image-bearing model (val/acc 1.000 after 4 epochs on
+# paper_rho1, seed 0, image pre-trained); 16 for IMU-only, whose val/acc on the same data
+# (seed 1) climbs until about epoch 7 and then stays at 0.46-0.49 up to epoch 40 (train/acc 0.97):
+# at 4 epochs its seeds scattered 0.20-0.45. Chosen from validation curves only; no test figure
+# entered the choice.
 choices:
   condition:
     paper/authored: {set: {data.init_args.sources: out/coupling/paper_authored, data.init_args.terrains: paper, data.init_args.label_table: sim_eq1}}
@@ -41,7 +46,7 @@ choices:
     paper/rho1: {set: {data.init_args.sources: out/coupling/paper_rho1, data.init_args.terrains: paper_material, data.init_args.label_table: sim_eq1_material}}
   model:
     svm: {command: svm}
-    imu: {config: [conf/model/imu_only.yaml]}
+    imu: {config: [conf/model/imu_only.yaml], set: {trainer.max_epochs: 16}}
     image_pre: {config: [conf/model/image_only.yaml, conf/model/pretrained_lite0.yaml]}
     vinet: {}
     vinet_pre: {config: [conf/model/pretrained_lite0.yaml]}

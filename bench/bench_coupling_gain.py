@@ -1,0 +1,210 @@
+"""The coupling study's outcome (issue 18): fusion gain of the *trained* models of
+sweeps/coupling.yaml against the coupling of look and mechanics, and the spec's predictions.
+
+Reads the study's completed trials (``make sweep SWEEP=coupling``), groups them by catalog
+(the part of ``condition`` before ``/``), condition and model, and writes per condition × model
+mean ± std over seeds of val acc (known terrains), unknown-terrain accuracy, its majority
+baseline, balanced accuracy and navigation regret; the fusion gain
+G = acc(VINet) - max(acc(IMU), acc(image pre-trained)) per seed (a seed sets the same split for
+every model of a condition) with a 95 % t-interval, for VINet pre-trained and VINet scratch;
+the predictions P1-P5 judged (bench/coupling_verdicts.py); a plot of G against rho.
+
+    python bench/bench_coupling_gain.py --out sweeps/results/coupling/gain.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+import coupling_verdicts as cv  # bench/: shared with bench_coupling_frozen.py
+
+METRICS = (
+    ("val/acc", "val acc (known)"),
+    ("test/acc_unknown", "acc (unknown)"),
+    ("test/majority_baseline", "majority"),
+    ("test/balanced_acc", "balanced acc"),
+    ("test/regret", "nav regret"),
+)
+#: fusion model -> the (IMU, image) branches its gain is measured against
+FUSIONS = {"vinet_pre": ("imu", "image_pre"), "vinet": ("imu", "image_pre")}
+
+
+def collect(study, spec) -> dict[str, dict[str, dict[str, dict[int, dict]]]]:
+    """catalog -> condition -> model -> seed -> metrics, from the study's completed trials."""
+    from optuna.trial import TrialState
+
+    out: dict = {}
+    for t in study.get_trials(deepcopy=False):
+        if t.state != TrialState.COMPLETE or "cell" not in t.user_attrs:
+            continue
+        cell = json.loads(t.user_attrs["cell"])
+        params = cell["params"]
+        cat, _, cond = str(params["condition"]).partition("/")
+        model = str(params["model"])
+        metrics = t.user_attrs.get("metrics") or {}
+        out.setdefault(cat, {}).setdefault(cond, {}).setdefault(model, {})[int(cell["seed"])] = {
+            k: float(v) for k, v in metrics.items()
+        }
+    return out
+
+
+def summarise(res: dict) -> dict[str, dict[str, dict]]:
+    """coupling_verdicts' catalogs: per condition the per-seed unknown accuracies (seeds that
+    every model of the condition completed, in order) and G of each fusion."""
+    cats: dict[str, dict[str, dict]] = {}
+    for cat, conds in res.items():
+        for cond, models in conds.items():
+            acc = {
+                m: {s: v["test/acc_unknown"] for s, v in seeds.items()}
+                for m, seeds in models.items()
+            }
+            entry = {"acc": {m: [a[s] for s in sorted(a)] for m, a in acc.items()}, "gains": {}}
+            for fusion, (imu, image) in FUSIONS.items():
+                common = sorted(
+                    set(acc.get(fusion, {})) & set(acc.get(imu, {})) & set(acc.get(image, {}))
+                )
+                if common:
+                    entry["gains"][fusion] = cv.gain(
+                        {m: [acc[m][s] for s in common] for m in (fusion, imu, image)},
+                        fusion,
+                        imu,
+                        image,
+                    )
+                    entry["gains"][fusion]["seeds"] = common
+            entry["gain"] = entry["gains"].get("vinet_pre")
+            cats.setdefault(cat, {})[cond] = entry
+    return cats
+
+
+def _ms(values: list[float]) -> str:
+    if not values:
+        return "–"
+    return (
+        f"{np.mean(values):.3f} ± {np.std(values, ddof=1):.3f}"
+        if len(values) > 1
+        else f"{values[0]:.3f}"
+    )
+
+
+def render(res: dict, cats: dict, planned: int) -> list[str]:
+    md = [
+        "# Coupling study: trained models (sweeps/coupling.yaml)",
+        "",
+        "`python bench/bench_coupling_gain.py` (gain.json) on the study `coupling`; mean ± std "
+        "over seeds (a seed sets the split and the initialisation); test on the unknown "
+        "terrains against the simulator's own eq. (1) labels.",
+        "",
+        "| catalog | condition | model | " + " | ".join(h for _, h in METRICS) + " | seeds |",
+        "|---|---|---|" + "---|" * len(METRICS) + "---|",
+    ]
+    for cat, conds in res.items():
+        for cond, models in conds.items():
+            for model, seeds in models.items():
+                cells = [_ms([v[k] for v in seeds.values() if k in v]) for k, _ in METRICS]
+                md.append(
+                    f"| {cat} | {cond} | {model} | "
+                    + " | ".join(cells)
+                    + f" | {len(seeds)}/{planned} |"
+                )
+    md += [
+        "",
+        "| catalog | condition | G(VINet pre-trained) | G(VINet scratch) | seeds |",
+        "|---|---|---|---|---|",
+    ]
+    for cat, conds in cats.items():
+        for cond, e in conds.items():
+            g = e["gains"]
+            n = max((len(x["values"]) for x in g.values()), default=0)
+            md.append(
+                f"| {cat} | {cond} | {cv.fmt(g.get('vinet_pre'))} | {cv.fmt(g.get('vinet'))} | {n} |"
+            )
+    md += [
+        "",
+        "G = acc(VINet) - max(acc(IMU), acc(image pre-trained)) per seed, mean ± 95 % t half-width; "
+        "differences inside the interval are on par.",
+        "",
+        "## Predictions (written in sweeps/coupling.yaml before the study ran) beside the outcome",
+        "",
+        *cv.predictions(cats, who="VINet pre-trained", pretrain=("vinet_pre", "vinet")),
+    ]
+    return md
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    ap.add_argument("--spec", default="coupling", help="sweep spec (name in sweeps/ or path)")
+    ap.add_argument("--study", default=None, help="study name (default: the spec's stem)")
+    ap.add_argument("--storage", default="sqlite:///registry/optuna.db", help="Optuna storage URL")
+    ap.add_argument("--out", default="sweeps/results/coupling/gain.json")
+    args = ap.parse_args(argv)
+
+    import optuna
+
+    from vinet_lightning.errors import UserError
+    from vinet_lightning.provenance import write_result
+    from vinet_lightning.sweep.spec import load_spec
+
+    t0 = time.perf_counter()
+    spec = load_spec(args.spec)
+    name = args.study or Path(spec.path).stem
+    try:
+        study = optuna.load_study(study_name=name, storage=args.storage)
+    except KeyError:
+        raise SystemExit(
+            f"{args.storage}: no study {name!r}; run `make sweep SWEEP={name}` first"
+        ) from None
+    except UserError as exc:
+        raise SystemExit(str(exc)) from None
+    res = collect(study, spec)
+    cats = summarise(res)
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    planned = len(spec.seeds)
+    sources = sorted(
+        {c.set.get("data.init_args.sources") for c in spec.choices.get("condition", {}).values()}
+        - {None}
+    )
+    write_result(
+        out,
+        {
+            "study": name,
+            "trials": res,
+            "summary": cats,
+            "seconds": round(time.perf_counter() - t0, 1),
+        },
+        args=args,
+        data=[p for p in sources if Path(p).exists()],
+        spec_fingerprint=study.user_attrs.get("spec_fingerprint"),
+    )
+    out.with_suffix(".md").write_text(
+        "\n".join(render(res, cats, planned)) + "\n", encoding="utf-8"
+    )
+    series = {}
+    for cat, conds in cats.items():
+        for fusion, label in (("vinet_pre", "VINet pre-trained"), ("vinet", "VINet scratch")):
+            s = {c: e["gains"].get(fusion) for c, e in conds.items()}
+            if any(s.values()):
+                series[f"{cat}: {label}"] = s
+    cv.plot_gain(
+        series, out.with_name("gain.png"), "Fusion gain on unknown terrains (trained VINet)"
+    )
+    done = sum(len(s) for conds in res.values() for m in conds.values() for s in m.values())
+    print(f"wrote {out}, {out.with_suffix('.md').name}, gain.png: {done} completed trials")
+    for cat, conds in cats.items():
+        for cond, e in conds.items():
+            g = e["gains"]
+            print(
+                f"  {cat}/{cond}: G(vinet_pre) {cv.fmt(g.get('vinet_pre'))}, G(vinet) {cv.fmt(g.get('vinet'))}"
+            )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
