@@ -46,6 +46,45 @@ class LiveFrame:
         return sim_time(self.stamp_ns)
 
 
+def _stamps(times) -> np.ndarray:
+    """:func:`stamp_ns` of each time, as an int64 array."""
+    return np.array([stamp_ns(t) for t in times], dtype=np.int64)
+
+
+class _Rows:
+    """The rows of one stream so far, as arrays that share one count and grow at the end.
+
+    Each array is ``(width, dtype)`` (width 0: one value a row); the capacity doubles when full,
+    so adding m rows costs O(m) amortised, not a copy of every row held. Rows once added never
+    change, so the views :meth:`upto` gave stay valid after the arrays grow.
+    """
+
+    def __init__(self, *arrays: tuple[int, type], capacity: int = 64) -> None:
+        self._arrays = [np.zeros((capacity, w) if w else capacity, dtype) for w, dtype in arrays]
+        self._n = 0
+
+    def __len__(self) -> int:
+        return self._n
+
+    def add(self, *columns) -> None:
+        """Append rows: one array-like per array, each with the same number of rows."""
+        n, m = self._n, self._n + len(columns[0])
+        if m > len(self._arrays[0]):
+            cap = max(m, 2 * len(self._arrays[0]))
+            for j, a in enumerate(self._arrays):
+                grown = np.zeros((cap, *a.shape[1:]), a.dtype)
+                grown[:n] = a[:n]
+                self._arrays[j] = grown
+        for a, c in zip(self._arrays, columns):
+            a[n:m] = c
+        self._n = m
+
+    def upto(self, k: int | None = None) -> list[np.ndarray]:
+        """Views of the first ``k`` rows (all rows if None) of each array."""
+        k = self._n if k is None else k
+        return [a[:k] for a in self._arrays]
+
+
 class LiveSensors:
     """The sensor messages of the run so far (see module docstring); arrays, times as stamps."""
 
@@ -65,19 +104,17 @@ class LiveSensors:
         self._renderer = None
         self._frames: list[LiveFrame] = []
         self._odom_rng = odom_rng(sim.seed)
-        self._odom: list[tuple] = []  # (stamp ns, x, y, qx, qy, qz, qw, v, w)
         self._odom_every = max(1, round(rates.physics_hz / rates.odom_hz))
         # everything grows by the new rows of each tick only (a run calls these at every tick)
-        self._arr = np.zeros((n_steps + 2, len(HISTORY_FIELDS)))
-        self._n_arr = 0
+        self._hist_rows = _Rows((len(HISTORY_FIELDS), float), capacity=n_steps + 2)
         self._imu = None  # sim.imu.ImuStream, made on the first call
-        self._imu_t = np.zeros(0)
-        self._imu_ns = np.zeros(0, dtype=np.int64)
-        self._imu_acc, self._imu_gyr = np.zeros((0, 3)), np.zeros((0, 3))
-        self._odom_ns, self._odom_vals = np.zeros(0, dtype=np.int64), np.zeros((0, 8))
-        self._pwm_t, self._pwm_ns = np.zeros(0), np.zeros(0, dtype=np.int64)
-        self._pwm_duty = np.zeros((0, 2))
         self._imu_n_hist = 0  # history rows the IMU stream has seen
+        # t (s) to search, stamp (ns), accel, gyro
+        self._imu_rows = _Rows((0, float), (0, np.int64), (3, float), (3, float))
+        # stamp (ns); x, y, qx, qy, qz, qw (orientation), v, w (noisy twist)
+        self._odom_rows = _Rows((0, np.int64), (8, float))
+        # t (s) to search, stamp (ns), duties (float32 values, as the message carries them)
+        self._pwm_rows = _Rows((0, float), (0, np.int64), (2, float))
 
     # ---- static sensor description -------------------------------------------------------
     def camera_info(self) -> dict:
@@ -106,15 +143,10 @@ class LiveSensors:
 
     def _history(self) -> dict[str, np.ndarray]:
         """The physics history so far as columns (views of one array grown by the new rows)."""
-        n = len(self._hist)
-        if n > self._n_arr:
-            if n > len(self._arr):
-                grown = np.zeros((max(n, 2 * len(self._arr)), self._arr.shape[1]))
-                grown[: self._n_arr] = self._arr[: self._n_arr]
-                self._arr = grown
-            self._arr[self._n_arr : n] = np.asarray(self._hist[self._n_arr : n], dtype=float)
-            self._n_arr = n
-        arr = self._arr[:n]
+        rows, n = self._hist_rows, len(self._hist)
+        if n > len(rows):
+            rows.add(np.asarray(self._hist[len(rows) : n], dtype=float))
+        (arr,) = rows.upto(n)
         return {k: arr[:, i] for i, k in enumerate(HISTORY_FIELDS)}
 
     # ---- streams -------------------------------------------------------------------------
@@ -130,63 +162,45 @@ class LiveSensors:
             self._imu_n_hist = len(self._hist)
             d = self._imu.advance(self._history())  # the samples that became final
             if len(d.t):
-                self._imu_t = np.concatenate([self._imu_t, d.t])
-                stamps = np.array([stamp_ns(t) for t in d.t], dtype=np.int64)
-                self._imu_ns = np.concatenate([self._imu_ns, stamps])
-                self._imu_acc = np.concatenate([self._imu_acc, d.accel])
-                self._imu_gyr = np.concatenate([self._imu_gyr, d.gyro])
-        k = int(np.searchsorted(self._imu_t, min(until_s, self.ready_s()) + 1e-9, side="right"))
-        return self._imu_ns[:k], self._imu_acc[:k], self._imu_gyr[:k]
+                self._imu_rows.add(d.t, _stamps(d.t), d.accel, d.gyro)
+        rows = self._imu_rows
+        t = rows.upto()[0]
+        k = int(np.searchsorted(t, min(until_s, self.ready_s()) + 1e-9, side="right"))
+        _, ns, acc, gyr = rows.upto(k)
+        return ns, acc, gyr
 
     def odom(self, until_s: float) -> tuple[np.ndarray, np.ndarray]:
         """Odometry (/odom) up to ``until_s``: stamps (N,) int64 ns and (N, 8) float64 columns
         x, y, qx, qy, qz, qw (orientation), v, w (twist with the recorded noise)."""
-        n_hist = len(self._hist)
-        start = len(self._odom) * self._odom_every
+        rows, n_hist = self._odom_rows, len(self._hist)
+        start = len(rows) * self._odom_every
         if start < n_hist:
-            hist, n_old = self._history(), len(self._odom)
-            for i in range(start, n_hist, self._odom_every):
-                ns = stamp_ns(hist["t"][i])
-                m = odom_message(ns, hist, i, self.robot, self._odom_rng)
+            hist = self._history()
+            idx = range(start, n_hist, self._odom_every)
+            ns, vals = _stamps(hist["t"][i] for i in idx), []
+            for t_ns, i in zip(ns, idx):
+                m = odom_message(int(t_ns), hist, i, self.robot, self._odom_rng)
                 p, tw = m["pose"]["pose"], m["twist"]["twist"]
-                q = p["orientation"]
-                self._odom.append(
-                    (
-                        ns,
-                        p["position"]["x"],
-                        p["position"]["y"],
-                        q["x"],
-                        q["y"],
-                        q["z"],
-                        q["w"],
-                        tw["linear"]["x"],
-                        tw["angular"]["z"],
-                    )
-                )
-            new = self._odom[n_old:]
-            self._odom_ns = np.concatenate(
-                [self._odom_ns, np.array([r[0] for r in new], dtype=np.int64)]
-            )
-            self._odom_vals = np.concatenate(
-                [self._odom_vals, np.array([r[1:] for r in new], dtype=np.float64).reshape(-1, 8)]
-            )
-        k = int(np.searchsorted(self._odom_ns, stamp_ns(until_s), side="right"))
-        return self._odom_ns[:k], self._odom_vals[:k]
+                pos, q, v, w = p["position"], p["orientation"], tw["linear"], tw["angular"]
+                vals.append((pos["x"], pos["y"], q["x"], q["y"], q["z"], q["w"], v["x"], w["z"]))
+            rows.add(ns, np.array(vals, dtype=np.float64))
+        ns = rows.upto()[0]
+        k = int(np.searchsorted(ns, stamp_ns(until_s), side="right"))
+        return tuple(rows.upto(k))
 
     def pwm(self, until_s: float) -> tuple[np.ndarray, np.ndarray]:
         """Applied PWM (/cmd_pwm) up to ``until_s``: stamps (N,) int64 ns, duties (N, 2) as the
         message carries them (vinet_msgs/TrackPwm: float32)."""
-        n_old = len(self._pwm_ns)
-        if len(self._rows) > n_old:  # rows are appended in time order
-            new = self._rows[n_old:]
-            self._pwm_ns = np.concatenate(
-                [self._pwm_ns, np.array([stamp_ns(r[0]) for r in new], dtype=np.int64)]
-            )
+        rows = self._pwm_rows
+        if len(self._rows) > len(rows):  # rows are appended in time order
+            new = self._rows[len(rows) :]
+            t = np.array([r[0] for r in new], dtype=float)
             duty = np.array([(r[6], r[7]) for r in new], dtype=np.float32).reshape(-1, 2)
-            self._pwm_duty = np.concatenate([self._pwm_duty, duty.astype(np.float64)])
-            self._pwm_t = np.concatenate([self._pwm_t, np.array([r[0] for r in new], float)])
-        k = int(np.searchsorted(self._pwm_t, until_s + 1e-12, side="right"))
-        return self._pwm_ns[:k], self._pwm_duty[:k]
+            rows.add(t, _stamps(t), duty)
+        t = rows.upto()[0]
+        k = int(np.searchsorted(t, until_s + 1e-12, side="right"))
+        _, ns, duty = rows.upto(k)
+        return ns, duty
 
     def frames(self, until_s: float) -> list[LiveFrame]:
         """Every camera frame up to ``until_s``, rendered in order (the recorded JPEG bytes)."""
