@@ -5,96 +5,30 @@ back by the report)."""
 
 from __future__ import annotations
 
-import importlib.util
 import json
 from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[2]
-CANDS = {"f16e8": {"filters": 16, "epochs": 8}, "f32e12": {"filters": 32, "epochs": 12}}
-ROW = "protocol/protocol/spectral/10/nested"
-
-
-def _bench():
-    spec = importlib.util.spec_from_file_location(
-        "bench_borealtc_report", ROOT / "bench" / "bench_borealtc.py"
-    )
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
-def _outer(fold: int, seed: int, chosen: str = "f16e8", data: str = "abc", **changes) -> dict:
-    r = {
-        "protocol": "protocol",
-        "setting": "protocol",
-        "model": "spectral",
-        "channels": 10,
-        "fold": fold,
-        "seed": seed,
-        "tag": "nested",
-        "kind": "outer",
-        "class_names": ["A", "B"],
-        "confusion": [[3, 1], [0, 4]],
-        "acc": 0.875,
-        "test_windows": 8,
-        "train_windows": 20,
-        "val_windows": 2,
-        "best_epoch": 0,
-        "val_acc": 0.5,
-        "lr": 1e-3,
-        "wall_s": 1.0,
-        "chosen": chosen,
-        "candidates": CANDS,
-        "inner_folds": 2,
-        **CANDS[chosen],
-        "provenance": {"commit": "c" * 40, "data": {"fingerprint": data}},
-    }
-    r.update(changes)
-    return r
-
-
-def _inner(outer_fold: int, j: int, candidate: str, acc: float) -> dict:
-    return {
-        "protocol": "protocol",
-        "setting": "protocol",
-        "model": "spectral",
-        "channels": 10,
-        "kind": "inner",
-        "outer_fold": outer_fold,
-        "fold": j,
-        "candidate": candidate,
-        "acc": acc,
-        "tag": f"inner_{candidate}",
-    }
-
-
-def _inner_choosing(fold: int, best: str) -> list[dict]:
-    return [_inner(fold, j, c, 0.9 if c == best else 0.8) for c in CANDS for j in range(2)]
+from borealtc_records import ROW, inner_choosing, load_bench, outer, write_runs
 
 
 def _report(tmp_path: Path, records: list[dict], capsys) -> tuple[int, str]:
-    runs = tmp_path / "runs"
-    runs.mkdir(exist_ok=True)
-    for f in runs.glob("*.json"):
-        f.unlink()
-    for i, r in enumerate(records):
-        (runs / f"r{i:02d}.json").write_text(json.dumps(r))
+    write_runs(tmp_path, records)
     capsys.readouterr()
-    rc = _bench().main(["report", "--out", str(tmp_path)])
+    rc = load_bench().main(["report", "--out", str(tmp_path)])
     return rc, capsys.readouterr().err
 
 
 @pytest.fixture
 def good() -> list[dict]:
     return [
-        _outer(0, 0),
-        _outer(0, 1),
-        _outer(1, 0, "f32e12"),
-        _outer(1, 1, "f32e12"),
-        *_inner_choosing(0, "f16e8"),
-        *_inner_choosing(1, "f32e12"),
+        outer(0, 0),
+        outer(0, 1),
+        outer(1, 0, "f32e12"),
+        outer(1, 1, "f32e12"),
+        *inner_choosing(0, "f16e8"),
+        *inner_choosing(1, "f32e12"),
     ]
 
 
@@ -106,33 +40,33 @@ def test_a_consistent_nested_row_is_reported(tmp_path, capsys, good):
 
 
 def test_members_on_other_data_are_refused(tmp_path, capsys, good):
-    good[1] = _outer(0, 1, data="other")
+    good[1] = outer(0, 1, data="other")
     rc, err = _report(tmp_path, good, capsys)
     assert rc == 2
     assert ROW in err and "data fingerprint" in err and "fold 0 seed 1: 'other'" in err
     # a member without provenance (a fold file from before provenance) among recorded ones
-    good[1] = {k: v for k, v in _outer(0, 1).items() if k != "provenance"}
+    good[1] = {k: v for k, v in outer(0, 1).items() if k != "provenance"}
     rc, err = _report(tmp_path, good, capsys)
     assert rc == 2 and "fold 0 seed 1: 'none recorded'" in err
     assert not (tmp_path / "results.md").exists()  # nothing written
 
 
 def test_seeds_of_one_fold_with_another_choice_are_refused(tmp_path, capsys, good):
-    good[1] = _outer(0, 1, "f32e12")  # folds may choose differently, the seeds of one may not
+    good[1] = outer(0, 1, "f32e12")  # folds may choose differently, the seeds of one may not
     rc, err = _report(tmp_path, good, capsys)
     assert rc == 2
     assert f"{ROW} fold 0" in err and "'chosen'" in err and "fold 0 seed 1: 'f32e12'" in err
 
 
 def test_seeds_of_one_fold_on_another_split_are_refused(tmp_path, capsys, good):
-    good[1] = _outer(0, 1, test_windows=9)
+    good[1] = outer(0, 1, test_windows=9)
     rc, err = _report(tmp_path, good, capsys)
     assert rc == 2 and f"{ROW} fold 0" in err and "'test_windows'" in err
 
 
 def test_a_member_not_run_with_its_candidate_is_refused(tmp_path, capsys, good):
-    good[2] = _outer(1, 0, "f32e12", filters=16)
-    good[3] = _outer(1, 1, "f32e12", filters=16)
+    good[2] = outer(1, 0, "f32e12", filters=16)
+    good[3] = outer(1, 1, "f32e12", filters=16)
     rc, err = _report(tmp_path, good, capsys)
     assert rc == 2
     assert "fold 1 seed 0 ran with filters 16 (candidate: 32)" in err and "'f32e12'" in err
@@ -140,11 +74,11 @@ def test_a_member_not_run_with_its_candidate_is_refused(tmp_path, capsys, good):
 
 def test_a_choice_its_inner_folds_do_not_make_is_refused(tmp_path, capsys, good):
     records = [r for r in good if not (r.get("kind") == "inner" and r["outer_fold"] == 1)]
-    rc, err = _report(tmp_path, records + _inner_choosing(1, "f16e8"), capsys)
+    rc, err = _report(tmp_path, records + inner_choosing(1, "f16e8"), capsys)
     assert rc == 2
     assert "fold 1 ran 'f32e12', but its inner folds choose 'f16e8'" in err
     # an inner result missing: the choice cannot be checked
-    rc, err = _report(tmp_path, records + _inner_choosing(1, "f32e12")[:-1], capsys)
+    rc, err = _report(tmp_path, records + inner_choosing(1, "f32e12")[:-1], capsys)
     assert rc == 2 and "inner-fold results are incomplete (missing: f32e12 inner 1)" in err
 
 
@@ -155,6 +89,26 @@ def test_folds_with_fewer_seeds_are_said_and_the_aim_waits_for_all_folds(tmp_pat
     assert "| 2 (3 runs; seeds per fold 2/1) |" in md
     assert "seeds done per fold [2, 1]" in md
     assert "aim ≥ 95.5 %: not decided (2 of 5 outer folds done)" in md
-    bench = _bench()
+    bench = load_bench()
     assert bench.aim_status("protocol", 95.6, 0.7, 5).startswith("aim ≥ 95.5 %: met (mean 95.60")
     assert bench.aim_status("by_log", 89.0, 2.0, 5).startswith("aim ≥ 90.0 %: not met")
+
+
+def test_folds_choosing_differently_are_reported_and_another_lr_is_refused(tmp_path, capsys, good):
+    """Folds may pick different candidates (the row is reported, partial: no comparison with the
+    5-fold peer); a seed run with another learning rate is refused, naming the row, the setting
+    and the member."""
+    records = [r for r in good if r.get("seed") != 1 or r["fold"] != 1]
+    rc, err = _report(tmp_path, records, capsys)
+    assert rc == 0, err
+    row = json.loads((tmp_path / "results.json").read_text())["rows"][0]
+    assert row["seeds"] == [0, 1] and row["chosen"] == {"0": "f16e8", "1": "f32e12"}
+    md = (tmp_path / "results.md").read_text()
+    assert "## Nested protocol" in md and "fold 0: `f16e8`, fold 1: `f32e12`" in md
+    assert "partial: 2 of 5 outer folds done" in md
+    bench = load_bench()
+    assert bench.versus_peer(95.0, 1.0).startswith("on par with the peer's 94.52 %")
+    assert bench.versus_peer(96.0, 1.0).startswith("above")
+    records[1] = outer(0, 1, lr=3e-4)
+    rc, err = _report(tmp_path, records, capsys)
+    assert rc == 2 and ROW in err and "'lr'" in err and "seed 1: 0.0003" in err
