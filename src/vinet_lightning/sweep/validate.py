@@ -1,9 +1,9 @@
 """Check a spec before any trial runs: files, CLI keys (the real training parser), metrics, data.
 
-Every distinct trial command line of the spec is parsed by the training CLI's own parser (built
-by :func:`vinet_lightning.lit.cli.build_parser`, nothing instantiated), so a key the CLI does not
-have, a value of the wrong type or a missing ``--config`` file is one error naming the spec,
-the cell and the parser's message.
+Every distinct trial command line of the spec is parsed by the training CLI's own ``fit`` parser
+(built by :func:`vinet_lightning.lit.cli.build_parser_state`, nothing instantiated), so a key the
+CLI does not have, a value of the wrong type or a missing ``--config`` file is one error naming
+the spec, the cell and the parser's message.
 """
 
 from __future__ import annotations
@@ -75,7 +75,7 @@ def _trial_lines(spec: SweepSpec, profile: str | None) -> list[tuple[str, list[s
 
 def _sources_missing(ns: Any) -> list[str]:
     try:
-        sources = ns["fit"]["data"]["init_args"]["sources"]
+        sources = ns["data"]["init_args"]["sources"]
     except (KeyError, TypeError, AttributeError):
         return []
     items = sources if isinstance(sources, (list, tuple)) else [sources]
@@ -88,9 +88,12 @@ def _sources_missing(ns: Any) -> list[str]:
 
 @functools.lru_cache(maxsize=1)
 def _parser() -> Any:
-    from vinet_lightning.lit.cli import build_parser
+    """The training CLI's ``fit`` parser: a trial line is ``fit`` and its arguments, all of which
+    the subcommand's parser takes (the same errors as through the whole CLI's parser, without
+    its subcommand dispatch, which more than doubled the cost of a parse)."""
+    from vinet_lightning.lit.cli import build_parser_state
 
-    return build_parser()
+    return build_parser_state()[1]["_subcommand_parsers"]["fit"]
 
 
 def validate_spec(spec: SweepSpec, profile: str | None, check_data: bool = True) -> int:
@@ -129,12 +132,11 @@ def validate_spec(spec: SweepSpec, profile: str | None, check_data: bool = True)
     missing_data: set[str] = set()
     for where, args in lines:
         # the SVM baseline takes the same configs as fit (plus its own svm.* keys)
-        msg = parse_check(parser, ["fit", *args])
+        msg = parse_check(parser, args)
         if msg:
             raise ConfigError(f"{spec.path}: {where}: the training CLI refuses it: {msg}")
         if check_data:
-            ns = parser.parse_args(["fit", *args])
-            missing_data.update(_sources_missing(ns))
+            missing_data.update(_sources_missing(parser.parse_args(args)))
     if missing_data:
         raise ConfigError(
             f"{spec.path}: data.init_args.sources {sorted(missing_data)} does not exist. Record "
