@@ -15,6 +15,36 @@ SPEEDS = {"black_carpet": 0.30, "concrete": 0.35, "grass": 0.40, "soil": 0.45, "
           "asphalt": 0.60}  # fmt: skip
 
 
+def cls5_fit_args(root: Path, runs: Path, *extra: str) -> list[str]:
+    """``fit`` of cls5 (cpu_smoke profile, 1 epoch, the tiny test backbone) on the logs of
+    :func:`trained` (``root/logs``, cached in ``root/cache``) into ``runs``; ``extra``: more
+    arguments (the MLflow store, another preprocessing)."""
+    return [
+        "fit",
+        "--config",
+        str(conf_path("experiment", "cls5.yaml")),
+        "--config",
+        str(conf_path("profile", "cpu_smoke.yaml")),
+        "--trainer.max_epochs",
+        "1",
+        "--trainer.enable_progress_bar",
+        "false",
+        "--data.init_args.sources",
+        str(root / "logs"),
+        "--data.init_args.block_s",
+        "5",
+        "--data.init_args.cache_dir",
+        str(root / "cache"),
+        "--data.init_args.prepare_workers",
+        "1",
+        "--model.net.backbone",
+        "test_efficientnet",
+        "--trainer.default_root_dir",
+        str(runs),
+        *extra,
+    ]
+
+
 @pytest.fixture(scope="session")
 def trained(tmp_path_factory):
     """(workdir, checkpoint, controllers): cls5 on 6 synthetic MCAP logs (1 epoch, tiny backbone),
@@ -42,34 +72,9 @@ def trained(tmp_path_factory):
     old = Path.cwd()
     os.chdir(root)
     try:
-        main(
-            [
-                "fit",
-                "--config",
-                str(conf_path("experiment", "cls5.yaml")),
-                "--config",
-                str(conf_path("profile", "cpu_smoke.yaml")),
-                "--trainer.max_epochs",
-                "1",
-                "--trainer.enable_progress_bar",
-                "false",
-                "--data.init_args.sources",
-                str(root / "logs"),
-                "--data.init_args.block_s",
-                "5",
-                "--data.init_args.cache_dir",
-                str(root / "cache"),
-                "--data.init_args.prepare_workers",
-                "1",
-                "--model.net.backbone",
-                "test_efficientnet",
-                "--trainer.default_root_dir",
-                str(root / "runs"),
-                # explicit: the bundle's parity check finds the run (and its config) in this store
-                "--trainer.logger.init_args.tracking_uri",
-                f"sqlite:///{root / 'registry/mlflow.db'}",
-            ]
-        )
+        # explicit: the bundle's parity check finds the run (and its config) in this store
+        uri = f"sqlite:///{root / 'registry/mlflow.db'}"
+        main(cls5_fit_args(root, root / "runs", "--trainer.logger.init_args.tracking_uri", uri))
     finally:
         os.chdir(old)
     gs = dataclasses.replace(load_gp_settings(), hyperopt_points=100, min_points=50, restarts=0)

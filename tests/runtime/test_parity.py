@@ -10,6 +10,7 @@ import dataclasses
 import numpy as np
 import pytest
 
+from bundle_fixtures import cls5_fit_args
 from vinet_lightning.preprocess.samples import process_log
 from vinet_lightning.runtime.replay import replay
 
@@ -108,33 +109,14 @@ def test_changing_d_in_the_preprocessing_changes_model_checkpoint_manifest_and_r
     prep["window"] = 40
     (tmp_path / "prep40.yaml").write_text(yaml.safe_dump(prep))
     main(
-        [
-            "fit",
-            "--config",
-            str(conf_path("experiment", "cls5.yaml")),
-            "--config",
-            str(conf_path("profile", "cpu_smoke.yaml")),
-            "--trainer.max_epochs",
-            "1",
-            "--trainer.enable_progress_bar",
-            "false",
+        cls5_fit_args(
+            root,
+            tmp_path / "runs",
             "--trainer.logger.init_args.tracking_uri",
             f"sqlite:///{tmp_path / 'mlflow.db'}",
-            "--data.init_args.sources",
-            str(root / "logs"),
-            "--data.init_args.block_s",
-            "5",
-            "--data.init_args.cache_dir",
-            str(root / "cache"),
-            "--data.init_args.prepare_workers",
-            "1",
             "--data.init_args.prep_config",
             str(tmp_path / "prep40.yaml"),
-            "--model.net.backbone",
-            "test_efficientnet",
-            "--trainer.default_root_dir",
-            str(tmp_path / "runs"),
-        ]
+        )
     )
     raw40 = read_checkpoint_dict(tmp_path / "runs" / "checkpoints" / "best.ckpt")
     raw60 = read_checkpoint_dict(ckpt60)
