@@ -180,25 +180,35 @@ def test_imu_without_its_pro_and_cli_exit(tmp_path, capsys):
     assert not (tmp_path / "out").exists()
 
 
-def test_datamodule_reads_the_logs_with_6_8_10_channels(imported, tmp_path):
+def _datamodule(sources: Path, tmp_path: Path, prep: str = "borealtc_vinet.yaml", **kwargs):
+    """A VINetDataModule on imported BorealTC logs: IMU only, the borealtc terrains and topic map,
+    conf/data/<prep>, its cache in tmp_path, no worker processes; ``kwargs``: split, channels..."""
     from vinet_lightning.data import VINetDataModule
 
+    return VINetDataModule(
+        str(sources),
+        terrains="borealtc",
+        topics="borealtc",
+        prep_config=str(conf_path("data", prep)),
+        modality="imu",
+        cache_dir=str(tmp_path / "cache"),
+        num_workers=0,
+        prepare_workers=1,
+        **kwargs,
+    )
+
+
+def test_datamodule_reads_the_logs_with_6_8_10_channels(imported, tmp_path):
     root = imported[0]
     shapes = {}
     for c in (6, 8, 10):
-        dm = VINetDataModule(
-            str(root / "runs"),
-            terrains="borealtc",
+        dm = _datamodule(
+            root / "runs",
+            tmp_path,
             split="all_known",
-            topics="borealtc",
-            prep_config=str(conf_path("data", "borealtc_vinet.yaml")),
-            modality="imu",
             imu_channels=c,
-            cache_dir=str(tmp_path / "cache"),
-            num_workers=0,
             block_s=2.0,
             guard_s=0.0,
-            prepare_workers=1,
             batch_size=16,
         )
         dm.setup("fit")
@@ -207,41 +217,23 @@ def test_datamodule_reads_the_logs_with_6_8_10_channels(imported, tmp_path):
         shapes[c] = tuple(batch["imu"].shape[1:])
         assert np.isfinite(batch["imu"].numpy()).all() and len(dm.imu_mean) == c
     assert shapes == {6: (60, 6), 8: (60, 8), 10: (60, 10)}
-    dm = VINetDataModule(
-        str(root / "runs"),
-        terrains="borealtc",
-        split="all_known",
-        topics="borealtc",
-        prep_config=str(conf_path("data", "borealtc_vinet.yaml")),
-        modality="imu",
-        imu_channels=12,
-        cache_dir=str(tmp_path / "cache"),
-        num_workers=0,
-        prepare_workers=1,
-    )
+    dm = _datamodule(root / "runs", tmp_path, split="all_known", imu_channels=12)
     with pytest.raises(ConfigError, match="imu_channels: 12, but the cache holds 10 channels"):
         dm.setup("fit")
 
 
 def test_partitions_give_windows_inside_them(imported, tmp_path):
-    from vinet_lightning.data import VINetDataModule
-
     root, _, parts = imported
     assert len(parts.written) == 20  # floor(5.99 s / 2.9 s) = 2 partitions per run
-    dm = VINetDataModule(
-        str(root / "parts"),
-        terrains="borealtc",
+    dm = _datamodule(
+        root / "parts",
+        tmp_path,
+        "borealtc.yaml",
         split="by_log",
-        topics="borealtc",
-        prep_config=str(conf_path("data", "borealtc.yaml")),
-        modality="imu",
         imu_channels=10,
-        cache_dir=str(tmp_path / "cache"),
-        num_workers=0,
         folds=2,
         fold=0,
         val_fraction=0.0,
-        prepare_workers=1,
     )
     dm.setup("fit")
     for e in dm.entries:
