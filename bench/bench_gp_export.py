@@ -1,0 +1,122 @@
+"""What ``gp.pt`` (the terrain GP as TorchScript) weighs and how far it is from the fitted GP,
+per variance option of ``deploy build --gp-torchscript --gp-variance none|float32|lowrank``.
+
+Reads the fitted GP of each controller named (``gp.json`` + ``gp.npz`` of a ``nav fit`` folder: the
+safe-format parameters, as ``deploy build`` does), exports it once per option into a temporary
+folder through the project's own ``export_torchscript`` (which checks it against the float64 GP
+on a 21x21 grid over the training inputs and falls back to float64 where the float32 mean is
+beyond 1e-4 PWM), and records the file size and those figures. An option ``export_torchscript``
+refuses (a low-rank variance beyond its tolerance) is recorded with its error and the float32
+figures that made it refuse. Also records each controller's files' sizes
+(``gp_casadi.casadi`` etc.). Sizes in bytes and MB = 10^6 bytes.
+
+    python bench/bench_gp_export.py --controllers out/demo_final/controllers --terrains m_mulch m_soil
+
+Writes bench/results/gp_export.json (provenance: commit, time, load, arguments, the GP's files).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+from pathlib import Path
+
+# (label, gp_export variance, rank): the deploy CLI's --gp-variance names, lowrank at two ranks
+OPTIONS = (
+    ("none", "none", 0),
+    ("float32", "exact", 0),
+    ("lowrank-128", "lowrank", 128),
+    ("lowrank-64", "lowrank", 64),
+)
+
+
+def export_figures(ctl_dir: Path, ranks: tuple[int, ...] = (128, 64)) -> dict:
+    """Size and parity figures of gp.pt per variance option for the controller in ``ctl_dir``."""
+    from vinet_lightning.control.gp_export import export_torchscript, gp_parity, torch_gp_module
+    from vinet_lightning.control.terrain_gp import TerrainGP
+    from vinet_lightning.errors import UserError
+
+    gp = TerrainGP.load(ctl_dir)
+    options = [o for o in OPTIONS if o[1] != "lowrank"]
+    options += [(f"lowrank-{r}", "lowrank", r) for r in ranks]
+    rows = []
+    with tempfile.TemporaryDirectory(prefix="bench-gp-") as td:
+        for label, variance, rank in options:
+            path = Path(td) / f"{label}.pt"
+            row: dict = {"option": label, "variance": variance}
+            if rank:
+                row["rank"] = rank
+            try:
+                row.update(export_torchscript(gp, path, variance, rank or 128))
+                row["bytes"] = path.stat().st_size
+                row["MB"] = round(row["bytes"] / 1e6, 4)
+            except UserError as exc:
+                row["refused"] = str(exc)
+                row.update(gp_parity(gp, torch_gp_module(gp, variance, rank, "float32"),
+                                     variance, "float32"))  # fmt: skip
+            rows.append(row)
+    shipped = {p.name: p.stat().st_size for p in sorted(ctl_dir.iterdir()) if p.is_file()}
+    return {
+        "terrain": gp.terrain,
+        "pairs": int(gp.left.x.shape[0]),
+        "options": rows,
+        "controller_files_bytes": shipped,
+    }
+
+
+def _print(res: dict) -> None:
+    print(f"{res['terrain']}: {res['pairs']} training pairs")
+    for r in res["options"]:
+        size = f"{r['bytes']:>10,d} B" if "bytes" in r else "   refused  "
+        var = r.get("variance_max_rel_diff")
+        f32 = r.get("float32_mean_max_abs_diff")
+        print(
+            f"  {r['option']:<12} {size}  {r['dtype']}  max|dmean| {r['mean_max_abs_diff']:.2e} PWM"
+            + (f" (float32: {f32:.2e})" if f32 is not None else "")
+            + (f"  max|dvar| {var:.2e} of sf2" if var is not None else "")
+        )
+    for name, n in res["controller_files_bytes"].items():
+        print(f"  {name:<18} {n:>10,d} B")
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    ap.add_argument("--controllers", required=True, help="a nav fit folder")
+    ap.add_argument("--terrains", nargs="+", required=True, help="some of its controllers")
+    ap.add_argument("--ranks", type=int, nargs="+", default=[128, 64], help="lowrank ranks")
+    ap.add_argument("--out", default="bench/results/gp_export.json")
+    args = ap.parse_args(argv)
+
+    from vinet_lightning.errors import UserError
+    from vinet_lightning.provenance import write_result
+
+    root = Path(args.controllers)
+    dirs = [root / t for t in args.terrains]
+    for d in dirs:
+        if not d.is_dir():
+            have = sorted(p.name for p in root.glob("*") if p.is_dir())
+            print(
+                f"error: {d}: no such controller (--terrains); {root} holds "
+                f"{', '.join(have) or 'no controllers'}",
+                file=sys.stderr,
+            )
+            return 2
+    results = []
+    for d in dirs:
+        try:
+            results.append(export_figures(d, tuple(args.ranks)))
+        except UserError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
+        _print(results[-1])
+    data = [f for d in dirs for f in (d / "gp.json", d / "gp.npz")]
+    write_result(args.out, {"controllers": results}, args=args, data=data)
+    print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
