@@ -29,12 +29,12 @@ KNOWN = ["black_carpet", "concrete", "grass", "soil", "mulch"]
 def _checkpoint(out: Path, backbone: str) -> Path:
     """A real VINet checkpoint at the real input sizes (1 training step; the paper's classes,
     catalog and non-trivial IMU statistics in its datamodule state)."""
-    import lightning.pytorch as pl
     import torch
 
     from vinet_lightning.lit.module import VINetModule
     from vinet_lightning.models.config import VINetConfig
     from vinet_lightning.terrains import load_catalog
+    from vinet_lightning.testing.checkpoints import fit_one_step
     from vinet_lightning.testing.synthetic_data import SyntheticDataModule
 
     net = VINetConfig(num_classes=5, backbone=backbone, patch_size=128, imu_dims=8, window=60)
@@ -48,17 +48,7 @@ def _checkpoint(out: Path, backbone: str) -> Path:
         unknown_terrains=0,
         batch_size=4,
     )
-    trainer = pl.Trainer(
-        max_steps=1,
-        accelerator="cpu",
-        logger=False,
-        enable_checkpointing=False,
-        enable_progress_bar=False,
-        enable_model_summary=False,
-        limit_val_batches=0,
-        default_root_dir=out,
-    )
-    trainer.fit(model, datamodule=dm)
+    trainer = fit_one_step(model, dm, out)
     cat = load_catalog("paper")
     model.class_names = list(cat.known)
     model.catalog = cat.to_dict()

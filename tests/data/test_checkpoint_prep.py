@@ -43,10 +43,8 @@ TRAINED = {
 def trained(tmp_path_factory, synth_dataset):
     """(checkpoint, datamodule): a tiny VINet fitted 1 step by a Lightning Trainer through a real
     VINetDataModule (real cache of the synthetic logs) under the TRAINED preprocessing."""
-    import lightning.pytorch as pl
-
     from vinet_lightning.lit.module import VINetModule
-    from vinet_lightning.models.config import VINetConfig
+    from vinet_lightning.testing.checkpoints import fit_one_step, tiny_net
 
     out = tmp_path_factory.mktemp("ckpt_prep")
     conf = out / "prep.yaml"
@@ -59,31 +57,10 @@ def trained(tmp_path_factory, synth_dataset):
         batch_size=8,
         num_workers=0,
     )
-    net = VINetConfig(
-        num_classes=5,
-        backbone="mobilenetv3_small_050",
-        patch_size=128,
-        imu_dims=8,
-        window=40,
-        shared_dim=32,
-        attn_dim=16,
-        imu_hidden=8,
-        head_hidden=16,
-    )
     torch.manual_seed(0)
-    trainer = pl.Trainer(
-        max_steps=1,
-        accelerator="cpu",
-        logger=False,
-        enable_checkpointing=False,
-        enable_progress_bar=False,
-        enable_model_summary=False,
-        limit_val_batches=0,
-        default_root_dir=out,
-    )
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # Lightning's few-workers / small-dataset notes
-        trainer.fit(VINetModule(net=net), datamodule=dm)
+        trainer = fit_one_step(VINetModule(net=tiny_net(5, window=40)), dm, out)
     path = out / "trained.ckpt"
     trainer.save_checkpoint(path)
     return path, dm
