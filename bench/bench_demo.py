@@ -4,8 +4,8 @@ Runs ``make demo DEMO=<dir>`` (the setup check included), stamps every output li
 it arrived, and writes bench/results/demo_time.json with provenance: each of the ten steps'
 seconds (from its ``== k/10`` line to the next), the total, the load average before and after,
 and the demo's headline figures as printed (known-terrain val/acc from the promotion check,
-unknown-terrain test/acc and its majority baseline). Run it on an otherwise idle machine: the
-figure is only meaningful alone.
+unknown-terrain test/acc, its majority baseline, balanced accuracy and navigation regret). Run it
+on an otherwise idle machine: the figure is only meaningful alone.
 
     python bench/bench_demo.py --demo out/demo_bench
     python bench/bench_demo.py --from-log /tmp/demo.log   # a log of `make demo` with
@@ -30,6 +30,8 @@ _FIGURES = {
     "val_acc": re.compile(r"\[ ok \] val/acc >= [0-9.]+: ([0-9.]+)"),
     "test_acc_unknown": re.compile(r"│\s+test/acc_unknown\s+│\s+([0-9.]+)"),
     "test_majority_baseline": re.compile(r"│\s+test/majority_baseline\s+│\s+([0-9.]+)"),
+    "test_balanced_acc": re.compile(r"│\s+test/balanced_acc\s+│\s+([0-9.]+)"),
+    "test_regret": re.compile(r"│\s+test/regret\s+│\s+([0-9.]+)"),
 }
 
 

@@ -25,6 +25,9 @@ LOG = """\
 10:02:00 == 2/10 prepare: logs -> samples
 10:02:10 │      test/majority_baseline      │        0.4850214123725891        │
 10:02:10 │         test/acc_unknown         │        0.4022824466228485        │
+10:02:10 │        test/balanced_acc         │       0.25423529744148254        │
+10:02:10 │            test/regret            │        1.7244541645050049        │
+10:02:10 │      test/regret/m_asphalt       │               0.0                │
 10:03:00 == 3/10 controllers: a GP per terrain
 10:04:00   [ ok ] val/acc >= 0.25: 0.9808
 10:05:05 demo done
@@ -56,6 +59,8 @@ def test_steps_total_and_figures_from_a_stamped_log(tmp_path):
         "val_acc": 0.9808,
         "test_acc_unknown": 0.4022824466228485,
         "test_majority_baseline": 0.4850214123725891,
+        "test_balanced_acc": 0.25423529744148254,
+        "test_regret": 1.7244541645050049,  # the whole set's, not a terrain's
     }
     assert res["provenance"]["args"]["from_log"] == str(log)
 

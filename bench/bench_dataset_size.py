@@ -1,0 +1,141 @@
+"""How large a simulated dataset is: logs, simulated seconds and camera frames per kind.
+
+Two sources, each figure labelled with which one gave it:
+
+* ``--dataset DIR`` (a recorded ``sim dataset --out DIR``): the counts ``dataset.json`` holds for
+  every log as recorded, and the logs' bytes on disk; the profile it names is also planned (below)
+  and ``plan_matches`` says whether plan and recording agree, log by log;
+* ``--profile NAME`` (a profile of ``conf/sim/datasets/``, not recorded here): the counts its plan
+  gives, computed as the recorder computes them (``sim.dataset.plan_logs``: every log, its
+  duration; ``sim.sensors.frame_indices``: the camera frames of a run of that duration).
+
+    python bench/bench_dataset_size.py --dataset out/demo/logs --profile default
+
+Writes bench/results/dataset_size.json (provenance: commit, time, arguments, the dataset.json).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections import defaultdict
+from pathlib import Path
+
+
+def planned(profile: str) -> dict:
+    """Per-log counts of ``profile``'s plan: path, kind, duration and camera frames."""
+    from vinet_lightning.sim.dataset import load_profile, plan_logs
+    from vinet_lightning.sim.robot import load_robot
+    from vinet_lightning.sim.sensors import frame_indices
+
+    prof = load_profile(profile)
+    robot = load_robot()
+    rates = robot.rates
+    logs = []
+    for s in plan_logs(prof):
+        n_steps = round(s.duration_s * rates.physics_hz)  # as Simulator.run steps
+        frames = len(frame_indices(n_steps / rates.physics_hz, n_steps + 1, robot))
+        logs.append(
+            {
+                "path": s.rel_path,
+                "kind": s.kind,
+                "duration_s": s.duration_s,
+                "frames": frames if s.camera else 0,
+            }
+        )
+    return {"profile": prof.name, "source": "plan (not recorded)", **summarise(logs)}
+
+
+def summarise(logs: list[dict]) -> dict:
+    """Totals and per-kind counts of logs, simulated seconds and frames."""
+    kinds: dict[str, dict] = defaultdict(lambda: {"logs": 0, "sim_s": 0.0, "frames": 0})
+    for lg in logs:
+        k = kinds[lg["kind"]]
+        k["logs"] += 1
+        k["sim_s"] = round(k["sim_s"] + float(lg["duration_s"]), 3)
+        k["frames"] += int(lg.get("frames", 0))
+    return {
+        "logs": len(logs),
+        "sim_s": round(sum(float(lg["duration_s"]) for lg in logs), 3),
+        "frames": sum(int(lg.get("frames", 0)) for lg in logs),
+        "by_kind": dict(sorted(kinds.items())),
+        "per_log": [{k: lg[k] for k in ("path", "kind", "duration_s", "frames")} for lg in logs],
+    }
+
+
+def recorded(root: Path) -> dict:
+    """Counts from a recorded dataset's ``dataset.json``, its bytes, and its plan's agreement."""
+    from vinet_lightning.errors import UserError
+
+    man_path = root / "dataset.json"
+    if not man_path.is_file():
+        raise UserError(f"{man_path}: missing; is {root} a `sim dataset --out` folder?")
+    try:
+        man = json.loads(man_path.read_text("utf-8"))
+        logs = man["logs"]
+        for i, lg in enumerate(logs):
+            for key in ("path", "kind", "duration_s", "frames"):
+                if key not in lg:
+                    raise KeyError(f"logs[{i}].{key}")
+    except (ValueError, KeyError, TypeError) as exc:
+        raise UserError(f"{man_path}: not a sim dataset manifest ({exc})") from None
+    out = {"profile": man.get("profile"), "source": "dataset.json (recorded)", **summarise(logs)}
+    out["bytes"] = sum(
+        (root / lg["path"]).stat().st_size for lg in logs if (root / lg["path"]).is_file()
+    )
+    out["missing_logs"] = [lg["path"] for lg in logs if not (root / lg["path"]).is_file()]
+    if man.get("profile"):
+        try:
+            plan = planned(man["profile"])
+        except UserError as exc:
+            out["plan_matches"] = None
+            out["plan_error"] = str(exc)
+        else:
+            key = [(lg["path"], lg["frames"]) for lg in plan["per_log"]]
+            out["plan_matches"] = key == [(lg["path"], lg["frames"]) for lg in out["per_log"]]
+            out["plan_frames"] = plan["frames"]
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    ap.add_argument("--dataset", nargs="*", default=[], help="recorded dataset folders")
+    ap.add_argument("--profile", nargs="*", default=[], help="profiles to plan (not recorded)")
+    ap.add_argument("--out", default="bench/results/dataset_size.json")
+    args = ap.parse_args(argv)
+    if not args.dataset and not args.profile:
+        ap.error("give --dataset DIR and/or --profile NAME")
+
+    from vinet_lightning.errors import UserError
+    from vinet_lightning.provenance import write_result
+
+    res: dict = {"recorded": {}, "planned": {}}
+    try:
+        for d in args.dataset:
+            res["recorded"][d] = recorded(Path(d))
+        for p in args.profile:
+            res["planned"][p] = planned(p)
+    except UserError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    for group in ("recorded", "planned"):
+        for name, r in res[group].items():
+            kinds = ", ".join(
+                f"{k} {v['logs']} logs/{v['frames']} frames" for k, v in r["by_kind"].items()
+            )
+            extra = f", plan matches: {r['plan_matches']}" if "plan_matches" in r else ""
+            print(
+                f"{group} {name} (profile {r['profile']}): {r['logs']} logs, {r['sim_s']:g} sim s, "
+                f"{r['frames']} camera frames ({kinds}){extra}"
+            )
+    data = [Path(d) / "dataset.json" for d in args.dataset] or None
+    write_result(args.out, res, args=args, data=data)
+    print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,110 @@
+"""How long some tests take: one pytest run of the given test files or node ids, as ``make test``
+runs them (``-m "not slow"`` unless ``--marker`` says otherwise), timed from outside.
+
+Records the run's wall time, the CPU time of pytest and everything it started (child processes:
+the tests' own subprocesses included), each test's outcome and duration as pytest's JUnit XML
+reports it (call plus setup and teardown), and the load average before and after: on a shared
+machine the wall time is inflated by the other jobs, the CPU time much less.
+
+    python bench/bench_test_duration.py tests/runtime/test_dds_node.py --out bench/results/test_duration_dds_node.json
+
+Writes the result file with provenance (commit, time, load, arguments, the test files' hashes).
+A failing test is recorded as such and makes the exit status 1.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _children_cpu() -> float:
+    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return ru.ru_utime + ru.ru_stime
+
+
+def parse_junit(path: Path) -> list[dict]:
+    """One row per test case of a JUnit XML file: id, outcome, seconds."""
+    rows = []
+    for case in ET.parse(path).getroot().iter("testcase"):
+        outcome = "passed"
+        for tag in ("failure", "error", "skipped"):
+            if case.find(tag) is not None:
+                outcome = {"failure": "failed", "error": "error", "skipped": "skipped"}[tag]
+        rows.append(
+            {
+                "test": f"{case.get('classname', '')}::{case.get('name', '')}",
+                "outcome": outcome,
+                "seconds": round(float(case.get("time", 0.0)), 3),
+            }
+        )
+    return rows
+
+
+def run_tests(tests: list[str], marker: str | None) -> dict:
+    """Run pytest once on ``tests``; wall and child CPU seconds, the per-test rows, exit code."""
+    with tempfile.TemporaryDirectory(prefix="bench-tests-") as td:
+        xml = Path(td) / "junit.xml"
+        cmd = [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider"]
+        if marker:
+            cmd += ["-m", marker]
+        cmd += ["--junitxml", str(xml), *tests]
+        load_before = [round(x, 2) for x in os.getloadavg()]
+        w0, c0 = time.perf_counter(), _children_cpu()
+        proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
+        wall, cpu = time.perf_counter() - w0, _children_cpu() - c0
+        rows = parse_junit(xml) if xml.is_file() else []
+    return {
+        "command": " ".join(["python", *cmd[1:]]).replace(str(xml), "JUNIT.xml"),
+        "returncode": proc.returncode,
+        "wall_s": round(wall, 2),
+        "cpu_s": round(cpu, 2),
+        "tests": rows,
+        "passed": sum(r["outcome"] == "passed" for r in rows),
+        "not_passed": [r["test"] for r in rows if r["outcome"] not in ("passed", "skipped")],
+        "summary": (proc.stdout.strip().splitlines() or [""])[-1],
+        "loadavg_before": load_before,
+        "loadavg_after": [round(x, 2) for x in os.getloadavg()],
+        "nice": os.nice(0),
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    ap.add_argument("tests", nargs="+", help="test files or node ids (relative to the repo)")
+    ap.add_argument("--marker", default="not slow", help="pytest -m (as make test; '' for all)")
+    ap.add_argument("--out", required=True, help="bench/results/test_duration_<name>.json")
+    args = ap.parse_args(argv)
+    missing = [t for t in args.tests if not (ROOT / t.split("::")[0]).is_file()]
+    if missing:
+        print(f"error: no such test file: {', '.join(missing)}", file=sys.stderr)
+        return 2
+
+    from vinet_lightning.provenance import write_result
+
+    res = run_tests(args.tests, args.marker or None)
+    for r in res["tests"]:
+        print(f"  {r['outcome']:<7} {r['seconds']:>8.2f} s  {r['test']}")
+    print(
+        f"{res['summary']}: {res['wall_s']:.1f} s wall, {res['cpu_s']:.1f} s CPU "
+        f"(load {res['loadavg_before']} -> {res['loadavg_after']})"
+    )
+    files = sorted({ROOT / t.split("::")[0] for t in args.tests})
+    write_result(args.out, res, args=args, data=files)
+    print(f"wrote {args.out}")
+    return 0 if res["returncode"] == 0 else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
