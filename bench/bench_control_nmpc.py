@@ -8,8 +8,10 @@ warm start).
 
 The closed loop is the simulator (field_<terrain>) with the terrain's GP; each step's problem is
 recorded and replayed through the other solvers. Prints median / p99 / max per step (ms) and the
-ratios, and writes bench/results/bench_control_nmpc.json. The machine's load average is recorded
-with the figures (other processes slow every solver down).
+ratios, and writes bench/results/bench_control_nmpc.json. The compiled row counts the steps it
+did not converge on (solved again by the portable solver, as the runtime does) and gives its
+times on the steps it converged on itself; max_dplan_vs_qpoases compares whole plans. The
+machine's load average is recorded with the figures (other processes slow every solver down).
 """
 
 from __future__ import annotations
@@ -55,26 +57,28 @@ class Recorder:
         return self._step(x0, x_ref, u_ref)
 
 
-def replay(
-    problems, settings, name: str, compiled=None
-) -> tuple[list[float], list[float], list, int]:
+def replay(problems, settings, name: str, compiled=None) -> dict:
     """Solve the recorded problems with another solver (or the ``compiled`` one) from the same
-    warm start."""
+    warm start: per step its wall and CPU times, u, plan (NaN when not ok) and whether the
+    compiled solver fell back to the portable one."""
     from vinet_lightning.control.nmpc import NMPC
 
     nmpc = NMPC(settings, name=name).setup()
     if compiled is not None:
         nmpc.use_compiled(compiled)
-    times, cpu, firsts, fails = [], [], [], 0
+    out: dict[str, list] = {"times": [], "cpu": [], "u": [], "plan": [], "fallback": []}
+    nan_plan = np.full((settings.horizon, 2), np.nan)
     for x0, x_ref, u_ref, plan, age, u_prev in problems:
         nmpc._plan, nmpc._plan_age, nmpc._u_prev = plan, age, u_prev
+        fb = nmpc.faults.compiled_fallback
         c0 = time.thread_time()
         res = nmpc.step(x0, x_ref, u_ref)
-        cpu.append(time.thread_time() - c0)  # CPU time: what other processes cannot inflate
-        times.append(nmpc.solve_times[-1])
-        firsts.append(res.u)
-        fails += res.status != "ok"
-    return times, cpu, firsts, fails
+        out["cpu"].append(time.thread_time() - c0)  # CPU time: other processes cannot inflate it
+        out["times"].append(nmpc.solve_times[-1])
+        out["u"].append(res.u)
+        out["plan"].append(res.plan if res.status == "ok" else nan_plan)
+        out["fallback"].append(nmpc.faults.compiled_fallback > fb)
+    return {k: np.asarray(v) for k, v in out.items()}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -86,6 +90,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--references", nargs="+", default=["circle", "figure_eight", "lane_change"])
     ap.add_argument("--out", default=str(RESULTS))
     ap.add_argument("--no-compiled", action="store_true", help="skip the compiled solver")
+    ap.add_argument(
+        "--skip",
+        nargs="*",
+        default=[],
+        choices=["qrqp", "ipopt"],
+        help="replays to leave out (each costs minutes of CPU; qrqp the most)",
+    )
     ap.add_argument("--cc", help="C compiler for the compiled solver (default $CC, else cc)")
     args = ap.parse_args(argv)
 
@@ -149,6 +160,9 @@ def main(argv: list[str] | None = None) -> int:
             base, solver="ipopt", max_iter=100, time_budget_s=10.0
         ),
     }
+    for k in dict.fromkeys(args.skip):  # each once
+        variants.pop(next(v for v in variants if k in v))
+    out["skipped"] = list(args.skip)
     compiled = None
     if not args.no_compiled:
         import tempfile
@@ -160,22 +174,36 @@ def main(argv: list[str] | None = None) -> int:
         out["compiled"] = {**cs.describe(), "build_s": round(time.perf_counter() - t0, 2)}
         compiled = load_compiled(cs.library)
         variants["compiled sqpmethod+daqp (replay)"] = variants["sqpmethod+qpoases (replay)"]
-    firsts = {}
+    runs = {}
     for label, s in variants.items():
-        times, cpu, us, fails = replay(
-            rec.problems, s, label, compiled if label.startswith("compiled") else None
-        )
-        c = _stats(cpu)
+        r = replay(rec.problems, s, label, compiled if label.startswith("compiled") else None)
+        c = _stats(r["cpu"])
         results[label] = {
-            **_stats(times),
-            "not_ok": fails,
+            **_stats(r["times"]),
+            "not_ok": int(np.isnan(r["plan"]).any(axis=(1, 2)).sum()),
             "cpu_median_ms": c["median_ms"],
             "cpu_p99_ms": c["p99_ms"],
         }
-        firsts[label] = np.asarray(us)
-    ref_u = firsts["sqpmethod+qpoases (replay)"]
-    for label, us in firsts.items():
-        results[label]["max_du_vs_qpoases"] = round(float(np.abs(us - ref_u).max()), 6)
+        if label.startswith("compiled"):
+            own = ~r["fallback"]  # the steps the compiled solver converged on itself
+            results[label]["compiled_fallback"] = int(r["fallback"].sum())
+            if own.any():
+                co = _stats(r["cpu"][own])
+                results[label]["converged_itself"] = {
+                    **_stats(r["times"][own]),
+                    "cpu_median_ms": co["median_ms"],
+                    "cpu_p99_ms": co["p99_ms"],
+                }
+        runs[label] = r
+    ref = runs["sqpmethod+qpoases (replay)"]
+    for label, r in runs.items():
+        both = ~(np.isnan(r["plan"]).any(axis=(1, 2)) | np.isnan(ref["plan"]).any(axis=(1, 2)))
+        results[label]["max_du_vs_qpoases"] = round(float(np.abs(r["u"] - ref["u"]).max()), 9)
+        d_plan = np.abs(r["plan"] - ref["plan"])[both].max(axis=(1, 2))
+        results[label]["max_dplan_vs_qpoases"] = (
+            float(f"{d_plan.max():.3g}") if both.any() else None
+        )
+        results[label]["steps_dplan_over_1e-6"] = int((d_plan > 1e-6).sum())
     q = results["sqpmethod+qpoases (replay)"]
     for label in results:
         if label.startswith("sqpmethod+qpoases"):
@@ -185,7 +213,7 @@ def main(argv: list[str] | None = None) -> int:
         r["ratio_p99_vs_qpoases"] = round(r["p99_ms"] / q["p99_ms"], 2)
     out["results"] = results
     out["loadavg_after"] = [round(x, 2) for x in os.getloadavg()]
-    out["aim"] = {"compiled median_ms": 0.1, "compiled p99_ms": 0.5}
+    out["aim"] = {"compiled median_ms": 0.1, "compiled p99_ms": 0.5, "compiled max_dplan": 1e-6}
     print(
         f"NMPC per-step solve time, N={base.horizon}, T_s={base.ts} s, {args.terrain}, "
         f"{len(rec.problems)} steps (load {out['loadavg_before']} -> {out['loadavg_after']})"
@@ -203,6 +231,15 @@ def main(argv: list[str] | None = None) -> int:
             f"{r.get('cpu_median_ms', float('nan')):>9.3f}"
             f"{r.get('cpu_p99_ms', float('nan')):>9.3f}"
         )
+        if "compiled_fallback" in r:
+            own = r.get("converged_itself", {})
+            print(
+                f"  compiled: {r['compiled_fallback']} of {r['steps']} steps fell back to the "
+                f"portable solver; max |plan - qpoases plan| {r['max_dplan_vs_qpoases']}; on "
+                f"the {own.get('steps', 0)} it converged on: median {own.get('median_ms')} ms, "
+                f"p99 {own.get('p99_ms')} ms (cpu {own.get('cpu_median_ms')} / "
+                f"{own.get('cpu_p99_ms')} ms)"
+            )
     print(
         "wall = perf_counter around the solver call (what the loop sees; inflated by other "
         "processes on a shared CPU); cpu = thread CPU time of the whole step() call"

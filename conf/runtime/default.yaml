@@ -7,6 +7,6 @@ fallback_speed: 0.5          # reduced speed: the reference is followed at this 
 stop_after_s: 3.0            # stale this long: safe stop (decelerate to zero within the NMPC's du bounds)
 step_budget_s: null          # a control step longer than this is an overrun (null: the control period)
 threads: 1                   # torch intra-op threads for perception (the robot's batch-1 case)
-nmpc_solver: portable        # portable (sqpmethod + qpOASES) | compiled (the bundle's .so: 0.36 ms median but
-                             #   270 of 1530 replayed problems failed, bench/results/bench_control_nmpc.json)
+nmpc_solver: compiled        # compiled (the bundle's .so where it loads; a step it does not converge on is
+                             #   solved by the portable one, counted as nmpc_compiled_fallback) | portable
 backend: torchscript         # perception: torchscript | onnxruntime (fastest on this CPU) | pt2 (torch.export)

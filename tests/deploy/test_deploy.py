@@ -103,6 +103,30 @@ def test_verify_passes_on_a_fresh_bundle_and_its_tarball(bundle, tmp_path, capsy
     assert verify_bundle(tar, say=lambda _: None)["formats"]["torchscript"] <= 1e-5
 
 
+def test_the_check_needs_the_compiled_nmpc_itself_to_answer(bundle, tmp_path, monkeypatch):
+    """build's and verify's check of the compiled NMPC on a controller's stored problem: the
+    bundle's library answers it (u and plan within 1e-6 of the stored portable answer); one
+    stopped after one SQP iteration does not converge, and the portable solver's answer (the
+    runtime's fallback) does not pass for it."""
+    import dataclasses
+
+    from vinet_lightning.config import from_dict
+    from vinet_lightning.control.nmpc import NMPCSettings
+    from vinet_lightning.control.nmpc_compiled import compile_solver, load_compiled
+    from vinet_lightning.deploy.build import controller_checks
+
+    m = json.loads((bundle / MANIFEST).read_text())
+    d = bundle / m["controllers"][m["nmpc_compiled"]["controllers"][0]]
+    figs = controller_checks(d, d / "check.npz", load_compiled(bundle / "nmpc/nmpc_compiled.so"))
+    assert max(figs["compiled_u_max_abs_diff"], figs["compiled_plan_max_abs_diff"]) <= 1e-6
+    monkeypatch.setenv("VINET_NMPC_CACHE", str(tmp_path / "cache"))
+    s = from_dict(NMPCSettings, json.loads((d / "nmpc.json").read_text()), "nmpc.json")
+    s = dataclasses.replace(s, max_iter=1)
+    one = load_compiled(compile_solver(s, tmp_path).library)
+    with pytest.raises(BundleError, match="did not converge on the stored problem"):
+        controller_checks(d, d / "check.npz", one)
+
+
 def test_a_one_byte_change_to_any_file_is_named(bundle, tmp_path):
     copy = tmp_path / "b"
     shutil.copytree(bundle, copy)

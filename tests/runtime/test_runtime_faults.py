@@ -197,17 +197,44 @@ def test_foreign_schema_and_unlisted_files_are_refused(bundle, log, tmp_path, ca
     assert "perception/extra.pkl" in capsys.readouterr().err
 
 
-def test_the_portable_nmpc_unless_the_compiled_one_is_asked_for(bundle):
-    """The bundle's compiled NMPC is opt-in (runtime setting nmpc_solver: compiled): by default
-    every controller solves with the portable solver, and a note says why."""
+def test_the_compiled_nmpc_unless_the_portable_one_is_asked_for(bundle):
+    """The runtime prefers the bundle's compiled NMPC where it loads (runtime setting
+    nmpc_solver: compiled, the default); nmpc_solver: portable keeps casadi's solver, and the
+    notes say which runs."""
     from vinet_lightning.errors import ConfigError
     from vinet_lightning.runtime.robot_bundle import open_bundle
-    from vinet_lightning.runtime.settings import RuntimeSettings
+    from vinet_lightning.runtime.settings import RuntimeSettings, load_runtime_settings
 
-    plain = open_bundle(bundle)
-    assert not any(c.nmpc.compiled for c in plain.controllers.values())
-    assert any("compiled one is opt-in" in n for n in plain.notes)
-    fast = open_bundle(bundle, compiled_nmpc=True)
+    assert RuntimeSettings().nmpc_solver == load_runtime_settings().nmpc_solver == "compiled"
+    fast = open_bundle(bundle)
     assert all(c.nmpc.compiled for c in fast.controllers.values())
+    assert any(n.startswith("NMPC: the compiled solver (daqp") for n in fast.notes)
+    plain = open_bundle(bundle, compiled_nmpc=False)
+    assert not any(c.nmpc.compiled for c in plain.controllers.values())
+    assert any("nmpc_solver: portable" in n for n in plain.notes)
     with pytest.raises(ConfigError, match="nmpc_solver"):
         RuntimeSettings(nmpc_solver="fast")
+
+
+def test_steps_the_compiled_nmpc_does_not_converge_on_are_counted(
+    bundle, log, settings, tmp_path, monkeypatch
+):
+    """A compiled solver stopped after one SQP iteration: the steps it does not converge on are
+    solved by the portable solver (not a solver failure) and counted as nmpc_compiled_fallback;
+    the portable solver alone counts none."""
+    import dataclasses
+
+    from vinet_lightning.control.nmpc_compiled import compile_solver, load_compiled
+    from vinet_lightning.runtime.robot_bundle import open_bundle
+
+    monkeypatch.setenv("VINET_NMPC_CACHE", str(tmp_path / "cache"))
+    rb = open_bundle(bundle)
+    s = next(iter(rb.controllers.values())).nmpc.settings
+    one = load_compiled(compile_solver(dataclasses.replace(s, max_iter=1), tmp_path).library)
+    for c in rb.controllers.values():
+        c.nmpc.use_compiled(one)
+    res = replay(rb, log, settings, say=None)
+    c = res.loop.events.counts
+    assert c["nmpc_compiled_fallback"] > 0 and "nmpc_solver_failed" not in c
+    plain = replay(open_bundle(bundle, compiled_nmpc=False), log, settings, say=None)
+    assert "nmpc_compiled_fallback" not in plain.loop.events.counts

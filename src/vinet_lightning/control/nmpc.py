@@ -43,8 +43,8 @@ class NMPCSettings:
     solver: Literal["sqpmethod", "ipopt"] = "sqpmethod"
     """casadi nlpsol plugin."""
     qpsol: str = "qpoases"
-    """QP solver of sqpmethod: qpoases (default) or qrqp. qrqp spends 0.2 s and more per solve
-    when many input and rate bounds are active at once (robot far from the reference)."""
+    """QP solver of sqpmethod: qpoases (default) or qrqp (convex QPs only: sqpmethod hands it
+    the Lagrangian Hessian with its negative eigenvalues reflected, see :data:`CONVEXIFY`)."""
     max_iter: int = 20
     """SQP (or ipopt) iterations per step."""
     time_budget_s: float = 0.025
@@ -76,6 +76,9 @@ class FaultCounts:
     nan_input: int = 0
     shifted: int = 0
     safe_stop: int = 0
+    compiled_fallback: int = 0
+    """Steps the compiled solver did not converge on, solved by the portable one instead (not
+    faults: each still gave a solution)."""
 
     def total(self) -> int:
         """Faulty steps (each is bridged by `shifted` or `safe_stop`)."""
@@ -94,6 +97,34 @@ class StepResult:
 
 
 _SOLVERS: dict[tuple, object] = {}
+
+#: QP solvers that need a positive definite Hessian (qpOASES also takes an indefinite one)
+CONVEX_QPSOLS = ("daqp", "qrqp")
+#: sqpmethod's ``convexify_strategy`` for them. eq. (4)'s exact Lagrangian Hessian is indefinite
+#: where the robot is far from the reference (the unicycle's second derivatives: min eigenvalue
+#: -2.4 on the demo's mulch course); DAQP then fails the QP, sqpmethod takes a zero step and
+#: stops after one iteration (Search_Direction_Becomes_Too_Small) at the warm start. Reflecting
+#: the negative eigenvalues leaves a positive definite Hessian unchanged (the same iterates as
+#: qpOASES there) and changes only the path, not the solution, elsewhere.
+#: ``regularize`` (a multiple of the identity) slowed every solve past max_iter.
+CONVEXIFY = "eigen-reflect"
+#: ... and no stop on a vanishing step (sqpmethod's min_step_size, 1e-10 by default): on the
+#: convexified path the iterate can reach the solution in one step; the next, tiny step then
+#: fails the line search on rounding, which blends the multipliers (dual infeasibility ~1e-3
+#: at the exact primal solution) and the small step ended the solve unconverged. Going on lets
+#: the multipliers converge (each further step moves them towards the QP's).
+CONVEX_OPTIONS = {"convexify_strategy": CONVEXIFY, "min_step_size": 0.0}
+#: ... and enough iterations for the Hessian's eigenvalues (casadi's ``max_iter_eig``, 200 by
+#: default, counts its implicit QR sweeps): at N = 20 (40 variables) the bundle's stored problem
+#: needs about 1,100; with too few the convexification fails and so does the solve, silently
+#: (the generated solver returns non-zero before its first QP). An iteration limit, not a cost:
+#: the sweeps stop when the eigenvalues have converged.
+EIG_ITER_PER_VARIABLE = 100
+
+
+def convex_options(s: NMPCSettings) -> dict:
+    """sqpmethod's options for a convex QP solver (:data:`CONVEX_OPTIONS`, ``max_iter_eig``)."""
+    return {**CONVEX_OPTIONS, "max_iter_eig": EIG_ITER_PER_VARIABLE * 2 * s.horizon}
 
 
 def build_nlp(s: NMPCSettings):
@@ -128,7 +159,8 @@ def build_nlp(s: NMPCSettings):
 
 def make_solver(nlp, s: NMPCSettings, qpsol: str | None = None):
     """An nlpsol around the eq. (4) Function ``nlp`` with the solver options of ``s`` (its QP
-    solver replaced by ``qpsol`` when given: ``daqp`` is the one compiled to C for bundles).
+    solver replaced by ``qpsol`` when given: ``daqp`` is the one compiled to C for bundles;
+    daqp and qrqp get the convexified Hessian, :func:`convex_options`).
 
     The solver is built from the (saved) problem rather than saved itself: casadi 3.8's
     ``Function.load`` of a qpOASES-based solver drops its print options and floods stdout.
@@ -145,6 +177,7 @@ def make_solver(nlp, s: NMPCSettings, qpsol: str | None = None):
             qp_opts.update(printLevel="none", sparse=False)
         opts = {
             **quiet,
+            **(convex_options(s) if qpsol in CONVEX_QPSOLS else {}),
             "qpsol": qpsol,
             "qpsol_options": qp_opts,
             "max_iter": s.max_iter,
@@ -243,8 +276,9 @@ class NMPC:
     def use_compiled(self, solver) -> NMPC:
         """Solve with ``solver`` (the same eq. (4) problem as casadi-generated C, anything with a
         casadi-style ``call(args)``; see :mod:`~vinet_lightning.control.nmpc_compiled`) instead of the
-        interpreted one; ``None`` goes back. A compiled solve reports no convergence flag: it
-        counts as failed when it errors or its plan leaves the bounds."""
+        interpreted one; ``None`` goes back. A compiled solve that raises RuntimeError (not
+        converged, or failed) or whose plan leaves the bounds is solved again by the portable
+        solver, from the same warm start, and counted (``faults.compiled_fallback``)."""
         self._require_setup("use_compiled")
         self._compiled = solver
         self._zeros = np.zeros(2 * self.settings.horizon)
@@ -317,15 +351,22 @@ class NMPC:
         guess = self._shifted_plan() if self._plan is not None else u_ref.clip(s.u_min, s.u_max)
         p = np.concatenate([x0, self._u_prev, x_ref.ravel(), u_ref.ravel(), self._weights])
         t0 = time.perf_counter()
-        try:
-            if self._compiled is not None:
-                z = self._zeros
+        sol = None
+        if self._compiled is not None:
+            z = self._zeros
+            try:
                 res = self._compiled.call(
                     [guess.ravel(), p, self._lbx, self._ubx, -self._dub, self._dub, z, z]
                 )
-                sol = {"x": np.array(res[0], dtype=float)}  # a copy: res is the solver's buffer
-                ok = self._feasible(sol["x"].ravel())
-            else:
+                x = np.array(res[0], dtype=float)  # a copy: res is the solver's buffer
+                if self._feasible(x):
+                    sol, ok = {"x": x}, True
+            except RuntimeError:  # did not converge (or failed): the portable solve below
+                pass
+            if sol is None:
+                self.faults.compiled_fallback += 1
+        if sol is None:
+            try:
                 sol = self._solver(
                     x0=guess.ravel(),
                     p=p,
@@ -335,8 +376,8 @@ class NMPC:
                     ubg=self._dub,
                 )
                 ok = bool(self._solver.stats().get("success", False))
-        except RuntimeError:
-            sol, ok = None, False
+            except RuntimeError:
+                sol, ok = None, False
         dt = time.perf_counter() - t0
         self.solve_times.append(dt)
         if not ok:

@@ -413,6 +413,14 @@ def controller_checks(
         ctl.nmpc.reset()
         ctl.nmpc.use_compiled(compiled)
         rc = ctl.nmpc.step(x0, x_ref, u_ref)
+        ctl.nmpc.use_compiled(None)
+        # a compiled solve that did not converge is answered by the portable solver (the
+        # runtime's fallback): that answer would pass the comparison below without the library
+        if ctl.nmpc.faults.compiled_fallback:
+            raise BundleError(
+                f"{ctl_dir}: the compiled NMPC did not converge on the stored problem (the "
+                "portable solver answered it)"
+            )
         if rc.status != "ok":
             raise BundleError(
                 f"{ctl_dir}: the compiled NMPC did not solve the stored problem ({rc.fault})"

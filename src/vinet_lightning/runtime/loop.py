@@ -200,8 +200,11 @@ class RuntimeLoop:
             tt = self._tau + speed * self.ts * np.arange(1, self.horizon + 1)
             x_ref = reference.states(tt)
             u_ref = reference.inputs(tt) * speed
+            fell_back = ctl.nmpc.faults.compiled_fallback
             res = ctl.nmpc.step(np.asarray(x0, dtype=float), x_ref, u_ref)
             t3 = lat.since("nmpc", t2)
+            if ctl.nmpc.faults.compiled_fallback > fell_back:  # solved, by the portable solver
+                self.events.count("nmpc_compiled_fallback")
             if res.fault:
                 self.events.add(t, f"nmpc_{res.fault}", f"{self.active}: {res.status}")
             if res.status != "ok":

@@ -64,14 +64,14 @@ def _need(man: dict, key: str, where: Path) -> Any:
 def open_bundle(
     path: str | os.PathLike[str],
     require_signature: str | os.PathLike[str] | None = None,
-    compiled_nmpc: bool = False,
+    compiled_nmpc: bool = True,
 ) -> RobotBundle:
     """Check the bundle (SHA256SUMS over the canonical manifest and every file, no file missing
     or added, schema, no pickle: :func:`load_bundle`, which names the file that fails; the
     signature by ``require_signature``'s public key when given) and read what the loop needs.
     ``compiled_nmpc``: solve with the bundle's compiled NMPC where it loads (runtime setting
-    ``nmpc_solver: compiled``); by default the portable solver. BundleError/UserError when
-    unusable."""
+    ``nmpc_solver: compiled``, the default); False: the portable solver only. BundleError/UserError
+    when unusable."""
     b = load_bundle(path, public_key=require_signature)
     man, root = b.manifest, b.root
     notes: list[str] = []
@@ -118,9 +118,8 @@ def open_bundle(
         _use_compiled_nmpc(man.get("nmpc_compiled"), root, controllers, notes)
     elif man.get("nmpc_compiled"):
         notes.append(
-            "NMPC: the portable solver; the bundle's compiled one is opt-in (runtime setting "
-            "nmpc_solver: compiled): on the demo's mulch controller it failed 270 of 1530 "
-            "replayed problems (bench/results/bench_control_nmpc.json)"
+            "NMPC: the portable solver (runtime setting nmpc_solver: portable); the bundle's "
+            "compiled one is not used"
         )
     sched = dict(man.get("scheduler") or {})
     fields = {f.name for f in dataclasses.fields(SchedulerSettings)}
@@ -161,4 +160,7 @@ def _use_compiled_nmpc(entry: dict | None, root: Path, controllers: dict, notes:
         nmpc = controllers[t].nmpc
         if list(nmpc.settings.structure_key()) == structure:
             nmpc.use_compiled(solver)
-    notes.append(f"NMPC: the compiled solver ({entry.get('qpsol')}, {entry.get('target')})")
+    notes.append(
+        f"NMPC: the compiled solver ({entry.get('qpsol')}, {entry.get('target')}); a step it "
+        "does not converge on is solved by the portable one (event count nmpc_compiled_fallback)"
+    )

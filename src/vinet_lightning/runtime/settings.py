@@ -29,9 +29,10 @@ class RuntimeSettings:
     """torch intra-op threads for perception (ONNX Runtime's intra-op threads too)."""
     backend: str = "torchscript"
     """perception backend: ``torchscript`` (the default), ``onnxruntime`` or ``pt2``."""
-    nmpc_solver: str = "portable"
-    """``portable`` (casadi's sqpmethod + qpOASES from nmpc.casadi) or ``compiled`` (the bundle's
-    compiled solver where it loads on this machine; opt-in until its failures are understood)."""
+    nmpc_solver: str = "compiled"
+    """``compiled`` (the default: the bundle's compiled solver where it loads on this machine,
+    the portable one otherwise and on each step it does not converge on) or ``portable``
+    (casadi's sqpmethod + qpOASES from nmpc.casadi only)."""
 
     def __post_init__(self) -> None:
         if not 0 < self.sensor_timeout_s <= self.fallback_after_s <= self.stop_after_s:
