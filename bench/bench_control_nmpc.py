@@ -8,9 +8,10 @@ warm start).
 
 The closed loop is the simulator (field_<terrain>) with the terrain's GP; each step's problem is
 recorded and replayed through the other solvers. Prints median / p99 / max per step (ms) and the
-ratios, and writes bench/results/bench_control_nmpc.json. The compiled row counts the steps it
-did not converge on (solved again by the portable solver, as the runtime does) and gives its
-times on the steps it converged on itself; max_dplan_vs_qpoases compares whole plans. The
+ratios, and writes bench/results/bench_control_nmpc.json. The compiled row counts the steps its
+exact-Hessian solver did not converge on (tried again convexified) and those the library did
+not converge on at all (solved again by the portable solver, as the runtime does), and gives
+its times on the steps it converged on itself; max_dplan_vs_qpoases compares whole plans. The
 machine's load average is recorded with the figures (other processes slow every solver down).
 """
 
@@ -59,18 +60,18 @@ class Recorder:
 
 def replay(problems, settings, name: str, compiled=None) -> dict:
     """Solve the recorded problems with another solver (or the ``compiled`` one) from the same
-    warm start: per step its wall and CPU times, u, plan (NaN when not ok) and whether the
-    compiled solver fell back to the portable one."""
+    warm start: per step its wall and CPU times, u, plan (NaN when not ok), whether the
+    compiled library took its convexified solver and whether it fell back to the portable one."""
     from vinet_lightning.control.nmpc import NMPC
 
     nmpc = NMPC(settings, name=name).setup()
     if compiled is not None:
         nmpc.use_compiled(compiled)
-    out: dict[str, list] = {"times": [], "cpu": [], "u": [], "plan": [], "fallback": []}
+    out: dict[str, list] = {k: [] for k in ("times", "cpu", "u", "plan", "fallback", "convexified")}
     nan_plan = np.full((settings.horizon, 2), np.nan)
     for x0, x_ref, u_ref, plan, age, u_prev in problems:
         nmpc._plan, nmpc._plan_age, nmpc._u_prev = plan, age, u_prev
-        fb = nmpc.faults.compiled_fallback
+        fb, cvx = nmpc.faults.compiled_fallback, getattr(compiled, "convexified", 0)
         c0 = time.thread_time()
         res = nmpc.step(x0, x_ref, u_ref)
         out["cpu"].append(time.thread_time() - c0)  # CPU time: other processes cannot inflate it
@@ -78,6 +79,7 @@ def replay(problems, settings, name: str, compiled=None) -> dict:
         out["u"].append(res.u)
         out["plan"].append(res.plan if res.status == "ok" else nan_plan)
         out["fallback"].append(nmpc.faults.compiled_fallback > fb)
+        out["convexified"].append(getattr(compiled, "convexified", 0) > cvx)
     return {k: np.asarray(v) for k, v in out.items()}
 
 
@@ -187,6 +189,8 @@ def main(argv: list[str] | None = None) -> int:
         if label.startswith("compiled"):
             own = ~r["fallback"]  # the steps the compiled solver converged on itself
             results[label]["compiled_fallback"] = int(r["fallback"].sum())
+            # the exact-Hessian solver did not converge; the convexified one was tried
+            results[label]["compiled_convexified"] = int(r["convexified"].sum())
             if own.any():
                 co = _stats(r["cpu"][own])
                 results[label]["converged_itself"] = {
@@ -234,8 +238,9 @@ def main(argv: list[str] | None = None) -> int:
         if "compiled_fallback" in r:
             own = r.get("converged_itself", {})
             print(
-                f"  compiled: {r['compiled_fallback']} of {r['steps']} steps fell back to the "
-                f"portable solver; max |plan - qpoases plan| {r['max_dplan_vs_qpoases']}; on "
+                f"  compiled: {r['compiled_convexified']} of {r['steps']} steps took the "
+                f"convexified solver, {r['compiled_fallback']} fell back to the portable "
+                f"solver; max |plan - qpoases plan| {r['max_dplan_vs_qpoases']}; on "
                 f"the {own.get('steps', 0)} it converged on: median {own.get('median_ms')} ms, "
                 f"p99 {own.get('p99_ms')} ms (cpu {own.get('cpu_median_ms')} / "
                 f"{own.get('cpu_p99_ms')} ms)"

@@ -100,10 +100,10 @@ VANISHING_STEP = ((0.27, -0.46), -2.88)
 
 def test_the_cause_an_indefinite_hessian_daqp_cannot_solve(compiled):
     """The reproducer of issue 20's 270 failures: at the warm start the Lagrangian Hessian
-    has a negative eigenvalue; sqpmethod + DAQP on it (no convexification, as the compiled
-    solver was built) stops after one iteration at the warm start, unconverged; convexified
-    (what make_solver gives DAQP now) it converges to qpOASES' solution, and so does the
-    compiled solver."""
+    has a negative eigenvalue; sqpmethod + DAQP on it (no convexification: the compiled
+    library's first solver) stops after one iteration at the warm start, unconverged;
+    convexified (make_solver's default for DAQP) it converges to qpOASES' solution, and so does
+    the compiled library (its second, convexified solver)."""
     nlp = build_nlp(SHORT)
     portable = NMPC(SHORT).setup()
     kw = solver_args(portable, *line_problem(*INDEFINITE))
@@ -139,8 +139,10 @@ def test_the_cause_an_indefinite_hessian_daqp_cannot_solve(compiled):
     assert fixed.stats()["success"] and np.abs(got - want).max() <= 1e-6
 
     comp = load_compiled(compiled.library)
+    before = comp.convexified
     res = comp.call([kw["x0"], kw["p"], kw["lbx"], kw["ubx"], kw["lbg"], kw["ubg"], 0, 0])
     assert np.abs(res[0] - want).max() <= 1e-6 and comp.du_inf < 1e-6
+    assert comp.convexified == before + 1  # the exact-Hessian solver first, unconverged
 
 
 def test_no_stop_on_a_vanishing_step():
@@ -241,5 +243,5 @@ def test_a_library_without_the_convergence_check_is_refused(tmp_path):
     subprocess.run(
         [cc, "-O0", "-fPIC", "-shared", str(src), "-o", str(lib), f"-I{inc}"], check=True
     )
-    with pytest.raises(UserError, match=r"without its convergence check.*deploy build"):
+    with pytest.raises(UserError, match=r"without nmpc_kkt and nmpc_cvx.*deploy build"):
         load_compiled(lib)

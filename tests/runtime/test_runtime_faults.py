@@ -219,7 +219,8 @@ def test_the_compiled_nmpc_unless_the_portable_one_is_asked_for(bundle):
 def test_steps_the_compiled_nmpc_does_not_converge_on_are_counted(
     bundle, log, settings, tmp_path, monkeypatch
 ):
-    """A compiled solver stopped after one SQP iteration: the steps it does not converge on are
+    """A compiled solver that takes no SQP step (max_iter 0: it only tests the warm start; one
+    exact-Hessian step often converges already): the steps it does not converge on are
     solved by the portable solver (not a solver failure) and counted as nmpc_compiled_fallback;
     the portable solver alone counts none."""
     import dataclasses
@@ -230,9 +231,9 @@ def test_steps_the_compiled_nmpc_does_not_converge_on_are_counted(
     monkeypatch.setenv("VINET_NMPC_CACHE", str(tmp_path / "cache"))
     rb = open_bundle(bundle)
     s = next(iter(rb.controllers.values())).nmpc.settings
-    one = load_compiled(compile_solver(dataclasses.replace(s, max_iter=1), tmp_path).library)
+    stuck = load_compiled(compile_solver(dataclasses.replace(s, max_iter=0), tmp_path).library)
     for c in rb.controllers.values():
-        c.nmpc.use_compiled(one)
+        c.nmpc.use_compiled(stuck)
     res = replay(rb, log, settings, say=None)
     c = res.loop.events.counts
     assert c["nmpc_compiled_fallback"] > 0 and "nmpc_solver_failed" not in c

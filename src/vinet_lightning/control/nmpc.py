@@ -157,10 +157,17 @@ def build_nlp(s: NMPCSettings):
     return ca.Function("nmpc_nlp", [ca.vec(uu), p], [cost, ca.vertcat(*g)], ["x", "p"], ["f", "g"])
 
 
-def make_solver(nlp, s: NMPCSettings, qpsol: str | None = None):
-    """An nlpsol around the eq. (4) Function ``nlp`` with the solver options of ``s`` (its QP
-    solver replaced by ``qpsol`` when given: ``daqp`` is the one compiled to C for bundles;
-    daqp and qrqp get the convexified Hessian, :func:`convex_options`).
+def make_solver(
+    nlp,
+    s: NMPCSettings,
+    qpsol: str | None = None,
+    convexify: bool | None = None,
+    name: str = "nmpc",
+):
+    """An nlpsol ``name`` around the eq. (4) Function ``nlp`` with the solver options of ``s``
+    (its QP solver replaced by ``qpsol`` when given: ``daqp`` is the one compiled to C for
+    bundles); daqp and qrqp get the convexified Hessian (:func:`convex_options`) unless
+    ``convexify`` is False.
 
     The solver is built from the (saved) problem rather than saved itself: casadi 3.8's
     ``Function.load`` of a qpOASES-based solver drops its print options and floods stdout.
@@ -170,6 +177,8 @@ def make_solver(nlp, s: NMPCSettings, qpsol: str | None = None):
     quiet = {"print_time": False, "error_on_fail": False}
     if s.solver == "sqpmethod":
         qpsol = qpsol or s.qpsol
+        if convexify is None:
+            convexify = qpsol in CONVEX_QPSOLS
         qp_opts = {"error_on_fail": False}
         if qpsol == "qrqp":
             qp_opts.update(print_iter=False, print_header=False)
@@ -177,7 +186,7 @@ def make_solver(nlp, s: NMPCSettings, qpsol: str | None = None):
             qp_opts.update(printLevel="none", sparse=False)
         opts = {
             **quiet,
-            **(convex_options(s) if qpsol in CONVEX_QPSOLS else {}),
+            **(convex_options(s) if convexify else {}),
             "qpsol": qpsol,
             "qpsol_options": qp_opts,
             "max_iter": s.max_iter,
@@ -196,7 +205,7 @@ def make_solver(nlp, s: NMPCSettings, qpsol: str | None = None):
             },
         }
     with quiet_stdout():  # qpOASES prints its licence banner on construction
-        return ca.nlpsol("nmpc", s.solver, nlp, opts)
+        return ca.nlpsol(name, s.solver, nlp, opts)
 
 
 @contextlib.contextmanager

@@ -3,13 +3,17 @@ C compiler: the whole SQP method (sqpmethod) with DAQP as its QP solver (casadi 
 DAQP's static library and headers ship in the casadi wheel). Weights and bounds stay runtime
 parameters, so one library serves every terrain of the same problem structure.
 
-DAQP solves convex QPs only, so sqpmethod convexifies the Lagrangian Hessian for it
-(:data:`~vinet_lightning.control.nmpc.CONVEXIFY`); without that the demo's mulch controller
-failed 270 of 1,530 replayed problems. The generated sqpmethod returns 0 whether it converged
-or not (no stats in C), so the library also holds ``nmpc_kkt`` (the Lagrangian gradient's
-inf-norm, sqpmethod's own stopping test) and :class:`CompiledNMPCSolver` raises
-:class:`NotConverged` unless the solution passes sqpmethod's tests (tol_pr, tol_du 1e-6); the
-NMPC then solves that step with the portable solver.
+DAQP solves convex QPs only: on an indefinite Lagrangian Hessian (the robot far from the
+reference) sqpmethod + DAQP stops unconverged; without a fallback the demo's mulch controller
+failed 270 of 1,530 replayed problems. Convexifying every Hessian
+(:data:`~vinet_lightning.control.nmpc.CONVEXIFY`, an eigendecomposition per SQP iteration)
+costs about six times the solve, so the library holds two solvers: ``nmpc`` (the exact
+Hessian, tried first) and ``nmpc_cvx`` (convexified, from the same warm start when the first
+does not converge). The generated sqpmethod returns 0 whether it converged or not (no stats in
+C), so the library also holds ``nmpc_kkt`` (the Lagrangian gradient's inf-norm, sqpmethod's own
+stopping test) and :class:`CompiledNMPCSolver` raises :class:`NotConverged` unless a solution
+passes sqpmethod's tests (tol_pr, tol_du 1e-6); the NMPC then solves that step with the
+portable solver.
 
 Compiling takes 10-30 s; the library is kept in ``$VINET_NMPC_CACHE`` (default
 ``~/.cache/vinet_lightning/nmpc``) under the sha256 of its source, compiler and flags, so a
@@ -48,6 +52,7 @@ CFLAGS = ("-O1", "-fPIC", "-shared")
 FUNCTION = "nmpc_compiled"  # file names
 SYMBOL = "nmpc"  # the generated function's name (make_solver's; casadi.external needs it)
 KKT = "nmpc_kkt"  # (x, p, lam_x, lam_g) -> inf-norm of the Lagrangian's gradient
+CVX = "nmpc_cvx"  # the same solver on the convexified Hessian (the second try)
 QPSOL = "daqp"
 #: sqpmethod's defaults (tol_pr, tol_du): a compiled solution that misses them did not converge
 TOL_PR = TOL_DU = 1e-6
@@ -73,6 +78,7 @@ class CompiledSolver:
         return {
             "function": SYMBOL,
             "qpsol": QPSOL,
+            "convexified": CVX,
             "convexify": CONVEXIFY,
             "convergence_check": KKT,
             "compiler": self.compiler,
@@ -118,9 +124,11 @@ def compile_solver(settings: NMPCSettings, out_dir: Path, cc: str | None = None)
 
     nlp = build_nlp(settings)
     with quiet_stdout():
-        solver = make_solver(nlp, settings, qpsol=QPSOL)
+        solver = make_solver(nlp, settings, qpsol=QPSOL, convexify=False)
+        convexified = make_solver(nlp, settings, qpsol=QPSOL, convexify=True, name=CVX)
     cg = ca.CodeGenerator(f"{FUNCTION}.c", {"with_header": False})
     cg.add(solver)
+    cg.add(convexified)
     cg.add(kkt_function(nlp))
     with tempfile.TemporaryDirectory() as td:  # casadi writes into the working directory
         cwd = os.getcwd()
@@ -258,9 +266,11 @@ class CompiledNMPCSolver:
 
     ``call([x0, p, lbx, ubx, lbg, ubg, lam_x0, lam_g0])`` -> ``[x, f, g, lam_x, lam_g, lam_p]``
     (numpy views of its own buffers, valid until the next call), like a casadi Function's
-    ``call``; :class:`NotConverged` when the solution misses sqpmethod's convergence tests (the
-    generated loop stops at max_iter or on a vanishing step without saying so), RuntimeError on
-    a non-zero return of the C function (a failed solve). ``du_inf`` and ``pr_inf``: the last
+    ``call``. The exact-Hessian solver first; where it fails or its solution misses
+    sqpmethod's convergence tests (the generated loop stops at max_iter or on a vanishing step
+    without saying so) the convexified one, from the same warm start (counted in
+    ``convexified``); :class:`NotConverged` when that misses them too, RuntimeError when it
+    fails (a non-zero return of the C function). ``du_inf`` and ``pr_inf``: the last
     solution's dual and primal infeasibility.
     """
 
@@ -274,28 +284,44 @@ class CompiledNMPCSolver:
             raise UserError(
                 f"{library}: the compiled NMPC cannot be loaded here ({str(exc).strip()})"
             ) from None
-        if not hasattr(lib, KKT):
+        lacking = [f for f in (KKT, CVX) if not hasattr(lib, f)]
+        if lacking:
             raise UserError(
-                f"{library}: a compiled NMPC without its convergence check ({KKT}), built "
-                "before it existed (it reports unconverged solves as solved); rebuild the "
-                "bundle with `deploy build`"
+                f"{library}: a compiled NMPC without {' and '.join(lacking)} (its convergence "
+                "check and convexified solver), built before they existed (it reports "
+                "unconverged solves as solved); rebuild the bundle with `deploy build`"
             )
         cint = {4: ctypes.c_int32, 8: ctypes.c_int64}[int_size]
         self._solve = _Generated(lib, SYMBOL, self.library, cint)
+        self._cvx = _Generated(lib, CVX, self.library, cint)
         self._kkt = _Generated(lib, KKT, self.library, cint)
         ins, outs = self._solve.ins, self._solve.outs
+        self._cvx.bind(ins, outs)  # the same inputs and outputs
         # the check reads the solver's own buffers: x, p, lam_x, lam_g
         self._du = [np.zeros(1)]
         self._kkt.bind([outs[0], ins[1], outs[3], outs[4]], self._du)
         self._ins, self._outs, self._lib = ins, outs, lib
         self.du_inf = self.pr_inf = float("nan")
+        self.convexified = 0  # solves the exact-Hessian solver did not converge on
 
     def call(self, args) -> list[np.ndarray]:
         """Solve; see the class docstring."""
         for buf, a in zip(self._ins, args):
             buf[:] = np.asarray(a, dtype=float).ravel()
-        if self._solve() != 0:
+        if self._solve() == 0 and self._converged():
+            return self._outs
+        self.convexified += 1  # the second try, on the convexified Hessian, same warm start
+        if self._cvx() != 0:
             raise RuntimeError(f"{self.library}: the compiled NMPC solve failed")
+        if not self._converged():
+            raise NotConverged(
+                f"{self.library}: the compiled NMPC did not converge (primal infeasibility "
+                f"{self.pr_inf:.2e}, dual {self.du_inf:.2e}; tolerances {TOL_PR:g}, {TOL_DU:g})"
+            )
+        return self._outs
+
+    def _converged(self) -> bool:
+        """Whether the solution in the output buffers passes sqpmethod's tests."""
         if self._kkt() != 0:
             raise RuntimeError(f"{self.library}: the compiled NMPC's convergence check failed")
         x, g = self._outs[0], self._outs[2]
@@ -304,12 +330,7 @@ class CompiledNMPCSolver:
         self.pr_inf = float(
             max(0.0, (lbx - x).max(), (x - ubx).max(), (lbg - g).max(), (g - ubg).max())
         )
-        if not (self.pr_inf < TOL_PR and self.du_inf < TOL_DU):  # NaN fails too
-            raise NotConverged(
-                f"{self.library}: the compiled NMPC did not converge (primal infeasibility "
-                f"{self.pr_inf:.2e}, dual {self.du_inf:.2e}; tolerances {TOL_PR:g}, {TOL_DU:g})"
-            )
-        return self._outs
+        return bool(self.pr_inf < TOL_PR and self.du_inf < TOL_DU)  # NaN fails too
 
 
 _LOADED: dict[str, CompiledNMPCSolver] = {}

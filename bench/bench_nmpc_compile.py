@@ -1,0 +1,125 @@
+"""How long ``deploy build`` takes to make the compiled NMPC (``nmpc/nmpc_compiled.so``): casadi
+generating the sqpmethod + DAQP solver's C, then the C compiler building the shared library.
+
+Runs the project's own ``compile_solver`` on one controller's settings (``nmpc.json`` of a
+``nav fit`` folder) or on the defaults of ``conf/control/nmpc.yaml``, each repeat with a fresh,
+empty library cache (``$VINET_NMPC_CACHE`` pointed at a temporary folder), so the compiler always
+runs. Records per repeat the wall time, this process's CPU time (casadi's generation) and the
+compiler's CPU time (child processes), the C source's and the library's size, and checks that the
+library loads. CPU seconds are the figure to compare across machines; wall seconds are inflated by
+whatever else runs (the load average is recorded before and after).
+
+    python bench/bench_nmpc_compile.py --controllers out/demo_final/controllers --terrain m_mulch
+
+Writes bench/results/nmpc_compile.json (provenance: commit, time, load, arguments, settings file).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+
+def _children_cpu() -> float:
+    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return ru.ru_utime + ru.ru_stime
+
+
+def compile_once(settings, cc: str | None = None) -> dict:
+    """One uncached ``compile_solver`` run: times, sizes, compiler; the library is loaded once."""
+    from vinet_lightning.control.nmpc_compiled import CompiledNMPCSolver, compile_solver
+
+    with tempfile.TemporaryDirectory(prefix="bench-nmpc-") as td:
+        cache, out = Path(td) / "cache", Path(td) / "out"
+        old = os.environ.get("VINET_NMPC_CACHE")
+        os.environ["VINET_NMPC_CACHE"] = str(cache)
+        try:
+            w0, p0, c0 = time.perf_counter(), time.process_time(), _children_cpu()
+            cs = compile_solver(settings, out, cc)
+            wall = time.perf_counter() - w0
+            own, child = time.process_time() - p0, _children_cpu() - c0
+        finally:
+            if old is None:
+                os.environ.pop("VINET_NMPC_CACHE", None)
+            else:
+                os.environ["VINET_NMPC_CACHE"] = old
+        CompiledNMPCSolver(cs.library)  # it loads (a fresh instance: a temporary file)
+        return {
+            "wall_s": round(wall, 3),
+            "generate_cpu_s": round(own, 3),
+            "compiler_cpu_s": round(child, 3),
+            "source_bytes": cs.source.stat().st_size,
+            "library_bytes": cs.library.stat().st_size,
+            "compiler": cs.compiler,
+            "compiler_version": cs.version,
+            "flags": list(cs.flags),
+        }
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    ap.add_argument("--controllers", help="a nav fit folder (else the conf/ defaults)")
+    ap.add_argument("--terrain", help="with --controllers: whose nmpc.json")
+    ap.add_argument("--cc", help="the C compiler (default $CC or cc)")
+    ap.add_argument("--repeats", type=int, default=1)
+    ap.add_argument("--out", default="bench/results/nmpc_compile.json")
+    args = ap.parse_args(argv)
+    if bool(args.controllers) != bool(args.terrain):
+        ap.error("give --controllers DIR with --terrain NAME, or neither (the defaults)")
+    if args.repeats < 1:
+        ap.error("--repeats: at least 1")
+
+    from vinet_lightning.config import from_dict
+    from vinet_lightning.control.nmpc import NMPCSettings
+    from vinet_lightning.errors import UserError
+    from vinet_lightning.provenance import write_result
+
+    try:
+        if args.controllers:
+            path = Path(args.controllers) / args.terrain / "nmpc.json"
+            if not path.is_file():
+                raise UserError(f"{path}: missing; is {args.controllers} a nav fit folder?")
+            settings = from_dict(NMPCSettings, json.loads(path.read_text("utf-8")), str(path))
+            data = path
+        else:
+            settings, data = NMPCSettings(), None
+        load_before = [round(x, 2) for x in os.getloadavg()]
+        runs = []
+        for i in range(args.repeats):
+            runs.append(compile_once(settings, args.cc))
+            r = runs[-1]
+            print(
+                f"repeat {i + 1}: {r['wall_s']:.1f} s wall, generate {r['generate_cpu_s']:.1f} s "
+                f"CPU, compiler {r['compiler_cpu_s']:.1f} s CPU; source "
+                f"{r['source_bytes'] / 1e6:.2f} MB, library {r['library_bytes'] / 1e6:.2f} MB"
+            )
+    except UserError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    res = {
+        "settings": {"structure": list(settings.structure_key()), "qpsol": "daqp"},
+        "runs": runs,
+        "median": {
+            k: statistics.median(r[k] for r in runs)
+            for k in ("wall_s", "generate_cpu_s", "compiler_cpu_s")
+        },
+        "loadavg_before": load_before,
+        "loadavg_after": [round(x, 2) for x in os.getloadavg()],
+        "nice": os.nice(0),
+    }
+    write_result(args.out, res, args=args, data=data)
+    print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
