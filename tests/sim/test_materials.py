@@ -217,9 +217,21 @@ def test_same_seed_same_catalog_bytes(tmp_path):
 
 # sha256 of the logs of `sim dataset --profile test` recorded before materials existed
 # (commit 5428c04): `authored` with the new physics off must reproduce them byte for byte.
+# The bytes depend on the CPU's floating-point paths (numpy's SIMD maths differ in the last bit
+# between AVX-512 and AVX2 builds of the same wheel), so each log has one digest per kind of
+# machine that 5428c04's recorder ran on: the first from the host that wrote the test (AVX-512),
+# the second from an AMD EPYC without AVX-512 (numpy 2.4.6), recorded on 2026-12-17 with
+# `git worktree add /tmp/old 5428c04; PYTHONPATH=/tmp/old/src python -m vinet_lightning.sim
+# dataset --profile test --out DIR` (the current code gives the same bytes there).
 TODAY = {
-    "perception/field_concrete_s0000.mcap": "d389020d66a90c4722b6504ad211ec06eeaa0fbad2cc371a01103e8971ebd27c",
-    "excitation/field_grass_s0002.mcap": "0ccc5343a0982e7a0b77369871323fec27d26e57e3d979c78bf17dd3830c69f0",
+    "perception/field_concrete_s0000.mcap": (
+        "d389020d66a90c4722b6504ad211ec06eeaa0fbad2cc371a01103e8971ebd27c",
+        "1c690bf041ae5e94dee5bf725ce64949b54c7519e691aeb78e36bb7277ae741e",
+    ),
+    "excitation/field_grass_s0002.mcap": (
+        "0ccc5343a0982e7a0b77369871323fec27d26e57e3d979c78bf17dd3830c69f0",
+        "50b440681d80efb667b80d8c450edaef5d5d38ced3b0915c82c8443621787d0c",
+    ),
 }
 
 
@@ -236,11 +248,14 @@ def test_authored_reproduces_todays_logs_byte_for_byte(tmp_path):
         seed=2,
         rel_path="excitation/field_grass_s0002.mcap",
     )
+    machine = set()  # which machine's digests matched: every log must match the same one
     for spec in [*specs.values(), grass]:
         assert not spec.restyled
         _record_one(spec, str(tmp_path))
         digest = hashlib.sha256((tmp_path / spec.rel_path).read_bytes()).hexdigest()
-        assert digest == TODAY[spec.rel_path], spec.rel_path
+        assert digest in TODAY[spec.rel_path], spec.rel_path
+        machine.add(TODAY[spec.rel_path].index(digest))
+    assert len(machine) == 1, "the logs match recordings of different machines"
 
 
 def test_cli_refuses_bad_coupling_and_bad_catalog_in_one_line(tmp_path, capsys):

@@ -15,7 +15,8 @@ stopping test) and :class:`CompiledNMPCSolver` raises :class:`NotConverged` unle
 passes sqpmethod's tests (tol_pr, tol_du 1e-6); the NMPC then solves that step with the
 portable solver.
 
-Compiling takes 10-30 s; the library is kept in ``$VINET_NMPC_CACHE`` (default
+Compiling takes about 10 s (9.8 s wall for the demo's problem on the 2-core dev host,
+``bench/bench_nmpc_compile.py`` -> ``bench/results/nmpc_compile.json``); the library is kept in ``$VINET_NMPC_CACHE`` (default
 ``~/.cache/vinet_lightning/nmpc``) under the sha256 of its source, compiler and flags, so a
 rebuild of the same problem copies it. Every use is checked against the portable solver anyway.
 """
