@@ -217,9 +217,9 @@ def test_same_seed_same_catalog_bytes(tmp_path):
 
 # sha256 of the logs of `sim dataset --profile test` recorded before materials existed
 # (commit 5428c04): `authored` with the new physics off must reproduce them byte for byte.
-# The bytes depend on the CPU's floating-point paths (numpy's SIMD maths differ in the last bit
-# between AVX-512 and AVX2 builds of the same wheel), so each log has one digest per kind of
-# machine that 5428c04's recorder ran on: the first from the host that wrote the test (AVX-512),
+# The bytes depend on the CPU's floating-point paths (numpy dispatches its SIMD maths by CPU
+# feature, and the last bits differ), so each log has one digest per kind of machine that
+# 5428c04's recorder ran on: the first from the host that wrote the test (its CPU not recorded),
 # the second from an AMD EPYC without AVX-512 (numpy 2.4.6), recorded on 2026-12-17 with
 # `git worktree add /tmp/old 5428c04; PYTHONPATH=/tmp/old/src python -m vinet_lightning.sim
 # dataset --profile test --out DIR` (the current code gives the same bytes there).
