@@ -23,11 +23,13 @@
 #       --catalog paper_material --coupling material --rho $r --out out/coupling/paper_rho$r; done
 #   sampled catalogs: python -m vinet_lightning.sim catalog --seed 1 --known 5 --unknown 6, then
 #   nav fit --catalog sampled_s1 + nav label -> conf/labels/sampled_s1_eq1.yaml, and datasets
-#   out/coupling/s1_{permuted,rho0,rho0.5,rho1} as above (add them as conditions below).
+#   out/coupling/s1_{permuted,rho0,rho1} as above: they run in sweeps/coupling_ext.yaml.
 #   make sweep SWEEP=coupling PROFILE=cpu_smoke
-# Status 2026-12-17 (session 6): the sweep has not run on the shared 2-core host (one dataset took
-# 18-42 min to simulate under load 15-20). A frozen-feature variant ran instead on paper_rho{0,0.5,1}:
-#   python bench/bench_coupling_frozen.py --datasets paper_rho0 (0.5, 1) -> sweeps/results/coupling-frozen/
+# Status 2026-12-17: all 75 cells ran (session 8): python bench/bench_coupling_gain.py
+#   --out sweeps/results/coupling-trained/gain.json (the outcome beside these predictions);
+#   the sweep's own table in sweeps/results/coupling/. Earlier (session 6) a frozen-feature
+#   variant ran on paper_rho{0,0.5,1}: bench/bench_coupling_frozen.py -> sweeps/results/coupling-frozen/.
+#   The sampled catalog s1 and a spectral-IMU check: sweeps/coupling_ext.yaml (its own study).
 description: Coupling study - fusion gain against the coupling of look and mechanics (issue 18).
 base:
   - conf/experiment/cls5.yaml
