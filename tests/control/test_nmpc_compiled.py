@@ -31,6 +31,16 @@ from vinet_lightning.errors import UserError
 pytestmark = pytest.mark.skipif(find_compiler() is None, reason="no C compiler (cc) here")
 
 SHORT = NMPCSettings(horizon=6, time_budget_s=10.0)  # a short horizon: a quick compile
+#: sqpmethod + DAQP that reports a failure instead of raising, and prints nothing
+DAQP_QUIET = {
+    "qpsol": "daqp",
+    "qpsol_options": {"error_on_fail": False},
+    "error_on_fail": False,
+    "print_time": False,
+    "print_header": False,
+    "print_iteration": False,
+    "print_status": False,
+}
 
 
 @pytest.fixture(scope="module")
@@ -113,20 +123,7 @@ def test_the_cause_an_indefinite_hessian_daqp_cannot_solve(compiled):
     assert np.linalg.eigvalsh(np.array(hess(kw["x0"], kw["p"]))).min() < -0.01
 
     with quiet_stdout():
-        plain = ca.nlpsol(
-            "plain",
-            "sqpmethod",
-            nlp,
-            {
-                "qpsol": "daqp",
-                "qpsol_options": {"error_on_fail": False},
-                "error_on_fail": False,
-                "print_time": False,
-                "print_header": False,
-                "print_iteration": False,
-                "print_status": False,
-            },
-        )
+        plain = ca.nlpsol("plain", "sqpmethod", nlp, DAQP_QUIET)
     plain(**kw)
     st = plain.stats()
     assert not st["success"] and st["iter_count"] <= 2
@@ -151,18 +148,11 @@ def test_no_stop_on_a_vanishing_step():
     exact plan but blended multipliers, i.e. unconverged. min_step_size 0 converges."""
     nlp = build_nlp(SHORT)
     kw = solver_args(NMPC(SHORT).setup(), *line_problem(*VANISHING_STEP))
-    opts = {
-        "qpsol": "daqp",
-        "qpsol_options": {"error_on_fail": False},
-        "error_on_fail": False,
-        "print_time": False,
-        "print_header": False,
-        "print_iteration": False,
-        "print_status": False,
-    }
     with quiet_stdout():
-        stops = ca.nlpsol("a", "sqpmethod", nlp, {**opts, "convexify_strategy": "eigen-reflect"})
-        goes_on = ca.nlpsol("b", "sqpmethod", nlp, {**opts, **CONVEX_OPTIONS})
+        stops = ca.nlpsol(
+            "a", "sqpmethod", nlp, {**DAQP_QUIET, "convexify_strategy": "eigen-reflect"}
+        )
+        goes_on = ca.nlpsol("b", "sqpmethod", nlp, {**DAQP_QUIET, **CONVEX_OPTIONS})
     stops(**kw)
     assert stops.stats()["return_status"] == "Search_Direction_Becomes_Too_Small"
     goes_on(**kw)

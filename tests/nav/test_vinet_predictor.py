@@ -26,24 +26,12 @@ def ckpt(tmp_path_factory):
     non-trivial normalisation statistics and, as VINetDataModule saves them, the resolved
     default preprocessing settings (tests/data/test_checkpoint_prep.py trains through the real
     VINetDataModule)."""
-    import lightning.pytorch as pl
-
     from vinet_lightning.lit.module import VINetModule
-    from vinet_lightning.models.config import VINetConfig
+    from vinet_lightning.testing.checkpoints import fit_one_step, tiny_net
     from vinet_lightning.testing.synthetic_data import SyntheticDataModule
 
     out = tmp_path_factory.mktemp("ckpt")
-    net = VINetConfig(
-        num_classes=2,
-        backbone="mobilenetv3_small_050",
-        patch_size=128,
-        imu_dims=8,
-        window=60,
-        shared_dim=32,
-        attn_dim=16,
-        imu_hidden=8,
-        head_hidden=16,
-    )
+    net = tiny_net(num_classes=2, window=60)
     model = VINetModule(net=net)
     dm = SyntheticDataModule(
         num_classes=2,
@@ -54,17 +42,7 @@ def ckpt(tmp_path_factory):
         unknown_terrains=0,
         batch_size=4,
     )
-    trainer = pl.Trainer(
-        max_steps=1,
-        accelerator="cpu",
-        logger=False,
-        enable_checkpointing=False,
-        enable_progress_bar=False,
-        enable_model_summary=False,
-        limit_val_batches=0,
-        default_root_dir=out,
-    )
-    trainer.fit(model, datamodule=dm)
+    trainer = fit_one_step(model, dm, out)
     model.class_names = list(CLASSES)
     dm.imu_mean, dm.imu_std = list(MEAN), list(STD)
     path = out / "tiny.ckpt"
