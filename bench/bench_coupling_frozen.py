@@ -24,6 +24,7 @@ fusion gain G = acc(fusion) - max(acc(IMU), acc(image)) per seed with a 95 % t-i
 from __future__ import annotations
 
 import argparse
+import json
 import time
 from pathlib import Path
 
@@ -180,7 +181,20 @@ def main(argv=None) -> int:
         help="earlier result files of this script: their datasets are taken as they "
         "are (listed first), only --datasets are computed",
     )
+    ap.add_argument(
+        "--rejudge",
+        metavar="JSON",
+        type=Path,
+        help="rewrite this result file's md (its verdicts) from the file alone, computing "
+        "nothing; its provenance is kept and the re-judge's added",
+    )
     args = ap.parse_args(argv)
+    if args.rejudge is not None:
+        if args.datasets or args.merge:
+            ap.error("--rejudge takes no --datasets or --merge")
+        rejudge(args.rejudge)
+        print(f"re-judged {args.rejudge} -> {args.rejudge.with_suffix('.md')}")
+        return 0
 
     from vinet_lightning.provenance import write_result
 
@@ -189,8 +203,6 @@ def main(argv=None) -> int:
     out = Path(args.out)
     res: dict = {}
     for path in args.merge:
-        import json
-
         res.update(json.loads(Path(path).read_text())["results"])
     for name in args.datasets:
         cache: dict = {}
@@ -230,12 +242,56 @@ def _write(out: Path, res: dict, args, t0: float, write_result) -> None:
         "c_grid": list(C_GRID),
     }
     write_result(out, body, args=args)
+    out.with_suffix(".md").write_text("\n".join(_markdown(out, body)) + "\n")
+    _plot_gain(res, out.with_name(out.stem + "_gain.png"))
+
+
+def rejudge(path: Path) -> None:
+    """Rewrite ``path``'s md (tables and verdicts) from the committed result file, computing
+    nothing: the results and their provenance stay as they are; the re-judge's own provenance
+    is added under ``rejudged`` (one entry per re-judge) and named in the md."""
+    from vinet_lightning.atomic import atomic_write_json
+    from vinet_lightning.provenance import provenance
+
+    try:
+        body = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise SystemExit(f"{path}: no such result file (--rejudge)") from None
+    except json.JSONDecodeError as exc:
+        raise SystemExit(f"{path}: not JSON (--rejudge): {exc}") from None
+    missing = [k for k in ("results", "models") if not isinstance(body, dict) or k not in body]
+    if missing:
+        raise SystemExit(
+            f"{path}: not a result file of bench_coupling_frozen.py (--rejudge): "
+            f"no {' or '.join(repr(k) for k in missing)}"
+        )
+    body.setdefault("rejudged", []).append(
+        provenance(
+            args={"rejudge": str(path)},
+            results_of=(body.get("provenance") or {}).get("commit"),
+        )
+    )
+    atomic_write_json(path, body)
+    path.with_suffix(".md").write_text("\n".join(_markdown(path, body)) + "\n")
+
+
+def _markdown(out: Path, body: dict) -> list[str]:
+    res = body["results"]
     md = [
         "# Coupling study, frozen-feature variant (no VINet training)",
         "",
         f"`python bench/bench_coupling_frozen.py` ({out.name}); heads' C chosen on val; "
         "mean ± std over seeds (the seed sets the split).",
         "",
+    ]
+    for r in body.get("rejudged", []):
+        md += [
+            f"Verdicts re-judged from {out.name} at commit {str(r.get('commit'))[:12]} "
+            f"({r.get('time_utc')}; `--rejudge`, nothing recomputed); the results are of commit "
+            f"{str(r.get('results_of'))[:12]} (provenance in {out.name}).",
+            "",
+        ]
+    md += [
         "| dataset | model | val acc (known) | acc (unknown) | majority | balanced acc | "
         "nav regret |",
         "|---|---|---|---|---|---|---|",
@@ -262,8 +318,7 @@ def _write(out: Path, res: dict, args, t0: float, write_result) -> None:
             g = r["gain"]
             md.append(f"| {name} | {g['mean']:+.3f} | ± {g['ci95']:.3f} | {len(g['values'])} |")
     md += ["", *_predictions(res)]
-    out.with_suffix(".md").write_text("\n".join(md) + "\n")
-    _plot_gain(res, out.with_name(out.stem + "_gain.png"))
+    return md
 
 
 def _catalogs(res: dict) -> dict[str, dict[str, dict]]:
@@ -271,10 +326,13 @@ def _catalogs(res: dict) -> dict[str, dict[str, dict]]:
     paper_authored) -> condition -> per-seed accuracies and gain."""
     out: dict[str, dict[str, dict]] = {}
     for name, r in res.items():
-        seeds = [v for k, v in r.items() if k != "gain"]
+        ids = [int(k) for k in r if k != "gain"]  # the order main() computed the gain in
+        seeds = [r[str(k)] for k in ids]
+        g = r.get("gain")
         out.setdefault(name.split("_")[0], {})[name] = {
-            "gain": r.get("gain"),
+            "gain": {**g, "seeds": ids} if g and len(g["values"]) == len(ids) else g,
             "acc": {m: [s[m]["acc_unknown"] for s in seeds if m in s] for m in MODELS},
+            "seeds": {m: [k for k, s in zip(ids, seeds) if m in s] for m in MODELS},
         }
     return out
 

@@ -63,7 +63,11 @@ def summarise(res: dict) -> dict[str, dict[str, dict]]:
                 m: {s: v["test/acc_unknown"] for s, v in seeds.items()}
                 for m, seeds in models.items()
             }
-            entry = {"acc": {m: [a[s] for s in sorted(a)] for m, a in acc.items()}, "gains": {}}
+            entry = {
+                "acc": {m: [a[s] for s in sorted(a)] for m, a in acc.items()},
+                "seeds": {m: sorted(a) for m, a in acc.items()},
+                "gains": {},
+            }
             for fusion, (imu, image) in FUSIONS.items():
                 common = sorted(
                     set(acc.get(fusion, {})) & set(acc.get(imu, {})) & set(acc.get(image, {}))
@@ -91,11 +95,13 @@ def _ms(values: list[float]) -> str:
     )
 
 
-def render(res: dict, cats: dict, planned: int) -> list[str]:
+def render(
+    res: dict, cats: dict, planned: int, study: str = "coupling", spec: str = "sweeps/coupling.yaml"
+) -> list[str]:
     md = [
-        "# Coupling study: trained models (sweeps/coupling.yaml)",
+        f"# Coupling study: trained models ({spec})",
         "",
-        "`python bench/bench_coupling_gain.py` (gain.json) on the study `coupling`; mean ± std "
+        f"`python bench/bench_coupling_gain.py` (gain.json) on the study `{study}`; mean ± std "
         "over seeds (a seed sets the split and the initialisation); test on the unknown "
         "terrains against the simulator's own eq. (1) labels.",
         "",
@@ -133,6 +139,15 @@ def render(res: dict, cats: dict, planned: int) -> list[str]:
         *cv.predictions(cats, who="VINet pre-trained", pretrain=("vinet_pre", "vinet")),
     ]
     return md
+
+
+def _shown(path) -> str:
+    """``path`` relative to the working directory where it lies under it (as in the md)."""
+    p = Path(path).resolve()
+    try:
+        return p.relative_to(Path.cwd().resolve()).as_posix()
+    except ValueError:
+        return str(path)
 
 
 def main(argv=None) -> int:
@@ -184,7 +199,7 @@ def main(argv=None) -> int:
         spec_fingerprint=study.user_attrs.get("spec_fingerprint"),
     )
     out.with_suffix(".md").write_text(
-        "\n".join(render(res, cats, planned)) + "\n", encoding="utf-8"
+        "\n".join(render(res, cats, planned, name, _shown(spec.path))) + "\n", encoding="utf-8"
     )
     series = {}
     for cat, conds in cats.items():

@@ -14,6 +14,7 @@ from optuna.distributions import CategoricalDistribution
 from optuna.trial import TrialState, create_trial
 
 ROOT = Path(__file__).resolve().parents[2]
+CONDITIONS = [f"paper/{c}" for c in ("rho0", "rho0.5", "rho1", "permuted", "authored")]
 
 
 def _bench():
@@ -32,7 +33,7 @@ def _add(study, condition, model, seed, acc, state=TrialState.COMPLETE):
             value=0.9 if state == TrialState.COMPLETE else None,
             params={"condition": condition, "model": model, "seed": seed},
             distributions={
-                "condition": CategoricalDistribution(["paper/rho0", "paper/rho1"]),
+                "condition": CategoricalDistribution(CONDITIONS),
                 "model": CategoricalDistribution(["imu", "image_pre", "vinet_pre", "vinet"]),
                 "seed": CategoricalDistribution([0, 1, 2]),
             },
@@ -76,7 +77,66 @@ def test_gain_is_paired_by_seed_and_predictions_judged(tmp_path, monkeypatch):
     assert "P1 (|G| < 0.05 under permuted and at rho 0): confirmed for rho 0" in md
     assert "P4 (IMU the same in every condition of a catalog): confirmed" in md
     assert "| paper | rho1 | +0.100 ± 0.050 |" in md
+    # P3 at rho 1: vinet_pre - vinet per seed +0.15, +0.14, +0.16, above 0; rho 0 has no scratch
+    assert (
+        "P3 (pre-training helps only where rho > 0; vinet_pre - vinet per seed): confirmed — "
+        "rho1 +0.150 ± 0.025 (above 0)" in md
+    )
     assert (out.parent / "gain.png").stat().st_size > 1000
+
+
+def _condition(study, condition, gains, seeds=(0, 1, 2)):
+    """IMU 0.5, image 0.4 and VINet pre-trained 0.5 + ``gains`` seed by seed."""
+    for seed, g in zip(seeds, gains):
+        _add(study, condition, "imu", seed, 0.5)
+        _add(study, condition, "image_pre", seed, 0.4)
+        _add(study, condition, "vinet_pre", seed, 0.5 + g)
+
+
+def test_verdicts_judge_intervals_of_per_seed_differences(tmp_path):
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    url = f"sqlite:///{tmp_path / 'optuna.db'}"
+    study = optuna.create_study(study_name="coupling", storage=url, direction="maximize")
+    _condition(study, "paper/rho0", [0.04, -0.03, 0.05])  # mean inside the band, interval not
+    _condition(study, "paper/permuted", [0.01, -0.01, 0.0])  # wholly inside the band
+    _condition(study, "paper/rho0.5", [0.05, 0.06, 0.07])
+    _condition(study, "paper/rho1", [0.12, 0.04, 0.10])  # above rho 0.5 on average, not per seed
+    _condition(study, "paper/authored", [0.03, 0.0, 0.06])  # on par with rho 0 (and rho 1)
+    # VINet scratch: at rho 1 seed 0 failed, so the pairs are seeds 1 and 2 (not positions 0, 1)
+    _add(study, "paper/rho1", "vinet", 0, 0.0, state=TrialState.FAIL)
+    _add(study, "paper/rho1", "vinet", 1, 0.44)  # vinet_pre 0.54 -> +0.10
+    _add(study, "paper/rho1", "vinet", 2, 0.50)  # vinet_pre 0.60 -> +0.10
+    for seed in range(3):  # at rho 0 pre-training changes nothing
+        _add(study, "paper/rho0", "vinet", seed, [0.54, 0.47, 0.55][seed])
+    bcg = _bench()
+    out = tmp_path / "gain.json"
+    assert bcg.main(["--storage", url, "--out", str(out)]) == 0
+    lines = {
+        ln[2:4]: ln for ln in out.with_suffix(".md").read_text().splitlines() if ln[:3] == "- P"
+    }
+    assert lines["P1"].startswith(
+        "- P1 (|G| < 0.05 under permuted and at rho 0): undecided (the interval straddles the "
+        "band) — G(rho 0) +0.020 ± 0.108 (straddles ±0.05), G(permuted) +0.000 ± 0.025 "
+        "(inside ±0.05)."
+    )
+    # the means rise (0.087 > 0.060 > 0.020); per seed both steps hold 0
+    assert lines["P2"].startswith(
+        "- P2 (G(1) > G(0.5) > G(0)): undecided (G(1) - G(0.5) on par, G(0.5) - G(0) on par)"
+    )
+    assert (
+        "G(1) - G(0.5) +0.027 ± 0.112 (on par), G(0.5) - G(0) +0.040 ± 0.108 (on par)"
+        in lines["P2"]
+    )
+    assert "rho1 +0.100 ± 0.000 (above 0)" in lines["P3"]  # by position: +0.18, +0.04
+    assert "rho0 +0.000 ± 0.000 (on par)" in lines["P3"]
+    assert lines["P3"].startswith(
+        "- P3 (pre-training helps only where rho > 0; vinet_pre - vinet per seed): confirmed"
+    )
+    # its mean 0.030 lies between 0.020 and 0.087; per seed it is on par with both ends
+    assert lines["P5"].startswith(
+        "- P5 (authored between rho 0 and rho 1): undecided (on par with G(0) and G(1))"
+    )
+    assert "G(authored) - G(1) -0.057 ± 0.072 (on par)" in lines["P5"]
 
 
 def test_a_missing_study_is_one_clear_error(tmp_path):
