@@ -19,6 +19,9 @@ fusion gain G = acc(fusion) - max(acc(IMU), acc(image)) per seed with a 95 % t-i
 
     python bench/bench_coupling_frozen.py --datasets paper_rho0 paper_rho1 \\
         --out sweeps/results/coupling-frozen/frozen.json
+
+``--rejudge frozen.json`` rewrites only the md from a result file (no features, no heads), after a
+change of the verdicts in coupling_verdicts.py.
 """
 
 from __future__ import annotations
