@@ -1,6 +1,7 @@
 """PNG plots of a study: the objective per parameter (grid), learning curves (the intermediate
-metric per epoch, mean ± std over seeds of each cell), optimisation history and parameter
-importance (search)."""
+metric per epoch, mean ± std over seeds of each cell), the table's first metric per row beside the
+paper's number and the test set's majority baseline (grid specs with ``table.paper``),
+optimisation history and parameter importance (search)."""
 
 from __future__ import annotations
 
@@ -11,9 +12,10 @@ from pathlib import Path
 import optuna
 from optuna.trial import TrialState
 
+from vinet_lightning.sweep.results import collect_rows
 from vinet_lightning.sweep.spec import SweepSpec
 
-__all__ = ["write_plots"]
+__all__ = ["versus_paper", "write_plots"]
 
 
 def _save(fig, path: Path) -> Path:
@@ -112,6 +114,76 @@ def _learning_curves(study: optuna.Study, spec: SweepSpec, out_dir: Path) -> lis
     return [path]
 
 
+def versus_paper(study: optuna.Study, spec: SweepSpec) -> list[dict]:
+    """Per table row with results: its label, the first table metric's mean and std over seeds,
+    the paper's number (None where the paper has none) and the mean majority baseline of the
+    row's test sets (None unless the metric is a test metric). Empty without ``table.paper``."""
+    if not spec.table.paper or not spec.table.metrics:
+        return []
+    metric = spec.table.metrics[0]
+    out = []
+    for r in collect_rows(study, spec):
+        v = r.values.get(metric)
+        if not v:
+            continue
+        base = r.values.get("test/majority_baseline") if metric.startswith("test/") else None
+        out.append(
+            {
+                "label": ", ".join(
+                    f"{r.params[k]:.3g}" if isinstance(r.params[k], float) else str(r.params[k])
+                    for k in spec.table.rows
+                    if r.params.get(k) is not None
+                ),
+                "mean": statistics.fmean(v),
+                "std": statistics.stdev(v) if len(v) > 1 else 0.0,
+                "paper": r.paper,
+                "majority": statistics.fmean(base) if base else None,
+            }
+        )
+    return out
+
+
+def _versus_paper(study: optuna.Study, spec: SweepSpec, out_dir: Path) -> list[Path]:
+    """``vs_paper.png``: :func:`versus_paper` drawn — ours as bars (± std), the paper's number
+    as a marker, the majority baseline as a tick: the figure to read beside the paper's table."""
+    points = versus_paper(study, spec)
+    if not points:
+        return []
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    metric = spec.table.metrics[0]
+    xs = list(range(len(points)))
+    fig, ax = plt.subplots(figsize=(max(5.0, 0.55 * len(points) + 2.5), 4.2))
+    ax.bar(
+        xs,
+        [p["mean"] for p in points],
+        yerr=[p["std"] for p in points],
+        capsize=3,
+        color="C0",
+        alpha=0.8,
+        label="ours (mean ± std over seeds)",
+    )
+    for key, style, label in (
+        ("paper", dict(marker="D", color="C3", ls=""), spec.table.paper_label),
+        ("majority", dict(marker="_", color="k", ls="", markersize=18, mew=2), "majority baseline"),
+    ):
+        pts = [(x, p[key]) for x, p in zip(xs, points) if p[key] is not None]
+        if pts:
+            ax.plot(*zip(*pts), label=label, **style)
+    ax.set_xticks(xs, [p["label"] for p in points], rotation=35, ha="right", fontsize=7)
+    ax.set_ylabel(spec.table.labels.get(metric, metric))
+    ax.set_ylim(0, 1)
+    ax.set_title(f"{study.study_name}: {metric} beside the paper", fontsize=9)
+    ax.grid(axis="y", alpha=0.3)
+    ax.legend(fontsize=7, loc="upper right")
+    path = _save(fig, out_dir / "vs_paper.png")
+    plt.close(fig)
+    return [path]
+
+
 def _search_plots(study: optuna.Study, out_dir: Path) -> list[Path]:
     import matplotlib
 
@@ -142,6 +214,8 @@ def write_plots(study: optuna.Study, spec: SweepSpec, out_dir: Path) -> list[Pat
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = _per_parameter(study, spec, out_dir)
     paths += _learning_curves(study, spec, out_dir)
+    if spec.is_grid:
+        paths += _versus_paper(study, spec, out_dir)
     if not spec.is_grid:
         paths += _search_plots(study, out_dir)
     return paths
