@@ -30,6 +30,8 @@
 #   the sweep's own table in sweeps/results/coupling/. Earlier (session 6) a frozen-feature
 #   variant ran on paper_rho{0,0.5,1}: bench/bench_coupling_frozen.py -> sweeps/results/coupling-frozen/.
 #   The sampled catalog s1 and a spectral-IMU check: sweeps/coupling_ext.yaml (its own study).
+#   Session 9: the verdicts re-judged on 95 % intervals (bench/coupling_verdicts.py; nothing
+#   retrained); catalog s1 diagnosed: bench/bench_s1_diagnosis.py -> bench/results/s1_diagnosis.json.
 description: Coupling study - fusion gain against the coupling of look and mechanics (issue 18).
 base:
   - conf/experiment/cls5.yaml
