@@ -123,3 +123,50 @@ def test_seeds_may_differ_in_seed_commit_and_dirty_only(workdir):
     # a trial from before settings were recorded, beside a recorded one: refused
     with pytest.raises(UserError, match=r"\(absent\)"):
         check("rows6", [_settings(0, cli), {}])
+
+
+def test_provenance_records_each_trials_dataset_fingerprint(workdir, monkeypatch):
+    import mlflow
+
+    monkeypatch.setenv("MLFLOW_TRACKING_URI", f"sqlite:///{workdir / 'mlflow.db'}")
+    c = mlflow.MlflowClient()
+    exp = c.create_experiment("fp")
+    runs = []
+    for fp in ("d0d0d0d0", "d1d1d1d1", None):
+        run = c.create_run(exp)
+        if fp:
+            c.set_tag(run.info.run_id, "data_fingerprint", fp)
+        runs.append(run.info.run_id)
+    spec = load_spec(
+        write_spec(
+            workdir,
+            "fp",
+            base=[str(conf_path("experiment", "synthetic.yaml"))],
+            seeds=[0, 1, 2, 3],
+            grid={"model.net.shared_dim": [16]},
+        )
+    )
+    study = optuna.create_study(
+        study_name=spec.name, direction="maximize", storage=f"sqlite:///{workdir / 'optuna.db'}"
+    )
+    group = next(iter(spec.cells())).group
+    for i, run_id in enumerate([*runs, "0" * 32]):  # the last run is not in the store
+        study.add_trial(
+            optuna.trial.create_trial(
+                state=optuna.trial.TrialState.COMPLETE,
+                value=0.5,
+                user_attrs={
+                    "group": group,
+                    "metrics": {"val/acc": 0.5},
+                    SETTINGS_ATTR: _settings(i, {"model.net.shared_dim": "16"}),
+                    "mlflow_run_id": run_id,
+                },
+            )
+        )
+    write_tables(study, spec, workdir / "tables")
+    prov = json.loads((workdir / "tables" / "provenance.json").read_text())
+    got = [prov["trials"][str(n)]["data_fingerprint"] for n in range(4)]
+    assert got[:3] == ["d0d0d0d0", "d1d1d1d1", "not recorded"]
+    assert got[3].startswith("not recorded (run not in the tracking store")
+    datasets = prov["provenance"]["data"]["datasets"]["fingerprint"]
+    assert "d0d0d0d0" in datasets and "d1d1d1d1" in datasets

@@ -174,6 +174,9 @@ def _versus_paper(study: optuna.Study, spec: SweepSpec, out_dir: Path) -> list[P
         if pts:
             ax.plot(*zip(*pts), label=label, **style)
     ax.set_xticks(xs, [p["label"] for p in points], rotation=35, ha="right", fontsize=7)
+    ax.set_xlabel(
+        ", ".join(spec.table.labels.get(k, k.rsplit(".", 1)[-1]) for k in spec.table.rows)
+    )
     ax.set_ylabel(spec.table.labels.get(metric, metric))
     ax.set_ylim(0, 1)
     ax.set_title(f"{study.study_name}: {metric} beside the paper", fontsize=9)

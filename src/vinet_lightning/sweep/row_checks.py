@@ -76,16 +76,41 @@ def check_rows(study: optuna.Study, spec: SweepSpec) -> None:
             require_same_settings(f"{study.study_name}: {group}", shared)
 
 
+def _data_fingerprints(trials: Sequence[optuna.trial.FrozenTrial]) -> dict[int, str]:
+    """Each trial's dataset fingerprint, from the ``data_fingerprint`` tag its training wrote
+    on its MLflow run (``not recorded`` where the run or the tag is not there)."""
+    ids = {t.number: t.user_attrs.get("mlflow_run_id") for t in trials}
+    found: dict[int, str] = {n: "not recorded" for n in ids}
+    if not any(ids.values()):
+        return found
+    import mlflow
+
+    from vinet_lightning.sweep.tracking import client
+
+    c = client()
+    for n, run_id in ids.items():
+        if not run_id:
+            continue
+        try:
+            found[n] = str(c.get_run(run_id).data.tags.get("data_fingerprint", "not recorded"))
+        except mlflow.exceptions.MlflowException:
+            found[n] = "not recorded (run not in the tracking store)"
+    return found
+
+
 def write_provenance(study: optuna.Study, spec: SweepSpec, out_dir: Path) -> Path:
-    """``out_dir/provenance.json``: the spec, and per completed trial its seed, commit, settings."""
+    """``out_dir/provenance.json``: the spec, and per completed trial its seed, commit, settings
+    and dataset fingerprint; the file's ``data`` names the spec's and the datasets' fingerprints."""
+    done = [t for ts in _groups(study).values() for t in ts]
+    data = _data_fingerprints(done)
     trials = {
         str(t.number): {
             "group": t.user_attrs.get("group"),
             "label": t.user_attrs.get("label"),
             **(t.user_attrs.get(SETTINGS_ATTR) or {"settings": "not recorded"}),
+            "data_fingerprint": data[t.number],
         }
-        for ts in _groups(study).values()
-        for t in ts
+        for t in done
     }
     body = {
         "study": study.study_name,
@@ -97,5 +122,8 @@ def write_provenance(study: optuna.Study, spec: SweepSpec, out_dir: Path) -> Pat
         Path(out_dir) / "provenance.json",
         body,
         args={"spec": str(spec.path), "study": study.study_name},
-        data=str(study.user_attrs.get("spec_fingerprint")),
+        data={
+            "spec": str(study.user_attrs.get("spec_fingerprint")),
+            "datasets": ",".join(sorted(set(data.values()))) or "none",
+        },
     )
