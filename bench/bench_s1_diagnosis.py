@@ -46,6 +46,8 @@ from pathlib import Path
 
 import numpy as np
 
+from bench_coupling_diagnosis import physical_vector  # bench/: one physical vector
+
 ROOT = Path(__file__).resolve().parents[1]
 S1 = {
     "s1/rho1": "out/coupling/s1_rho1",
@@ -203,17 +205,7 @@ def terrain_info(names) -> dict[str, dict]:
         out[n] = {
             "structure": t.material.structure if t.material is not None else None,
             "log_roughness": float(np.log(p.roughness.level)),
-            "physical": np.r_[
-                p.rolling_resistance,
-                p.slip,
-                p.slip_gain,
-                p.turning_resistance,
-                p.icr_expansion,
-                p.deadband,
-                np.log(p.roughness.level),
-                p.compliance,
-                p.vibration_slip,
-            ],
+            "physical": physical_vector(p),
         }
     return out
 

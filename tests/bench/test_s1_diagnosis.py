@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import importlib.util
 import math
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -16,6 +17,7 @@ ROOT = Path(__file__).resolve().parents[2]
 
 
 def _bench():
+    sys.path.insert(0, str(ROOT / "bench"))  # its sibling bench_coupling_diagnosis
     spec = importlib.util.spec_from_file_location("bs1", ROOT / "bench" / "bench_s1_diagnosis.py")
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
