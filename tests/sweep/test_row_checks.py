@@ -128,8 +128,10 @@ def test_seeds_may_differ_in_seed_commit_and_dirty_only(workdir):
 def test_provenance_records_each_trials_dataset_fingerprint(workdir, monkeypatch):
     import mlflow
 
-    monkeypatch.setenv("MLFLOW_TRACKING_URI", f"sqlite:///{workdir / 'mlflow.db'}")
-    c = mlflow.MlflowClient()
+    uri = f"sqlite:///{workdir / 'mlflow.db'}"
+    monkeypatch.setenv("MLFLOW_TRACKING_URI", uri)
+    # the URI named: an earlier test's mlflow.set_tracking_uri outranks the environment
+    c = mlflow.MlflowClient(tracking_uri=uri)
     exp = c.create_experiment("fp")
     runs = []
     for fp in ("d0d0d0d0", "d1d1d1d1", None):
