@@ -10,6 +10,8 @@ every model of a condition) with a 95 % t-interval, for VINet pre-trained and VI
 the predictions P1-P5 judged (bench/coupling_verdicts.py); a plot of G against rho.
 
     python bench/bench_coupling_gain.py --out sweeps/results/coupling/gain.json
+    python bench/bench_coupling_gain.py --spec coupling coupling_ext coupling_s2 \\
+        --out sweeps/results/coupling-all/gain.json     # every catalog in one table and plot
 """
 
 from __future__ import annotations
@@ -101,7 +103,7 @@ def render(
     md = [
         f"# Coupling study: trained models ({spec})",
         "",
-        f"`python bench/bench_coupling_gain.py` (gain.json) on the study `{study}`; mean ± std "
+        f"`python bench/bench_coupling_gain.py` (gain.json) on the study(ies) `{study}`; mean ± std "
         "over seeds (a seed sets the split and the initialisation); test on the unknown "
         "terrains against the simulator's own eq. (1) labels.",
         "",
@@ -150,56 +152,102 @@ def _shown(path) -> str:
         return str(path)
 
 
+def merge(into: dict, res: dict, study: str, owners: dict) -> None:
+    """Add ``res`` (``collect``'s nesting) to ``into``; a cell (catalog, condition, model, seed)
+    that two studies both completed is refused, naming both."""
+    for cat, conds in res.items():
+        for cond, models in conds.items():
+            for model, seeds in models.items():
+                for seed, metrics in seeds.items():
+                    key = (cat, cond, model, seed)
+                    if key in owners:
+                        raise SystemExit(
+                            f"{cat}/{cond} {model} seed {seed} is in both studies "
+                            f"{owners[key]!r} and {study!r}; pass specs whose cells differ"
+                        )
+                    owners[key] = study
+                    into.setdefault(cat, {}).setdefault(cond, {}).setdefault(model, {})[seed] = (
+                        metrics
+                    )
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    ap.add_argument("--spec", default="coupling", help="sweep spec (name in sweeps/ or path)")
-    ap.add_argument("--study", default=None, help="study name (default: the spec's stem)")
+    ap.add_argument(
+        "--spec",
+        nargs="+",
+        default=["coupling"],
+        help="sweep spec(s) (names in sweeps/ or paths); several: their studies' cells pooled "
+        "by catalog and condition (e.g. coupling coupling_ext coupling_s2)",
+    )
+    ap.add_argument("--study", default=None, help="study name (one spec; default: its stem)")
     ap.add_argument("--storage", default="sqlite:///registry/optuna.db", help="Optuna storage URL")
     ap.add_argument("--out", default="sweeps/results/coupling/gain.json")
     args = ap.parse_args(argv)
+    if args.study and len(args.spec) > 1:
+        ap.error("--study names the study of one spec; with several specs each study is its stem")
 
     import optuna
 
     from vinet_lightning.errors import UserError
-    from vinet_lightning.provenance import write_result
     from vinet_lightning.sweep.spec import load_spec
 
     t0 = time.perf_counter()
-    spec = load_spec(args.spec)
-    name = args.study or Path(spec.path).stem
-    try:
-        study = optuna.load_study(study_name=name, storage=args.storage)
-    except KeyError:
-        raise SystemExit(
-            f"{args.storage}: no study {name!r}; run `make sweep SWEEP={name}` first"
-        ) from None
-    except UserError as exc:
-        raise SystemExit(str(exc)) from None
-    res = collect(study, spec)
+    res: dict = {}
+    owners: dict = {}
+    studies: dict[str, object] = {}
+    planned = 0
+    sources: set[str] = set()
+    shown = []
+    for spec_name in args.spec:
+        try:
+            spec = load_spec(spec_name)
+        except UserError as exc:
+            raise SystemExit(str(exc)) from None
+        name = args.study or Path(spec.path).stem
+        try:
+            study = optuna.load_study(study_name=name, storage=args.storage)
+        except KeyError:
+            raise SystemExit(
+                f"{args.storage}: no study {name!r}; run `make sweep SWEEP={name}` first"
+            ) from None
+        except UserError as exc:
+            raise SystemExit(str(exc)) from None
+        merge(res, collect(study, spec), name, owners)
+        studies[name] = study.user_attrs.get("spec_fingerprint")
+        planned = max(planned, len(spec.seeds))
+        sources |= {
+            c.set.get("data.init_args.sources") for c in spec.choices.get("condition", {}).values()
+        } - {None}
+        shown.append(_shown(spec.path))
+    return _write(args, res, studies, planned, sorted(sources), shown, t0)
+
+
+def _write(args, res, studies, planned, sources, shown, t0) -> int:
+    from vinet_lightning.provenance import write_result
+
     cats = summarise(res)
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    planned = len(spec.seeds)
-    sources = sorted(
-        {c.set.get("data.init_args.sources") for c in spec.choices.get("condition", {}).values()}
-        - {None}
-    )
+    names = list(studies)
+    one = len(names) == 1
     write_result(
         out,
         {
-            "study": name,
+            "study": names[0] if one else names,
             "trials": res,
             "summary": cats,
             "seconds": round(time.perf_counter() - t0, 1),
         },
         args=args,
         data=[p for p in sources if Path(p).exists()],
-        spec_fingerprint=study.user_attrs.get("spec_fingerprint"),
+        spec_fingerprint=studies[names[0]] if one else studies,
     )
     out.with_suffix(".md").write_text(
-        "\n".join(render(res, cats, planned, name, _shown(spec.path))) + "\n", encoding="utf-8"
+        "\n".join(render(res, cats, planned, ", ".join(names), ", ".join(shown))) + "\n",
+        encoding="utf-8",
     )
     series = {}
     for cat, conds in cats.items():

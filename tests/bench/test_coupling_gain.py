@@ -14,7 +14,10 @@ from optuna.distributions import CategoricalDistribution
 from optuna.trial import TrialState, create_trial
 
 ROOT = Path(__file__).resolve().parents[2]
-CONDITIONS = [f"paper/{c}" for c in ("rho0", "rho0.5", "rho1", "permuted", "authored")]
+CONDITIONS = [f"paper/{c}" for c in ("rho0", "rho0.5", "rho1", "permuted", "authored")] + [
+    "s2/rho1",
+    "s2/rho0",
+]
 
 
 def _bench():
@@ -145,3 +148,54 @@ def test_a_missing_study_is_one_clear_error(tmp_path):
     optuna.create_study(study_name="other", storage=url)
     with pytest.raises(SystemExit, match="no study 'coupling'"):
         bcg.main(["--storage", url, "--out", str(tmp_path / "g.json")])
+
+
+def _spec(tmp_path, name, conditions):
+    """A sweep spec file whose conditions are ``conditions`` (the bench reads its name, seeds
+    and each condition's sources)."""
+    cond = "\n".join(
+        f"    {c}: {{set: {{data.init_args.sources: out/{c.replace('/', '_')}}}}}"
+        for c in conditions
+    )
+    path = tmp_path / f"{name}.yaml"
+    path.write_text(
+        f"description: {name}\nbase: [conf/experiment/synthetic.yaml]\n"
+        f"choices:\n  condition:\n{cond}\n  model:\n    imu: {{}}\n    image_pre: {{}}\n"
+        "    vinet_pre: {}\n"
+        f"grid:\n  - {{condition: [{', '.join(conditions)}], model: [imu, image_pre, vinet_pre]}}\n"
+        "seeds: [0, 1, 2]\nobjective: {metric: val/acc, direction: maximize}\n",
+        encoding="utf-8",
+    )
+    return str(path)
+
+
+def test_several_specs_pool_their_catalogs_and_refuse_a_cell_in_two(tmp_path, monkeypatch):
+    monkeypatch.chdir(ROOT)  # the specs' base config is the repository's
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    url = f"sqlite:///{tmp_path / 'optuna.db'}"
+    a = optuna.create_study(study_name="cpa", storage=url, direction="maximize")
+    b = optuna.create_study(study_name="cpb", storage=url, direction="maximize")
+    _condition(a, "paper/rho1", [0.1, 0.2, 0.3])
+    _condition(b, "s2/rho1", [0.0, 0.05, 0.1])
+    _condition(b, "s2/rho0", [0.0, 0.0, 0.0])
+    specs = [_spec(tmp_path, "cpa", ["paper/rho1"]), _spec(tmp_path, "cpb", ["s2/rho1", "s2/rho0"])]
+    bcg = _bench()
+    out = tmp_path / "all" / "gain.json"
+    assert bcg.main(["--spec", *specs, "--storage", url, "--out", str(out)]) == 0
+    body = json.loads(out.read_text())
+    assert body["study"] == ["cpa", "cpb"]
+    assert sorted(body["provenance"]["spec_fingerprint"]) == ["cpa", "cpb"]
+    summary = body["summary"]
+    assert summary["paper"]["rho1"]["gains"]["vinet_pre"]["mean"] == pytest.approx(0.2)
+    assert summary["s2"]["rho1"]["gains"]["vinet_pre"]["values"] == pytest.approx([0, 0.05, 0.1])
+    md = out.with_suffix(".md").read_text()
+    assert "| s2 | rho0 | +0.000 ± 0.000 |" in md and "| paper | rho1 |" in md
+    # the same cell completed in both studies: refused, naming both
+    _add(b, "paper/rho1", "imu", 1, 0.5)
+    specs[1] = _spec(tmp_path, "cpb", ["s2/rho1", "s2/rho0", "paper/rho1"])
+    with pytest.raises(
+        SystemExit, match=r"paper/rho1 imu seed 1 is in both studies 'cpa' and 'cpb'"
+    ):
+        bcg.main(["--spec", *specs, "--storage", url, "--out", str(out)])
+    with pytest.raises(SystemExit):  # --study names one study only
+        bcg.main(["--spec", *specs, "--study", "cpa", "--storage", url, "--out", str(out)])
