@@ -32,8 +32,20 @@ METRICS = (
     ("test/balanced_acc", "balanced acc"),
     ("test/regret", "nav regret"),
 )
-#: fusion model -> the (IMU, image) branches its gain is measured against
-FUSIONS = {"vinet_pre": ("imu", "image_pre"), "vinet": ("imu", "image_pre")}
+#: fusion model -> the (IMU, image) branches its gain is measured against, and its label
+FUSIONS = {
+    "vinet_pre": ("imu", "image_pre"),
+    "vinet": ("imu", "image_pre"),
+    # the spectral-IMU models of sweeps/coupling_ext.yaml and coupling_fusion.yaml
+    "vinet_pre_spectral": ("imu_spectral", "image_pre"),
+    "vinet_pre_spectral_mdrop": ("imu_spectral", "image_pre"),
+}
+LABELS = {
+    "vinet_pre": "VINet pre-trained",
+    "vinet": "VINet scratch",
+    "vinet_pre_spectral": "VINet pre-trained, spectral IMU",
+    "vinet_pre_spectral_mdrop": "VINet pre-trained, spectral IMU, modality dropout",
+}
 
 
 def collect(study, spec) -> dict[str, dict[str, dict[str, dict[int, dict]]]]:
@@ -119,28 +131,34 @@ def render(
                     + " | ".join(cells)
                     + f" | {len(seeds)}/{planned} |"
                 )
+    shown = [f for f in FUSIONS if f in ("vinet_pre", "vinet") or _ran(cats, f)]
     md += [
         "",
-        "| catalog | condition | G(VINet pre-trained) | G(VINet scratch) | seeds |",
-        "|---|---|---|---|---|",
+        "| catalog | condition | " + " | ".join(f"G({LABELS[f]})" for f in shown) + " | seeds |",
+        "|---|---|" + "---|" * len(shown) + "---|",
     ]
     for cat, conds in cats.items():
         for cond, e in conds.items():
             g = e["gains"]
             n = max((len(x["values"]) for x in g.values()), default=0)
             md.append(
-                f"| {cat} | {cond} | {cv.fmt(g.get('vinet_pre'))} | {cv.fmt(g.get('vinet'))} | {n} |"
+                f"| {cat} | {cond} | " + " | ".join(cv.fmt(g.get(f)) for f in shown) + f" | {n} |"
             )
     md += [
         "",
-        "G = acc(VINet) - max(acc(IMU), acc(image pre-trained)) per seed, mean ± 95 % t half-width; "
-        "differences inside the interval are on par.",
+        "G = acc(VINet) - max(acc(IMU), acc(image pre-trained)) per seed, mean ± 95 % t half-width "
+        "(for the spectral-IMU VINets the IMU branch is the spectral one); differences inside the "
+        "interval are on par.",
         "",
         "## Predictions (written in sweeps/coupling.yaml before the study ran) beside the outcome",
         "",
         *cv.predictions(cats, who="VINet pre-trained", pretrain=("vinet_pre", "vinet")),
     ]
     return md
+
+
+def _ran(cats: dict, fusion: str) -> bool:
+    return any(fusion in e["gains"] for conds in cats.values() for e in conds.values())
 
 
 def _shown(path) -> str:
@@ -251,7 +269,7 @@ def _write(args, res, studies, planned, sources, shown, t0) -> int:
     )
     series = {}
     for cat, conds in cats.items():
-        for fusion, label in (("vinet_pre", "VINet pre-trained"), ("vinet", "VINet scratch")):
+        for fusion, label in LABELS.items():
             s = {c: e["gains"].get(fusion) for c, e in conds.items()}
             if any(s.values()):
                 series[f"{cat}: {label}"] = s
@@ -262,10 +280,8 @@ def _write(args, res, studies, planned, sources, shown, t0) -> int:
     print(f"wrote {out}, {out.with_suffix('.md').name}, gain.png: {done} completed trials")
     for cat, conds in cats.items():
         for cond, e in conds.items():
-            g = e["gains"]
-            print(
-                f"  {cat}/{cond}: G(vinet_pre) {cv.fmt(g.get('vinet_pre'))}, G(vinet) {cv.fmt(g.get('vinet'))}"
-            )
+            gains = ", ".join(f"G({f}) {cv.fmt(g)}" for f, g in e["gains"].items())
+            print(f"  {cat}/{cond}: {gains or 'no fusion with both branches'}")
     return 0
 
 

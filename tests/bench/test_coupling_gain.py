@@ -37,7 +37,16 @@ def _add(study, condition, model, seed, acc, state=TrialState.COMPLETE):
             params={"condition": condition, "model": model, "seed": seed},
             distributions={
                 "condition": CategoricalDistribution(CONDITIONS),
-                "model": CategoricalDistribution(["imu", "image_pre", "vinet_pre", "vinet"]),
+                "model": CategoricalDistribution(
+                    [
+                        "imu",
+                        "image_pre",
+                        "vinet_pre",
+                        "vinet",
+                        "imu_spectral",
+                        "vinet_pre_spectral_mdrop",
+                    ]
+                ),
                 "seed": CategoricalDistribution([0, 1, 2]),
             },
             user_attrs={
@@ -178,6 +187,9 @@ def test_several_specs_pool_their_catalogs_and_refuse_a_cell_in_two(tmp_path, mo
     _condition(a, "paper/rho1", [0.1, 0.2, 0.3])
     _condition(b, "s2/rho1", [0.0, 0.05, 0.1])
     _condition(b, "s2/rho0", [0.0, 0.0, 0.0])
+    for seed in range(3):  # a spectral-IMU fusion: measured against the spectral IMU branch
+        _add(b, "s2/rho1", "imu_spectral", seed, 0.6)
+        _add(b, "s2/rho1", "vinet_pre_spectral_mdrop", seed, 0.65)
     specs = [_spec(tmp_path, "cpa", ["paper/rho1"]), _spec(tmp_path, "cpb", ["s2/rho1", "s2/rho0"])]
     bcg = _bench()
     out = tmp_path / "all" / "gain.json"
@@ -190,6 +202,10 @@ def test_several_specs_pool_their_catalogs_and_refuse_a_cell_in_two(tmp_path, mo
     assert summary["s2"]["rho1"]["gains"]["vinet_pre"]["values"] == pytest.approx([0, 0.05, 0.1])
     md = out.with_suffix(".md").read_text()
     assert "| s2 | rho0 | +0.000 ± 0.000 |" in md and "| paper | rho1 |" in md
+    gs = summary["s2"]["rho1"]["gains"]["vinet_pre_spectral_mdrop"]
+    assert gs["values"] == pytest.approx([0.05, 0.05, 0.05])  # 0.65 - max(0.6, 0.4)
+    assert "G(VINet pre-trained, spectral IMU, modality dropout)" in md
+    assert "G(VINet pre-trained, spectral IMU) |" not in md  # not run in these studies
     # the same cell completed in both studies: refused, naming both
     _add(b, "paper/rho1", "imu", 1, 0.5)
     specs[1] = _spec(tmp_path, "cpb", ["s2/rho1", "s2/rho0", "paper/rho1"])
