@@ -43,6 +43,20 @@ def _label(path: Path) -> str:
     return str(path)
 
 
+def _sources(path: Path, override: str | None) -> str:
+    """``--sources``, else the trial's own (its job.json's ``--data.init_args.sources``), else
+    the simulated default set."""
+    if override:
+        return override
+    job = path / "job.json" if path.is_dir() else path.parent.parent / "job.json"
+    if job.is_file():
+        args = json.loads(job.read_text())["args"]
+        for k, v in zip(args[::2], args[1::2]):
+            if k == "--data.init_args.sources":
+                return v
+    return str(ROOT / "out" / "sim_default")
+
+
 def reliance(ckpt: Path, sources: str, metric: str) -> dict:
     import lightning.pytorch as pl
     import torch
@@ -65,7 +79,7 @@ def reliance(ckpt: Path, sources: str, metric: str) -> dict:
     split = state["split_spec"]
     dm = VINetDataModule(
         sources=sources,
-        terrains="paper",
+        terrains=state.get("catalog") or "paper",  # the checkpoint's own catalog
         split=split["name"],
         label_table=state["label_table"],
         imu_channels=state["imu_channels"],
@@ -127,7 +141,12 @@ def main(argv: list[str] | None = None) -> int:
 def _main(argv: list[str] | None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("paths", nargs="+", type=Path, help="trial folders or checkpoint files")
-    p.add_argument("--sources", default=str(ROOT / "out" / "sim_default"))
+    p.add_argument(
+        "--sources",
+        default=None,
+        help="logs to test on (default: each trial's own sources from its job.json, else "
+        "out/sim_default)",
+    )
     p.add_argument("--metric", default="test/acc_unknown")
     p.add_argument("--out", type=Path, default=RESULTS)
     args = p.parse_args(argv)
@@ -136,7 +155,12 @@ def _main(argv: list[str] | None) -> int:
 
     rows = []
     for path in args.paths:
-        row = {"label": _label(path), **reliance(_checkpoint(path), args.sources, args.metric)}
+        sources = _sources(path, args.sources)
+        row = {
+            "label": _label(path),
+            "sources": sources,
+            **reliance(_checkpoint(path), sources, args.metric),
+        }
         rows.append(row)
         print(
             f"{row['label']}\n  {args.metric}: both {row['both']:.4f}, image silenced "
@@ -163,7 +187,7 @@ def _main(argv: list[str] | None) -> int:
         args.out,
         {"metric": args.metric, "rows": rows, "mean_by_cell": summary},
         args=args,
-        data={"sources": args.sources, "checkpoints": args.paths},
+        data={"sources": sorted({r["sources"] for r in rows}), "checkpoints": args.paths},
     )
     print(f"wrote {args.out}")
     return 0
