@@ -168,8 +168,12 @@ def _main(argv: list[str] | None) -> int:
             flush=True,
         )
     by_cell: dict[str, list[dict]] = {}
-    for r in rows:  # a cell: the trial's settings but its seed
-        cell = " ".join(w for w in r["label"].split() if not w.startswith("seed_everything="))
+    for r in rows:  # a cell: the trial's settings but its seeds (initialisation and split)
+        cell = " ".join(
+            w
+            for w in r["label"].split()
+            if not w.startswith(("seed_everything=", "data.init_args.seed="))
+        )
         by_cell.setdefault(cell, []).append(r)
     summary = {}
     for cell, rs in by_cell.items():
