@@ -32,6 +32,10 @@
 #   The sampled catalog s1 and a spectral-IMU check: sweeps/coupling_ext.yaml (its own study).
 #   Session 9: the verdicts re-judged on 95 % intervals (bench/coupling_verdicts.py; nothing
 #   retrained); catalog s1 diagnosed: bench/bench_s1_diagnosis.py -> bench/results/s1_diagnosis.json.
+#   Session 10: catalog s2 (and s1 at rho 0.5) in sweeps/coupling_s2.yaml; why the fused head
+#   follows the image in sweeps/coupling_fusion.yaml; every catalog pooled:
+#   python bench/bench_coupling_gain.py --spec coupling coupling_ext coupling_s2 coupling_fusion
+#   --out sweeps/results/coupling-all/gain.json, F1-F3 by bench/bench_coupling_fusion.py.
 description: Coupling study - fusion gain against the coupling of look and mechanics (issue 18).
 base:
   - conf/experiment/cls5.yaml
