@@ -39,12 +39,14 @@ FUSIONS = {
     # the spectral-IMU models of sweeps/coupling_ext.yaml and coupling_fusion.yaml
     "vinet_pre_spectral": ("imu_spectral", "image_pre"),
     "vinet_pre_spectral_mdrop": ("imu_spectral", "image_pre"),
+    "vinet_16ep": ("imu", "image_pre"),  # sweeps/coupling_scratch.yaml
 }
 LABELS = {
     "vinet_pre": "VINet pre-trained",
     "vinet": "VINet scratch",
     "vinet_pre_spectral": "VINet pre-trained, spectral IMU",
     "vinet_pre_spectral_mdrop": "VINet pre-trained, spectral IMU, modality dropout",
+    "vinet_16ep": "VINet scratch, 16 epochs",
 }
 
 
