@@ -33,8 +33,9 @@
 #   Session 9: the verdicts re-judged on 95 % intervals (bench/coupling_verdicts.py; nothing
 #   retrained); catalog s1 diagnosed: bench/bench_s1_diagnosis.py -> bench/results/s1_diagnosis.json.
 #   Session 10: catalog s2 (and s1 at rho 0.5) in sweeps/coupling_s2.yaml; why the fused head
-#   follows the image in sweeps/coupling_fusion.yaml; every catalog pooled:
-#   python bench/bench_coupling_gain.py --spec coupling coupling_ext coupling_s2 coupling_fusion
+#   follows the image in sweeps/coupling_fusion.yaml; VINet scratch at 16 epochs in
+#   sweeps/coupling_scratch.yaml; every catalog pooled: python bench/bench_coupling_gain.py
+#   --spec coupling coupling_ext coupling_s2 coupling_fusion coupling_scratch
 #   --out sweeps/results/coupling-all/gain.json, F1-F3 by bench/bench_coupling_fusion.py.
 description: Coupling study - fusion gain against the coupling of look and mechanics (issue 18).
 base:
