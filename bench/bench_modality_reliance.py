@@ -29,11 +29,17 @@ def _checkpoint(path: Path) -> Path:
     return path / "checkpoints" / "best.ckpt" if path.is_dir() else path
 
 
+def _job_pairs(job: Path) -> list[tuple[str, str]] | None:
+    """The (flag, value) pairs of a trial's job.json command line, or None without the file."""
+    if not job.is_file():
+        return None
+    args = json.loads(job.read_text())["args"]
+    return list(zip(args[::2], args[1::2]))
+
+
 def _label(path: Path) -> str:
-    job = path / "job.json" if path.is_dir() else None
-    if job and job.is_file():
-        args = json.loads(job.read_text())["args"]
-        pairs = zip(args[::2], args[1::2])
+    pairs = _job_pairs(path / "job.json") if path.is_dir() else None
+    if pairs is not None:
         keep = [
             v if k == "--config" else f"{k[2:]}={v}"
             for k, v in pairs
@@ -49,12 +55,8 @@ def _sources(path: Path, override: str | None) -> str:
     if override:
         return override
     job = path / "job.json" if path.is_dir() else path.parent.parent / "job.json"
-    if job.is_file():
-        args = json.loads(job.read_text())["args"]
-        for k, v in zip(args[::2], args[1::2]):
-            if k == "--data.init_args.sources":
-                return v
-    return str(ROOT / "out" / "sim_default")
+    sources = next((v for k, v in _job_pairs(job) or [] if k == "--data.init_args.sources"), None)
+    return sources or str(ROOT / "out" / "sim_default")
 
 
 def reliance(ckpt: Path, sources: str, metric: str) -> dict:
