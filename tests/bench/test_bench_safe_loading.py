@@ -5,13 +5,13 @@ checkpoint with a full unpickle."""
 from __future__ import annotations
 
 import builtins
-import importlib.util
 import re
 import subprocess
 import sys
 from pathlib import Path
 
 import torch
+from bench_helpers import load_bench
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -26,11 +26,7 @@ class _Payload:
         return (builtins.exec, (f"open({str(self.marker)!r}, 'w').write('ran')",))
 
 
-def _bench(name: str):
-    spec = importlib.util.spec_from_file_location(name, ROOT / "bench" / f"{name}.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+_bench = load_bench
 
 
 def test_modality_reliance_refuses_a_crafted_checkpoint(tmp_path, capsys):

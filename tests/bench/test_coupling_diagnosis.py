@@ -4,22 +4,16 @@ paper-like material catalog and its eq. (1) table, and the nearest-centroid fail
 
 from __future__ import annotations
 
-import importlib.util
 import json
-import sys
 from pathlib import Path
 
 import numpy as np
+from bench_helpers import load_bench
 
 ROOT = Path(__file__).resolve().parents[2]
 
 
-def _bench(name: str):
-    sys.path.insert(0, str(ROOT / "bench"))
-    spec = importlib.util.spec_from_file_location(name, ROOT / "bench" / f"{name}.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+_bench = load_bench
 
 
 def test_parameter_spaces_of_the_material_catalog(tmp_path):

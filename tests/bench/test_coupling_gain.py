@@ -3,13 +3,12 @@ paired by seed, the predictions are judged, and the files are written with prove
 
 from __future__ import annotations
 
-import importlib.util
 import json
-import sys
 from pathlib import Path
 
 import optuna
 import pytest
+from bench_helpers import load_bench
 from optuna.distributions import CategoricalDistribution
 from optuna.trial import TrialState, create_trial
 
@@ -21,11 +20,7 @@ CONDITIONS = [f"paper/{c}" for c in ("rho0", "rho0.5", "rho1", "permuted", "auth
 
 
 def _bench():
-    sys.path.insert(0, str(ROOT / "bench"))
-    spec = importlib.util.spec_from_file_location("bcg", ROOT / "bench" / "bench_coupling_gain.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_bench("bench_coupling_gain")
 
 
 def _add(study, condition, model, seed, acc, state=TrialState.COMPLETE):

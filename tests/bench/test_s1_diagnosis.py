@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-import importlib.util
 import math
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from bench_helpers import load_bench
 
 from vinet_lightning.control.tracking import TrackingError, pool
 from vinet_lightning.lit.nav_metrics import majority_baseline
@@ -17,11 +16,7 @@ ROOT = Path(__file__).resolve().parents[2]
 
 
 def _bench():
-    sys.path.insert(0, str(ROOT / "bench"))  # its sibling bench_coupling_diagnosis
-    spec = importlib.util.spec_from_file_location("bs1", ROOT / "bench" / "bench_s1_diagnosis.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_bench("bench_s1_diagnosis")
 
 
 CLASSES = ["a", "b", "c"]
