@@ -1,10 +1,11 @@
 """Start-up cost of each command line's ``--help``: import time and which heavy packages load.
 
 Runs ``python -X importtime -m vinet_lightning.<pkg> --help`` ``--repeats`` times per package (in
-a fresh process each), and records the median wall time, the median total import time (the sum
-of the top-level modules' cumulative times that ``-X importtime`` prints), the project modules
-imported and whether torch, casadi, lightning, mlflow, optuna, matplotlib or numpy were among
-them. Used to decide which imports of a ``__main__.py`` may sit at module level.
+a fresh process each), and records the median and the minimum wall time and total import time
+(the sum of the top-level modules' cumulative times that ``-X importtime`` prints), the project
+modules imported and whether torch, casadi, lightning, mlflow, optuna, matplotlib or numpy were
+among them; the probes time the imports a command makes once parsed. Used to decide which
+imports of a ``__main__.py`` may sit at module level, and whether a lazy package face pays.
 
     python bench/bench_cli_startup.py --label after [--packages nav sim runtime] [--repeats 5]
     git archive 6e0675c | tar -x -C /tmp/base    # the tree before, measured the same way:
@@ -44,6 +45,9 @@ PROBES = {
     ],
     "sim.commands": ["vinet_lightning.sim.commands"],
     "runtime.commands": ["vinet_lightning.runtime.commands"],
+    # what the lazy face of vinet_lightning.data (VINetDataModule) saves its other importers
+    "data.labels": ["vinet_lightning.data.labels"],
+    "data.datamodule": ["vinet_lightning.data.datamodule"],
 }
 
 
@@ -82,6 +86,9 @@ def _summary(runs: list[tuple[float, float, set[str]]]) -> dict:
     return {
         "wall_s_median": round(statistics.median(r[0] for r in runs), 3),
         "import_s_median": round(statistics.median(r[1] for r in runs), 3),
+        # on a shared machine the minimum over repeats is the figure least inflated by load
+        "wall_s_min": round(min(r[0] for r in runs), 3),
+        "import_s_min": round(min(r[1] for r in runs), 3),
         "wall_s_all": [round(r[0], 3) for r in runs],
         "heavy_imported": sorted(h for h in HEAVY if h in mods),
         "project_modules": sorted(m for m in mods if m.startswith("vinet_lightning")),
@@ -138,12 +145,22 @@ def main() -> int:
             )
         print(line)
     probes: dict[str, dict] = {}
+    bprobes: dict[str, dict] = {}
     for name in args.probes:
-        probes[name] = _summary([_one(name, args.src, PROBES[name]) for _ in range(args.repeats)])
-        print(
+        runs, bruns = [], []
+        for _ in range(args.repeats):
+            runs.append(_one(name, args.src, PROBES[name]))
+            if args.baseline_src:
+                bruns.append(_one(name, args.baseline_src, PROBES[name]))
+        probes[name] = _summary(runs)
+        line = (
             f"import {name:<28} {probes[name]['import_s_median']:.3f} s  heavy: "
             f"{', '.join(probes[name]['heavy_imported'])}"
         )
+        if bruns:
+            bprobes[name] = _summary(bruns)
+            line += f"   | baseline {bprobes[name]['import_s_median']:.3f} s"
+        print(line)
     path = Path(args.out_dir) / f"cli_startup_{args.label}.json"
     res = {"label": args.label, "repeats": args.repeats, "packages": out, "probes": probes}
     if base:
@@ -151,6 +168,7 @@ def main() -> int:
             "src": args.baseline_src,
             "commit": args.baseline_commit,
             "packages": base,
+            "probes": bprobes,
         }
     write_result(path, res, args=args)
     print(f"wrote {path}")

@@ -86,7 +86,8 @@ def main(argv: list[str] | None = None) -> int:
 
     from vinet_lightning.config import conf_path
     from vinet_lightning.provenance import write_result
-    from vinet_lightning.sim import KNOWN_TERRAINS, load_terrains
+    from vinet_lightning.sim import load_terrains
+    from vinet_lightning.terrains import default_catalog
 
     t0 = time.perf_counter()
     names = list(load_terrains())
@@ -115,7 +116,7 @@ def main(argv: list[str] | None = None) -> int:
                 print(f"{name:17s} {speed:5.2f}  " + " ".join(f"{v:6.4f}" for v in low)
                       + f"   {high[2]:.4f} {high[4]:.4f}")  # fmt: skip
     out = {"seconds_per_drive": args.seconds, "bands": bands, "classifier": {}}
-    for label, subset in (("known", list(KNOWN_TERRAINS)), ("all", names)):
+    for label, subset in (("known", list(default_catalog().known)), ("all", names)):
         for rate in feats:
             acc, detail = nearest_centroid(feats[rate][1], feats[rate][2], subset)
             out["classifier"][f"{label}_{rate:.0f}hz"] = {

@@ -8,9 +8,8 @@ Every part that names classes (datamodule, LightningModule, metrics, label table
 a catalog; the paper's benchmark is one catalog among many.
 
 Nothing is read at import: :func:`default_catalog` reads the default catalog on its first call
-(cached, like every :func:`load_catalog`). ``KNOWN_TERRAINS``, ``UNKNOWN_TERRAINS``,
-``PERCEPTION_TERRAINS`` and ``NAV_ONLY_TERRAINS`` are that catalog's lists, read when first
-asked for (older code and tests use them; new code takes a catalog).
+(cached, like every :func:`load_catalog`); its lists (``known``, ``unknown``, ``classified``,
+``nav_only``) are the default terrain names.
 """
 
 from __future__ import annotations
@@ -198,18 +197,3 @@ def default_catalog() -> TerrainCatalog:
     """The default catalog (``conf/terrains/paper.yaml``), read on the first call and cached
     (read again only when the file changes)."""
     return load_catalog(DEFAULT_CATALOG)
-
-
-_DEFAULT_LISTS = {
-    "KNOWN_TERRAINS": "known",
-    "UNKNOWN_TERRAINS": "unknown",
-    "PERCEPTION_TERRAINS": "classified",
-    "NAV_ONLY_TERRAINS": "nav_only",
-}
-
-
-def __getattr__(name: str) -> tuple[str, ...]:
-    # the default catalog's lists, read when first asked for (PEP 562), not at import
-    if name in _DEFAULT_LISTS:
-        return getattr(default_catalog(), _DEFAULT_LISTS[name])
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -12,13 +12,11 @@ import yaml
 from vinet_lightning.config import conf_path, load_yaml
 from vinet_lightning.data.splits import NONE, TEST, TRAIN, VAL, SplitSpec, assign_splits
 from vinet_lightning.errors import ConfigError
-from vinet_lightning.terrains import (
-    KNOWN_TERRAINS,
-    NAV_ONLY_TERRAINS,
-    PERCEPTION_TERRAINS,
-    TerrainCatalog,
-    load_catalog,
-)
+from vinet_lightning.terrains import TerrainCatalog, default_catalog, load_catalog
+
+KNOWN_TERRAINS = default_catalog().known  # the default catalog's lists
+NAV_ONLY_TERRAINS = default_catalog().nav_only
+PERCEPTION_TERRAINS = default_catalog().classified
 
 
 def _write(tmp_path, doc, name="cat.yaml"):

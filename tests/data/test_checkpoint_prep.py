@@ -10,7 +10,6 @@ import torch
 import yaml
 
 from vinet_lightning.data.datamodule import VINetDataModule
-from vinet_lightning.data.labels import KNOWN_TERRAINS
 from vinet_lightning.errors import UserError
 from vinet_lightning.preprocess.code_digest import code_digest
 from vinet_lightning.preprocess.settings import (
@@ -18,6 +17,9 @@ from vinet_lightning.preprocess.settings import (
     prep_config_from_resolved,
     settings_diff,
 )
+from vinet_lightning.terrains import default_catalog
+
+KNOWN_TERRAINS = default_catalog().known  # the default catalog's controlled terrains
 
 # every run-time setting away from conf/data/default.yaml (window 40 at 25 Hz: 1.6 s)
 TRAINED = {

@@ -7,7 +7,10 @@ import pytest
 import torch
 
 from vinet_lightning.data.datamodule import VINetDataModule
-from vinet_lightning.data.labels import KNOWN_TERRAINS, TERRAINS
+from vinet_lightning.terrains import default_catalog
+
+KNOWN_TERRAINS = default_catalog().known  # the default catalog's lists
+TERRAINS = default_catalog().classified
 
 
 def _dm(synth_dataset, synth_cache, **kw):

@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from vinet_lightning.data.labels import KNOWN_TERRAINS, TERRAINS, UNKNOWN_TERRAINS
 from vinet_lightning.data.splits import (
     NONE,
     TEST,
@@ -15,6 +14,11 @@ from vinet_lightning.data.splits import (
     assign_splits,
     time_blocks,
 )
+from vinet_lightning.terrains import default_catalog
+
+KNOWN_TERRAINS = default_catalog().known  # the default catalog's lists
+TERRAINS = default_catalog().classified
+UNKNOWN_TERRAINS = default_catalog().unknown
 
 
 @pytest.fixture(scope="module")

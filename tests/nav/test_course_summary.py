@@ -122,8 +122,8 @@ def test_no_terrain_catalog_is_read_at_import():
         "import vinet_lightning.sim.terrain, vinet_lightning.nav.course, vinet_lightning.nav.plot\n"
         "import vinet_lightning.nav.fit, vinet_lightning.nav.label, vinet_lightning.nav.__main__\n"
         "print(t._load.cache_info().misses)\n"
-        "from vinet_lightning.terrains import KNOWN_TERRAINS\n"
-        "print(t._load.cache_info().misses, ','.join(KNOWN_TERRAINS))\n"
+        "known = t.default_catalog().known\n"
+        "print(t._load.cache_info().misses, ','.join(known))\n"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     before, after = out.stdout.split("\n")[:2]

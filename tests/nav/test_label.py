@@ -5,11 +5,14 @@ from __future__ import annotations
 import pytest
 
 from vinet_lightning.control.reference import ReferenceSpec, make_reference
-from vinet_lightning.data.labels import KNOWN_TERRAINS, load_label_table
+from vinet_lightning.data.labels import load_label_table
 from vinet_lightning.errors import LogError, UserError
 from vinet_lightning.nav.__main__ import main
 from vinet_lightning.nav.driver import TrackingDriver
 from vinet_lightning.nav.label import label_from_logs, label_terrains, write_label_table
+from vinet_lightning.terrains import default_catalog
+
+KNOWN_TERRAINS = default_catalog().known  # the default catalog's controlled terrains
 
 LANE = {"lane": ReferenceSpec("lane_change", length=3.0, offset=0.4)}
 

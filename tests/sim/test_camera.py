@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from vinet_lightning.errors import ConfigError
-from vinet_lightning.sim import CameraModel, load_robot, load_world
-from vinet_lightning.sim.camera import GroundRenderer
+from vinet_lightning.sim import load_robot, load_world
+from vinet_lightning.sim.camera import CameraModel, GroundRenderer
 from vinet_lightning.sim.robot import CameraConfig
 
 

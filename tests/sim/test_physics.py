@@ -8,7 +8,10 @@ import numpy as np
 import pytest
 
 from conftest import ConstantPwm
-from vinet_lightning.sim import KNOWN_TERRAINS, PurePursuitDriver, reference_path, rollout
+from vinet_lightning.sim import PurePursuitDriver, reference_path, rollout
+from vinet_lightning.terrains import default_catalog
+
+KNOWN_TERRAINS = default_catalog().known  # the controlled terrains, p0..pk
 
 
 def _steady(terrain, left, right, seconds=3.0):

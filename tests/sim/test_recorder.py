@@ -10,7 +10,8 @@ from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
 from vinet_lightning.errors import UserError
-from vinet_lightning.sim import START_NS, TOPICS, CameraModel, load_robot, record
+from vinet_lightning.sim import START_NS, TOPICS, load_robot, record
+from vinet_lightning.sim.camera import CameraModel
 
 ALL_TOPICS = {topic: typ for topic, typ in TOPICS.values()}
 

@@ -10,9 +10,6 @@ import pytest
 
 from conftest import ConstantPwm
 from vinet_lightning.sim import (
-    KNOWN_TERRAINS,
-    NAVIGATION_ONLY,
-    PERCEPTION_TERRAINS,
     load_profile,
     load_robot,
     load_terrains,
@@ -22,6 +19,9 @@ from vinet_lightning.sim import (
 from vinet_lightning.sim.dataset import plan_logs
 from vinet_lightning.sim.recorder import make_driver
 from vinet_lightning.sim.texture import make_texture
+from vinet_lightning.terrains import default_catalog
+
+CATALOG = default_catalog()  # the default terrain names
 
 
 def authored() -> dict:
@@ -58,13 +58,13 @@ def _nearest_known(feat: dict, name: str, rel: bool) -> tuple[str, dict]:
         d = np.linalg.norm(feat[a] - feat[b])
         return d / np.linalg.norm(feat[b]) if rel else d
 
-    d = {k: dist(name, k) for k in KNOWN_TERRAINS}
+    d = {k: dist(name, k) for k in CATALOG.known}
     return min(d, key=d.get), d
 
 
 def test_catalogue_has_every_shared_name():
     cat = authored()
-    assert set(cat) == set(PERCEPTION_TERRAINS) | set(NAVIGATION_ONLY)
+    assert set(cat) == set(CATALOG.classified) | set(CATALOG.nav_only)
     assert len(cat) == 12
 
 
@@ -91,7 +91,7 @@ def test_every_terrain_behaves_and_looks_distinct_from_every_known_one(behaviour
     """No two catalogue entries are copies: each differs from each known terrain in
     behaviour or in appearance (the carpets differ from black carpet in looks)."""
     for name in authored():
-        for k in KNOWN_TERRAINS:
+        for k in CATALOG.known:
             if k == name:
                 continue
             d_beh = np.linalg.norm(behaviour[name] - behaviour[k]) / np.linalg.norm(behaviour[k])
@@ -107,15 +107,15 @@ def test_default_profile_is_paper_sized():
         if s.kind == "perception" and s.world.startswith("field_") and s.camera:
             n = math.floor(s.duration_s * robot.camera.rate_hz + 1e-9) + 1
             frames[s.world[6:]] = frames.get(s.world[6:], 0) + n
-    assert set(frames) == set(PERCEPTION_TERRAINS) | set(NAVIGATION_ONLY)
-    total = sum(frames[t] for t in PERCEPTION_TERRAINS)
+    assert set(frames) == set(CATALOG.classified) | set(CATALOG.nav_only)
+    total = sum(frames[t] for t in CATALOG.classified)
     assert 4_500 <= total <= 5_500  # the paper: 4,923 images over 11 terrains
-    assert max(frames[t] for t in PERCEPTION_TERRAINS) <= 1.2 * min(
-        frames[t] for t in PERCEPTION_TERRAINS
+    assert max(frames[t] for t in CATALOG.classified) <= 1.2 * min(
+        frames[t] for t in CATALOG.classified
     )
     assert any(s.world in ("transition", "patchwork") for s in specs)
     excited = sorted(s.world[6:] for s in specs if s.kind == "excitation")
-    assert excited == sorted(KNOWN_TERRAINS)
+    assert excited == sorted(CATALOG.known)
 
 
 def test_default_excitation_gives_about_1500_pairs_per_known_terrain():

@@ -1,6 +1,17 @@
-"""Per-terrain GP + NMPC trajectory tracking, references, tracking error and the scheduler."""
+"""Per-terrain GP + NMPC trajectory tracking, references, tracking error and the scheduler.
+
+casadi loads only when an NMPC is built (``control/nmpc.py`` imports it there), so importing the
+package stays cheap.
+"""
 
 from __future__ import annotations
+
+from vinet_lightning.control.gp import GaussianProcess
+from vinet_lightning.control.nmpc import NMPC, NMPCSettings
+from vinet_lightning.control.reference import Reference, make_reference
+from vinet_lightning.control.scheduler import Scheduler, SchedulerSettings
+from vinet_lightning.control.terrain_gp import TerrainGP
+from vinet_lightning.control.tracking import TrackingError, tracking_error
 
 __all__ = [
     "NMPC",
@@ -14,24 +25,3 @@ __all__ = [
     "make_reference",
     "tracking_error",
 ]
-
-
-def __getattr__(name: str):
-    # Lazy: `import vinet_lightning.control` stays cheap (casadi loads only when the NMPC is used).
-    from importlib import import_module
-
-    where = {
-        "GaussianProcess": "gp",
-        "TerrainGP": "terrain_gp",
-        "NMPC": "nmpc",
-        "NMPCSettings": "nmpc",
-        "Reference": "reference",
-        "make_reference": "reference",
-        "TrackingError": "tracking",
-        "tracking_error": "tracking",
-        "Scheduler": "scheduler",
-        "SchedulerSettings": "scheduler",
-    }
-    if name not in where:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    return getattr(import_module(f"{__name__}.{where[name]}"), name)

@@ -12,6 +12,11 @@ from typing import Any
 __all__ = ["VINetDataModule"]
 
 
+# Kept lazy (issue 29 allows a lazy face that saves > 0.5 s, measured): the configs and every saved
+# LightningCLI config name the datamodule `vinet_lightning.data.VINetDataModule`, so the package
+# must give it; importing it eagerly would load Lightning and torch for every importer of any
+# vinet_lightning.data module (nav's commands import data.labels). bench_cli_startup.py, probes
+# data.labels and data.datamodule: 0.08 s against 8.7 s (house_before, 2 cores, load 1).
 def __getattr__(name: str) -> Any:
     if name == "VINetDataModule":
         from vinet_lightning.data.datamodule import VINetDataModule

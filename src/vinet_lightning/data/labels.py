@@ -13,26 +13,8 @@ from pathlib import Path
 
 from vinet_lightning.config import conf_path, from_dict, load_yaml
 from vinet_lightning.errors import ConfigError
-from vinet_lightning.terrains import default_catalog
 
-__all__ = [  # and, read when first asked for: KNOWN_TERRAINS, UNKNOWN_TERRAINS, NAV_ONLY_TERRAINS, TERRAINS
-    "LabelTable",
-    "load_label_table",
-]
-
-# the default catalog's lists (vinet_lightning.terrains), read when first asked for, not at import
-_DEFAULT_LISTS = {
-    "KNOWN_TERRAINS": "known",
-    "UNKNOWN_TERRAINS": "unknown",
-    "NAV_ONLY_TERRAINS": "nav_only",
-    "TERRAINS": "classified",  # the 11 of the perception benchmark
-}
-
-
-def __getattr__(name: str) -> tuple[str, ...]:
-    if name in _DEFAULT_LISTS:
-        return getattr(default_catalog(), _DEFAULT_LISTS[name])
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__all__ = ["LabelTable", "load_label_table"]
 
 
 @dataclass(frozen=True)

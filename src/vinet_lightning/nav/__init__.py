@@ -1,27 +1,7 @@
-"""Experiments over sim + control: fit controllers, eq. (1) navigation labels, closed-loop courses."""
+"""Experiments over sim + control: fit controllers, eq. (1) navigation labels, closed-loop courses.
 
-from __future__ import annotations
-
-__all__ = [
-    "TrackingDriver",
-    "fit_controllers",
-    "label_terrains",
-    "load_controllers",
-    "run_course",
-]
-
-
-def __getattr__(name: str):
-    # Lazy: the CLI's --help stays fast, and importing nav does not pull casadi or torch.
-    from importlib import import_module
-
-    where = {
-        "TrackingDriver": "driver",
-        "fit_controllers": "fit",
-        "load_controllers": "fit",
-        "label_terrains": "label",
-        "run_course": "course",
-    }
-    if name not in where:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    return getattr(import_module(f"{__name__}.{where[name]}"), name)
+The package re-exports nothing: import from the module that defines a name
+(``nav.fit.fit_controllers``, ``nav.fit.load_controllers``, ``nav.label.label_terrains``,
+``nav.course.run_course``, ``nav.driver.TrackingDriver``), so that ``import vinet_lightning.nav``
+and the CLI's ``--help`` load none of them.
+"""

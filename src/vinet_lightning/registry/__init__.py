@@ -4,32 +4,10 @@ The only package that talks to MLflow's model registry. ``python -m vinet_lightn
 registers (``register``), promotes under a declarative policy (``promote``, aliases such as
 ``champion``), lists and shows versions; :func:`fetch_version` gives other parts (deploy) a
 version's checkpoint and controllers as local files.
+
+The package re-exports nothing: import from the module that defines a name
+(``registry.register.register``, ``registry.promote.promote``, ``registry.versions.fetch_version``,
+``registry.policy.load_policy``, ``registry.store.open_store``,
+``registry.best_trial.register_best_trial``); ``register`` and ``promote`` are also module names
+here, and a face binding the functions would hide those modules.
 """
-
-from __future__ import annotations
-
-__all__ = [
-    "fetch_version",
-    "load_policy",
-    "open_store",
-    "promote",
-    "register",
-    "register_best_trial",
-]
-
-
-def __getattr__(name: str):
-    # Lazy: `--help` stays fast and importing the package does not pull mlflow or torch.
-    from importlib import import_module
-
-    where = {
-        "fetch_version": "versions",
-        "load_policy": "policy",
-        "open_store": "store",
-        "promote": "promote",
-        "register": "register",
-        "register_best_trial": "best_trial",
-    }
-    if name not in where:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    return getattr(import_module(f"{__name__}.{where[name]}"), name)

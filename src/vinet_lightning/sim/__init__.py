@@ -1,61 +1,62 @@
 """The simulated terrain world: terrains, a tracked robot, sensors, drivers and MCAP recording.
 
-Public API (imported lazily, so ``import vinet_lightning.sim`` stays light):
-``load_world``, ``World``, ``Simulator``, ``Rollout``, ``rollout``, ``record``, ``Driver``,
-``Command``, ``Odom``, ``NominalInverse``, the built-in drivers, ``load_robot``, ``Robot``,
-``load_terrains``, ``record_dataset``, ``LiveSensors`` (sensor messages during a run, for a
-driver with ``wants_sensors``) and the terrain-name constants.
+Public API: ``load_world``, ``World``, ``Simulator``, ``Rollout``, ``rollout``, ``record``,
+``Driver``, ``Command``, ``Odom``, ``NominalInverse``, the built-in drivers, ``load_robot``,
+``Robot``, ``load_terrains``, ``Terrain``, ``record_dataset``, ``LiveSensors`` (sensor messages
+during a run, for a driver with ``wants_sensors``). The terrain names of the default catalog are
+``vinet_lightning.terrains.default_catalog()``'s lists. The camera (``sim.camera.CameraModel``,
+OpenCV) is not re-exported: importing the package does not load cv2.
 """
 
 from __future__ import annotations
 
-import importlib
+from vinet_lightning.sim.dataset import load_profile, record_dataset
+from vinet_lightning.sim.drivers import (
+    Command,
+    Driver,
+    ExcitationDriver,
+    NominalInverse,
+    Odom,
+    PurePursuitDriver,
+    WanderDriver,
+    ZeroDriver,
+    reference_path,
+)
+from vinet_lightning.sim.live import LiveSensors
+from vinet_lightning.sim.recorder import TOPICS, RecordResult, make_driver, record
+from vinet_lightning.sim.robot import Robot, load_robot
+from vinet_lightning.sim.sensors import START_NS
+from vinet_lightning.sim.simulator import Rollout, Simulator, rollout
+from vinet_lightning.sim.terrain import load_terrains
+from vinet_lightning.sim.terrain_types import Terrain
+from vinet_lightning.sim.world import World, list_worlds, load_world
 
-_EXPORTS = {
-    "load_world": "world",
-    "World": "world",
-    "list_worlds": "world",
-    "Simulator": "simulator",
-    "Rollout": "simulator",
-    "rollout": "simulator",
-    "record": "recorder",
-    "RecordResult": "recorder",
-    "make_driver": "recorder",
-    "START_NS": "sensors",
-    "TOPICS": "recorder",
-    "Driver": "drivers",
-    "Command": "drivers",
-    "Odom": "drivers",
-    "NominalInverse": "drivers",
-    "ExcitationDriver": "drivers",
-    "WanderDriver": "drivers",
-    "PurePursuitDriver": "drivers",
-    "ZeroDriver": "drivers",
-    "reference_path": "drivers",
-    "load_robot": "robot",
-    "Robot": "robot",
-    "load_terrains": "terrain",
-    "Terrain": "terrain",
-    "KNOWN_TERRAINS": "terrain",
-    "UNKNOWN_TERRAINS": "terrain",
-    "PERCEPTION_TERRAINS": "terrain",
-    "NAVIGATION_ONLY": "terrain",
-    "record_dataset": "dataset",
-    "load_profile": "dataset",
-    "CameraModel": "camera",
-    "LiveSensors": "live",
-}
-
-__all__ = sorted(_EXPORTS)
-
-
-def __getattr__(name: str):
-    if name in _EXPORTS:
-        value = getattr(importlib.import_module(f"{__name__}.{_EXPORTS[name]}"), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__() -> list[str]:
-    return __all__
+__all__ = [
+    "START_NS",
+    "TOPICS",
+    "Command",
+    "Driver",
+    "ExcitationDriver",
+    "LiveSensors",
+    "NominalInverse",
+    "Odom",
+    "PurePursuitDriver",
+    "RecordResult",
+    "Robot",
+    "Rollout",
+    "Simulator",
+    "Terrain",
+    "WanderDriver",
+    "World",
+    "ZeroDriver",
+    "list_worlds",
+    "load_profile",
+    "load_robot",
+    "load_terrains",
+    "load_world",
+    "make_driver",
+    "record",
+    "record_dataset",
+    "reference_path",
+    "rollout",
+]

@@ -27,7 +27,7 @@ import numpy as np
 
 from vinet_lightning.config import conf_path, from_dict, load_yaml
 from vinet_lightning.errors import ConfigError
-from vinet_lightning.sim.terrain import Physical, Roughness, Visual
+from vinet_lightning.sim.terrain_types import Physical, Roughness, Terrain, Visual
 
 __all__ = [
     "MATERIAL_PREFIX",
@@ -373,10 +373,10 @@ def material_fields(m: Material) -> dict:
     return out
 
 
-def material_terrain(name: str, m: Material, source: str = "", prior=None):
+def material_terrain(
+    name: str, m: Material, source: str = "", prior: MaterialPrior | None = None
+) -> Terrain:
     """The simulator terrain of material ``m``: look and physics both from the material."""
-    from vinet_lightning.sim.terrain import Terrain
-
     prior = prior or load_prior()
     desc = m.description or f"{m.structure} material ({source or prior.source})"
     return Terrain(name, material_visual(m, prior), material_physical(m, prior), desc, m)
@@ -393,7 +393,7 @@ def load_sampled(path: str | os.PathLike[str], prior: MaterialPrior | None = Non
     return {str(n): load_material(s, f"{path}: materials.{n}", prior) for n, s in mats.items()}
 
 
-def material_terrains() -> dict:
+def material_terrains() -> dict[str, Terrain]:
     """Every material terrain of the simulator: ``m_<name>`` for the prior's ``paper_like``
     materials, then the terrains of each conf/sim/sampled/*.yaml."""
     prior = load_prior()

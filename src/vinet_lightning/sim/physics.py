@@ -21,7 +21,7 @@ import math
 from dataclasses import dataclass
 
 from vinet_lightning.sim.robot import Robot
-from vinet_lightning.sim.terrain import Terrain
+from vinet_lightning.sim.terrain_types import Terrain
 
 __all__ = ["TerrainCoeffs", "TrackPhysics", "terrain_coeffs"]
 

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from vinet_lightning.sim.robot import Body
-from vinet_lightning.sim.terrain import Roughness
+from vinet_lightning.sim.terrain_types import Roughness
 
 __all__ = ["TrackProfile", "make_track_profile", "profile_psd"]
 

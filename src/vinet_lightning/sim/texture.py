@@ -7,7 +7,7 @@ import math
 import cv2
 import numpy as np
 
-from vinet_lightning.sim.terrain import Visual
+from vinet_lightning.sim.terrain_types import Visual
 
 __all__ = ["make_texture", "periodic_noise"]
 

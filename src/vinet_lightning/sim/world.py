@@ -11,7 +11,8 @@ import numpy as np
 
 from vinet_lightning.config import conf_path, from_dict, load_yaml
 from vinet_lightning.errors import ConfigError
-from vinet_lightning.sim.terrain import Terrain, check_terrain_name, load_terrains
+from vinet_lightning.sim.terrain import check_terrain_name, load_terrains
+from vinet_lightning.sim.terrain_types import Terrain
 
 __all__ = ["Region", "World", "WorldSpec", "list_worlds", "load_world"]
 
