@@ -1,6 +1,6 @@
-"""Issue 19.2 in the benches: bench/bench_modality_reliance.py reads checkpoints weights only (a
-crafted file is one clear error, nothing of it runs), and no bench or library module loads a
-checkpoint with a full unpickle."""
+"""Issue 19.2 in the benches: the modality-reliance analysis (sweep/analysis/modality_reliance.py)
+reads checkpoints weights only (a crafted file is one clear error, nothing of it runs), and no
+bench or library module loads a checkpoint with a full unpickle."""
 
 from __future__ import annotations
 
@@ -10,8 +10,10 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
 import torch
-from bench_helpers import load_bench
+
+from vinet_lightning.sweep.analysis.__main__ import main as analysis
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -24,9 +26,6 @@ class _Payload:
 
     def __reduce__(self):
         return (builtins.exec, (f"open({str(self.marker)!r}, 'w').write('ran')",))
-
-
-_bench = load_bench
 
 
 def test_modality_reliance_refuses_a_crafted_checkpoint(tmp_path, capsys):
@@ -47,9 +46,10 @@ def test_modality_reliance_refuses_a_crafted_checkpoint(tmp_path, capsys):
     marker.unlink()
 
     out = tmp_path / "reliance.json"
-    rc = _bench("bench_modality_reliance").main([str(evil), "--out", str(out)])
+    with pytest.raises(SystemExit) as exc:
+        analysis(["modality-reliance", str(evil), "--out", str(out)])
     err = capsys.readouterr().err
-    assert rc == 2
+    assert exc.value.code == 2
     assert f"error: --ckpt {evil}: refused" in err and "nothing in it was run" in err
     assert "Traceback" not in err
     assert not marker.exists() and not out.exists()

@@ -1,4 +1,5 @@
-"""Majority baseline, balanced accuracy and navigation regret on a hand-made case."""
+"""Majority baseline, balanced accuracy and navigation regret (of a sample set and of one
+choice) on a hand-made case."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ import pytest
 
 from vinet_lightning.lit.nav_metrics import (
     balanced_accuracy,
+    choice_regret,
     majority_baseline,
     nav_test_metrics,
     navigation_regret,
@@ -51,3 +53,14 @@ def test_metrics_for_the_test_step():
     assert out["majority_baseline"] == pytest.approx(8 / 14)
     assert out["regret"] == pytest.approx((1 * 2.0 + 2 * 0.25) / 14)
     assert set(nav_test_metrics(cm, sem, CLASSES, TERRAINS[:4], {})) == {"majority_baseline"}
+
+
+def test_choice_regret_is_the_regret_of_one_terrain():
+    assert choice_regret(EVIDENCE["felt"], "carpet") == 0.0
+    assert choice_regret(EVIDENCE["felt"], "soil") == pytest.approx(2.0)
+    assert choice_regret(EVIDENCE["gravel"], "carpet") == pytest.approx(0.25)
+    # the same figure navigation_regret weighs by the samples of each predicted class
+    sem = [[0, 0], [0, 0], [0, 7], [7, 0]]
+    r = navigation_regret(sem, CLASSES, TERRAINS[:4], EVIDENCE)
+    assert r["regret/felt"] == choice_regret(EVIDENCE["felt"], "soil")
+    assert r["regret/gravel"] == choice_regret(EVIDENCE["gravel"], "carpet")

@@ -1,15 +1,24 @@
-"""Classification metrics from a confusion matrix: averaged accuracy (eq. 7), balanced, per class."""
+"""Classification metrics from a confusion matrix: averaged accuracy (eq. 7), balanced, per class.
+
+Counting is done here once: :func:`confusion_update` on the training loop's tensors,
+:func:`confusion_matrix` on numpy arrays (the SVM, the study analyses, BorealTC). The module
+imports no torch itself (a tensor is used through its own methods), so the analyses' command line
+starts without it."""
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import torch
+
+if TYPE_CHECKING:
+    import torch
 
 __all__ = [
     "confusion_figure",
+    "confusion_matrix",
     "confusion_update",
     "save_confusion_png",
     "summarize_confusion",
@@ -28,8 +37,32 @@ def confusion_update(
     rows = cm.shape[0]
     cols = num_cols if num_cols is not None else cm.shape[1]
     flat = target.long() * cols + preds.long()
-    cm += torch.bincount(flat, minlength=rows * cols).reshape(rows, cols).to(cm)
+    cm += flat.bincount(minlength=rows * cols).reshape(rows, cols).to(cm)
     return cm
+
+
+def _numpy(x, dtype) -> np.ndarray:
+    """``x`` (a tensor on any device, an array or nested lists) as a numpy array of ``dtype``."""
+    return np.asarray(x.cpu() if hasattr(x, "cpu") else x, dtype=dtype)
+
+
+def confusion_matrix(pred, label, n: int, n_cols: int | None = None) -> np.ndarray:
+    """The counts of (``label``, ``pred``) pairs: an ``np.int64`` (n, n) matrix, rows = truth,
+    cols = prediction (the numpy twin of :func:`confusion_update`, for whatever is counted off
+    the training loop: the SVM, the study analyses, BorealTC).
+
+    ``label`` may index another set than ``pred`` (semantic terrain -> navigation class): then
+    the matrix is (n, ``n_cols``). An index outside its range is a ValueError naming it.
+    """
+    p = np.asarray(pred, dtype=np.int64).ravel()
+    t = np.asarray(label, dtype=np.int64).ravel()
+    cols = n if n_cols is None else n_cols
+    if p.shape != t.shape:
+        raise ValueError(f"confusion_matrix: {p.size} predictions for {t.size} labels")
+    for name, v, hi in (("prediction", p, cols), ("label", t, n)):
+        if v.size and (v.min() < 0 or v.max() >= hi):
+            raise ValueError(f"confusion_matrix: a {name} index outside 0..{hi - 1}")
+    return np.bincount(t * cols + p, minlength=n * cols).reshape(n, cols).astype(np.int64)
 
 
 def summarize_confusion(cm: np.ndarray | torch.Tensor) -> dict[str, float | list[float]]:
@@ -39,7 +72,7 @@ def summarize_confusion(cm: np.ndarray | torch.Tensor) -> dict[str, float | list
     that occur in the truth (classes absent from a split do not count). ``per_class``: recall of
     each class (NaN when the class does not occur).
     """
-    m = np.asarray(cm.cpu() if isinstance(cm, torch.Tensor) else cm, dtype=np.float64)
+    m = _numpy(cm, np.float64)
     total = m.sum()
     support = m.sum(axis=1)
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -67,7 +100,7 @@ def confusion_figure(
     matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
 
-    m = np.asarray(cm.cpu() if isinstance(cm, torch.Tensor) else cm, dtype=np.float64)
+    m = _numpy(cm, np.float64)
     with np.errstate(invalid="ignore", divide="ignore"):
         norm = np.nan_to_num(m / m.sum(axis=1, keepdims=True))
     fig, ax = plt.subplots(figsize=(1.2 + 0.8 * len(col_names), 1.0 + 0.6 * len(row_names)))
@@ -119,7 +152,7 @@ def test_summary(
     over terrains that are not / are classes.
     """
     res = summarize_confusion(cm)
-    h = np.asarray(hits.cpu() if isinstance(hits, torch.Tensor) else hits, dtype=np.int64)
+    h = _numpy(hits, np.int64)
     res["per_terrain"] = {t: float(c / n) for t, (c, n) in zip(terrain_names, h.tolist()) if n}
     groups = {
         "unknown": [i for i, t in enumerate(terrain_names) if t not in class_names],

@@ -15,7 +15,13 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-__all__ = ["balanced_accuracy", "majority_baseline", "nav_test_metrics", "navigation_regret"]
+__all__ = [
+    "balanced_accuracy",
+    "choice_regret",
+    "majority_baseline",
+    "nav_test_metrics",
+    "navigation_regret",
+]
 
 
 def majority_baseline(cm) -> float:
@@ -33,6 +39,20 @@ def balanced_accuracy(cm) -> float:
     if not present.any():
         return math.nan
     return float(np.mean(np.diag(cm)[present] / rows[present]))
+
+
+def choice_regret(
+    evidence: Mapping[str, Mapping[str, float]], choice: str, metric: str = "overall"
+) -> float:
+    """The regret of driving one terrain with ``choice``'s controller: its RMSE over the best
+    controller's, minus 1 (``evidence``: controller -> {metric: RMSE} on that terrain)."""
+    rmse = {c: float(e[metric]) for c, e in evidence.items()}
+    return float(_regrets(np.array(list(rmse.values())))[list(rmse).index(choice)])
+
+
+def _regrets(rmse: np.ndarray) -> np.ndarray:
+    """Per controller, its RMSE over the least one minus 1 (the one formula of regret)."""
+    return rmse / rmse.min() - 1.0
 
 
 def navigation_regret(
@@ -62,7 +82,7 @@ def navigation_regret(
         counts = sem[i, : len(class_names)]
         if counts.sum() == 0:
             continue
-        r = rmse / best - 1.0
+        r = _regrets(rmse)
         out[f"regret/{terrain}"] = float((counts * r).sum() / counts.sum())
         total += float((counts * r).sum())
         n += float(counts.sum())

@@ -7,8 +7,9 @@ Accuracy on known terrains = val split (eq. 7); on unknown terrains = the cls5 t
 the navigation labels of the label table. Prints a table; writes JSON to
 ``bench/results/train_baselines.json``.
 
-    python bench/bench_train_baselines.py --data out/sim_default            # cpu_smoke profile
-    python bench/bench_train_baselines.py --data out/sim_default --profile paper --models vinet
+    python -m vinet_lightning.sweep.analysis baselines --data out/sim_default   # cpu_smoke profile
+    python -m vinet_lightning.sweep.analysis baselines --data out/sim_default --profile paper \\
+        --models vinet
 """
 
 from __future__ import annotations
@@ -21,15 +22,10 @@ import sys
 import time
 from pathlib import Path
 
-os.environ.setdefault("JSONARGPARSE_DEPRECATION_WARNINGS", "off")
-
-import torch
-
-from vinet_lightning.__main__ import cli
 from vinet_lightning.config import conf_path
-from vinet_lightning.lit.mlflow_logging import git_commit
-from vinet_lightning.lit.svm_run import run_svm
 from vinet_lightning.provenance import write_result
+
+__all__ = ["add_arguments", "run", "run_network"]
 
 MODELS = {
     "vinet": [],
@@ -54,6 +50,8 @@ def _row(val: dict, test: dict, seconds: float, extra: dict | None = None) -> di
 
 def run_network(name: str, base: list[str], root: Path) -> dict:
     """fit → validate(best) → test(best) of one network; the metrics of the best checkpoint."""
+    from vinet_lightning.lit.cli import cli  # after parsing: --help needs no Lightning
+
     t0 = time.perf_counter()
     args = [*base, *MODELS[name], "--trainer.default_root_dir", str(root / name)]
     fit = cli(["fit", *args])
@@ -76,16 +74,25 @@ def run_network(name: str, base: list[str], root: Path) -> dict:
     return _row(val, test, time.perf_counter() - t0, extra)
 
 
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+def add_arguments(ap: argparse.ArgumentParser) -> None:
+    """The flags of ``baselines`` (any other argument goes to the training CLI)."""
     ap.add_argument("--data", default="out/sim_default", help="folder of the simulated logs")
     ap.add_argument("--profile", default="cpu_smoke", help="conf/profile/<name>.yaml")
     ap.add_argument("--models", default="vinet,imu_only,image_only,svm_pca")
     ap.add_argument("--root", default="runs/baselines", help="run folders (checkpoints, figures)")
     ap.add_argument("--out", default="bench/results/train_baselines.json")
-    # anything else is passed to the CLI, e.g. --trainer.max_epochs=8
-    a, extra = ap.parse_known_args(argv)
-    a.extra = extra
+
+
+def run(a: argparse.Namespace) -> int:
+    """Train and score every model of ``--models``; print the table and write the JSON.
+    ``a.extra``: the arguments the parser did not know, passed to the CLI (e.g.
+    ``--trainer.max_epochs=8``)."""
+    os.environ.setdefault("JSONARGPARSE_DEPRECATION_WARNINGS", "off")
+    import torch  # after parsing: --help needs no torch
+
+    from vinet_lightning.lit.mlflow_logging import git_commit
+    from vinet_lightning.lit.svm_run import run_svm
+
     torch.set_num_threads(max(1, min(os.cpu_count() or 1, torch.get_num_threads())))
     base = [
         "--config",
@@ -131,7 +138,3 @@ def main(argv: list[str] | None = None) -> int:
     )
     print(f"wrote {a.out}")
     return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

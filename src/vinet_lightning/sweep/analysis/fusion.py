@@ -1,9 +1,9 @@
 """Why the fused head follows the image (issue 18): the predictions F1-F3 of
 sweeps/coupling_fusion.yaml judged on 95 % intervals of per-seed differences.
 
-Reads the pooled outcome of the coupling studies (``bench_coupling_gain.py --spec coupling
-coupling_ext coupling_s2 coupling_fusion``) and the modality-reliance results of the fused
-checkpoints (``bench_modality_reliance.py``), nothing else; writes ``fusion.json`` and
+Reads the pooled outcome of the coupling studies (``coupling-gain --spec coupling coupling_ext
+coupling_s2 coupling_fusion``) and the modality-reliance results of the fused checkpoints
+(``modality-reliance``), nothing else; writes ``fusion.json`` and
 ``fusion.md``:
 
 - F1: VINet pre-trained (spectral IMU) with modality dropout minus without, unknown-terrain
@@ -12,7 +12,8 @@ checkpoints (``bench_modality_reliance.py``), nothing else; writes ``fusion.json
 - F3: what silencing the IMU costs (acc as trained - acc with F_imu zeroed), dropout minus
   without, per seed.
 
-    python bench/bench_coupling_fusion.py --gain sweeps/results/coupling-all/gain.json \\
+    python -m vinet_lightning.sweep.analysis coupling-fusion \\
+        --gain sweeps/results/coupling-all/gain.json \\
         --reliance bench/results/modality_reliance_coupling_paper.json \\
                    bench/results/modality_reliance_coupling_s2.json \\
         --out sweeps/results/coupling-all/fusion.json
@@ -23,10 +24,13 @@ from __future__ import annotations
 import argparse
 import json
 import re
-import sys
 from pathlib import Path
 
-import coupling_verdicts as cv  # bench/: shared with bench_coupling_gain.py
+from vinet_lightning.errors import UserError
+from vinet_lightning.provenance import write_result
+from vinet_lightning.sweep.analysis.intervals import difference, fmt, interval, side
+
+__all__ = ["add_arguments", "f1", "f2", "f3", "markdown", "run"]
 
 DROP, PLAIN = "vinet_pre_spectral_mdrop", "vinet_pre_spectral"
 CELLS = [(cat, cond) for cat in ("paper", "s2") for cond in ("rho1", "rho0")]
@@ -39,13 +43,13 @@ def _seeded(seeds: dict) -> dict:
 
 def _interval(values: dict[int, float]) -> dict:
     seeds = sorted(values)
-    return {**cv.interval([values[s] for s in seeds]), "seeds": seeds}
+    return {**interval([values[s] for s in seeds]), "seeds": seeds}
 
 
 def _verdict(diffs: list[dict]) -> str:
     if not diffs:
         return "undecided (not run)"
-    sides = [cv.side(d) for d in diffs]
+    sides = [side(d) for d in diffs]
     if any(s is None for s in sides):
         return "undecided (fewer than two paired seeds)"
     if all(s == 1 for s in sides):
@@ -60,7 +64,7 @@ def f1(trials: dict) -> dict:
     for cat, cond in CELLS:
         models = trials.get(cat, {}).get(cond, {})
         if DROP in models and PLAIN in models:
-            out[f"{cat}/{cond}"] = cv.difference(
+            out[f"{cat}/{cond}"] = difference(
                 _interval(_seeded(models[DROP])), _interval(_seeded(models[PLAIN]))
             )
     return out
@@ -97,7 +101,7 @@ def f3(rows: list[dict]) -> dict:
             out[cond] = {
                 "cost_with_dropout": _interval(models[DROP]),
                 "cost_without": _interval(models[PLAIN]),
-                "difference": cv.difference(_interval(models[DROP]), _interval(models[PLAIN])),
+                "difference": difference(_interval(models[DROP]), _interval(models[PLAIN])),
             }
     return out
 
@@ -106,7 +110,7 @@ def markdown(res: dict, gain_path: str, reliance: list[str]) -> list[str]:
     md = [
         "# Why the fused head follows the image: F1-F3 of sweeps/coupling_fusion.yaml",
         "",
-        f"From `{gain_path}` and `{'`, `'.join(reliance)}` (`python bench/bench_coupling_fusion.py`);"
+        f"From `{gain_path}` and `{'`, `'.join(reliance)}` (`python -m vinet_lightning.sweep.analysis coupling-fusion`);"
         " 95 % t-intervals of per-seed differences (a seed sets the split and the initialisation).",
         "",
     ]
@@ -114,7 +118,7 @@ def markdown(res: dict, gain_path: str, reliance: list[str]) -> list[str]:
     md.append(
         f"- F1 (modality dropout raises VINet pre-trained (spectral IMU) on the unknown terrains, "
         f"per seed, at rho 1 and 0 on both catalogs): {_verdict(list(d1.values()))} — "
-        + ", ".join(f"{c} {cv.fmt(d)}" for c, d in d1.items())
+        + ", ".join(f"{c} {fmt(d)}" for c, d in d1.items())
         + "."
     )
     d2 = res["F2"]
@@ -128,7 +132,7 @@ def markdown(res: dict, gain_path: str, reliance: list[str]) -> list[str]:
     )
     md.append(
         f"- F2 (with dropout, G at rho 1 reaches 0 or above on both catalogs): {verdict2} — "
-        + ", ".join(f"{c} G {cv.fmt(d)} ({r})" for (c, d), r in zip(d2.items(), reach))
+        + ", ".join(f"{c} G {fmt(d)} ({r})" for (c, d), r in zip(d2.items(), reach))
         + "."
     )
     d3 = res["F3"]
@@ -136,8 +140,8 @@ def markdown(res: dict, gain_path: str, reliance: list[str]) -> list[str]:
         "- F3 (silencing the IMU costs the dropout model more than the model without): "
         f"{_verdict([x['difference'] for x in d3.values()])} — "
         + ", ".join(
-            f"{c}: cost {cv.fmt(x['cost_with_dropout'])} with dropout, "
-            f"{cv.fmt(x['cost_without'])} without, difference {cv.fmt(x['difference'])}"
+            f"{c}: cost {fmt(x['cost_with_dropout'])} with dropout, "
+            f"{fmt(x['cost_without'])} without, difference {fmt(x['difference'])}"
             for c, x in d3.items()
         )
         + "."
@@ -145,31 +149,34 @@ def markdown(res: dict, gain_path: str, reliance: list[str]) -> list[str]:
     return md
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
+def add_arguments(ap: argparse.ArgumentParser) -> None:
+    """The flags of ``coupling-fusion``."""
     ap.add_argument("--gain", default="sweeps/results/coupling-all/gain.json")
     ap.add_argument("--reliance", nargs="+", default=[])
     ap.add_argument("--out", default="sweeps/results/coupling-all/fusion.json")
-    args = ap.parse_args(argv)
 
-    from vinet_lightning.provenance import write_result
 
-    def read(path: str) -> dict:
-        try:
-            body = json.loads(Path(path).read_text(encoding="utf-8"))
-        except (OSError, json.JSONDecodeError) as exc:
-            raise SystemExit(f"{path}: cannot read a result file ({exc})") from None
-        if "provenance" not in body:
-            raise SystemExit(f"{path}: not a bench result (no provenance)")
-        return body
+def _read(path: str) -> dict:
+    """A result file with provenance; anything else is one clear error naming the file."""
+    try:
+        body = json.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, json.JSONDecodeError) as exc:
+        raise UserError(f"{path}: cannot read a result file ({exc})") from None
+    if "provenance" not in body:
+        raise UserError(f"{path}: not a bench result (no provenance)")
+    return body
 
-    gain = read(args.gain)
+
+def run(args: argparse.Namespace) -> int:
+    """Judge F1-F3 from the pooled gain and the reliance rows; write fusion.json and fusion.md."""
+    gain = _read(args.gain)
     for key in ("trials", "summary"):
         if key not in gain:
-            raise SystemExit(f"{args.gain}: no {key!r}; write it with bench/bench_coupling_gain.py")
-    rows = [r for p in args.reliance for r in read(p).get("rows", [])]
+            raise UserError(
+                f"{args.gain}: no {key!r}; write it with "
+                "`python -m vinet_lightning.sweep.analysis coupling-gain`"
+            )
+    rows = [r for p in args.reliance for r in _read(p).get("rows", [])]
     res = {"F1": f1(gain["trials"]), "F2": f2(gain["summary"]), "F3": f3(rows)}
     out = Path(args.out)
     write_result(out, res, args=args, data=[args.gain, *args.reliance])
@@ -178,7 +185,3 @@ def main(argv=None) -> int:
     print("\n".join(md[4:]))
     print(f"wrote {out}, {out.with_suffix('.md').name}")
     return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

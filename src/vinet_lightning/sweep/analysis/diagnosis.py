@@ -12,30 +12,48 @@ unknown terrain, this script lists side by side:
   *texture-parameter* space (family one-hot, mean colour, log scale, variation), each z-scored
   over the catalog's classified terrains, with the regret of choosing it;
 - the nearest known class in frozen EfficientNet-Lite0 feature space (ImageNet weights, the
-  probe's patches: bench_coupling_probe.py), with the z-scored Euclidean and the cosine metric,
+  probe's patches: probe.py), with the z-scored Euclidean and the cosine metric,
   with the look fixed per terrain (``appearance: fixed``) and varied per log (``per_log``), and
   the share of every unknown terrain's patches each known class attracts;
 - for the Euclidean metric, the distance of each known centroid from the known terrains' mean
   (a centroid close to the mean attracts samples far from every class: "hubness").
 
-    python bench/bench_coupling_diagnosis.py --out sweeps/results/coupling_probe/diagnosis.json
+    python -m vinet_lightning.sweep.analysis coupling-diagnosis \\
+        --out sweeps/results/coupling_probe/diagnosis.json
 """
 
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+from vinet_lightning.data.labels import load_label_table
+from vinet_lightning.errors import UserError
+from vinet_lightning.lit.nav_metrics import choice_regret
+from vinet_lightning.provenance import write_result
+from vinet_lightning.sweep.analysis.probe import lite0, nearest_centroid, patches
+from vinet_lightning.terrains import load_catalog
+
+__all__ = [
+    "add_arguments",
+    "centroid_analysis",
+    "lite0_features",
+    "material_vector",
+    "nearest_known",
+    "physical_vector",
+    "run",
+    "texture_vector",
+    "zscore",
+]
 
 CATALOG, TABLE = "paper_material", "sim_eq1_material"
 
 
-def _z(rows: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+def zscore(rows: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """Each row's vector z-scored over all rows (a constant coordinate is left unscaled)."""
     x = np.stack(list(rows.values()))
     mu, sd = x.mean(0), x.std(0)
     sd[sd < 1e-9] = 1.0
@@ -67,15 +85,11 @@ def texture_vector(v, families) -> np.ndarray:
     return np.r_[one, col, np.log(v.scale_m), v.variation]
 
 
-def _nearest(z: dict[str, np.ndarray], t: str, known: list[str]) -> tuple[str, float]:
+def nearest_known(z: dict[str, np.ndarray], t: str, known: list[str]) -> tuple[str, float]:
+    """The terrain of ``known`` nearest to ``t`` in ``z`` (Euclidean), and its distance."""
     d = {k: float(np.linalg.norm(z[t] - z[k])) for k in known}
     k = min(d, key=d.get)
     return k, d[k]
-
-
-def _regret(ev: dict, choice: str) -> float:
-    best = min(float(e["overall"]) for e in ev.values())
-    return float(ev[choice]["overall"]) / best - 1.0
 
 
 def _spearman(a: np.ndarray, b: np.ndarray) -> float:
@@ -105,14 +119,13 @@ def _terrains(spec, appearance: str) -> dict:
 def lite0_features(cat, appearance: str, rho: float, args) -> dict[str, list[np.ndarray]]:
     """Lite0 features of every classified terrain's patches, one array per log (the probe's
     drive, render and crop)."""
-    from bench_coupling_probe import _lite0, _patches
-    from vinet_lightning.sim.dataset import LogSpec
+    from vinet_lightning.sim.dataset import LogSpec  # after parsing: the simulator
     from vinet_lightning.sim.recorder import make_driver
     from vinet_lightning.sim.robot import load_robot
     from vinet_lightning.sim.simulator import Simulator
     from vinet_lightning.sim.world import load_world
 
-    robot, lite0 = load_robot(), _lite0()
+    robot, features = load_robot(), lite0()
     pool = tuple(cat.classified)
     out: dict[str, list[np.ndarray]] = {t: [] for t in pool}
     for ti, terrain in enumerate(pool):
@@ -139,19 +152,18 @@ def lite0_features(cat, appearance: str, rho: float, args) -> dict[str, list[np.
             ro = sim.run(
                 make_driver("wander", robot, world, seed), args.duration, keep_history=True
             )
-            out[terrain].append(lite0(_patches(sim, world, robot, ro, args.frames)))
+            out[terrain].append(features(patches(sim, world, robot, ro, args.frames)))
     return out
 
 
 def centroid_analysis(feats, known, unknown, labels, ev, metric: str) -> dict:
-    from bench_coupling_probe import _nearest_centroid
-
+    """The probe's nearest centroids on ``feats`` with the hubness and regret figures."""
     train = {t: np.concatenate(feats[t]) for t in known}
     test = {t: np.concatenate(feats[t]) for t in unknown}
-    r = _nearest_centroid(train, test, labels, known, metric)
+    r = nearest_centroid(train, test, labels, known, metric)
     tr = {t: np.concatenate(feats[t][:-1]) for t in known}
     te = {t: feats[t][-1] for t in known}
-    r["known_acc"] = _nearest_centroid(tr, te, {t: t for t in known}, known, metric)["acc"]
+    r["known_acc"] = nearest_centroid(tr, te, {t: t for t in known}, known, metric)["acc"]
     xs = np.concatenate([train[c] for c in known])
     mu, sd = xs.mean(0), xs.std(0) + 1e-6
     r["centroid_norm_z"] = {c: float(np.linalg.norm(((train[c] - mu) / sd).mean(0))) for c in known}
@@ -161,7 +173,7 @@ def centroid_analysis(feats, known, unknown, labels, ev, metric: str) -> dict:
     reg, n = 0.0, 0
     for t, p in r["per_terrain"].items():
         for c, cnt in p["predicted"].items():
-            reg += cnt * _regret(ev[t], c)
+            reg += cnt * choice_regret(ev[t], c)
             n += cnt
     r["regret"] = reg / n
     # nearest known class of each unknown terrain's mean feature (one vote per terrain)
@@ -177,10 +189,8 @@ def centroid_analysis(feats, known, unknown, labels, ev, metric: str) -> dict:
     return r
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
+def add_arguments(ap: argparse.ArgumentParser) -> None:
+    """The flags of ``coupling-diagnosis``."""
     ap.add_argument("--logs", type=int, default=3, help="logs per terrain (Lite0 part)")
     ap.add_argument("--duration", type=float, default=6.0, help="seconds per log")
     ap.add_argument("--frames", type=int, default=6, help="camera patches per log")
@@ -195,13 +205,12 @@ def main(argv=None) -> int:
         help="looks for the Lite0 part (neutral: nuisances hue/brightness off)",
     )
     ap.add_argument("--out", default="sweeps/results/coupling_probe/diagnosis.json")
-    args = ap.parse_args(argv)
 
-    from vinet_lightning.data.labels import load_label_table
-    from vinet_lightning.provenance import write_result
-    from vinet_lightning.sim.material import STRUCTURES
+
+def run(args: argparse.Namespace) -> int:
+    """The parameter spaces (and, unless --no-lite0, the Lite0 part); write json and md."""
+    from vinet_lightning.sim.material import STRUCTURES  # after parsing: the simulator
     from vinet_lightning.sim.terrain import load_terrains
-    from vinet_lightning.terrains import load_catalog
 
     t0 = time.perf_counter()
     cat, table = load_catalog(CATALOG), load_label_table(TABLE)
@@ -209,12 +218,12 @@ def main(argv=None) -> int:
     known, unknown = list(cat.known), list(cat.unknown)
     pool = list(cat.classified)
     if list(table.classes) != known:  # the class order the probe and the data module rely on
-        raise SystemExit(f"{table.source_path}: classes {table.classes} != catalog known {known}")
+        raise UserError(f"{table.source_path}: classes {table.classes} != catalog known {known}")
     families = sorted({sim[t].visual.family for t in pool})
     spaces = {
-        "material": _z({t: material_vector(sim[t].material, STRUCTURES) for t in pool}),
-        "physical": _z({t: physical_vector(sim[t].physical) for t in pool}),
-        "texture": _z({t: texture_vector(sim[t].visual, families) for t in pool}),
+        "material": zscore({t: material_vector(sim[t].material, STRUCTURES) for t in pool}),
+        "physical": zscore({t: physical_vector(sim[t].physical) for t in pool}),
+        "texture": zscore({t: texture_vector(sim[t].visual, families) for t in pool}),
     }
     rows = {}
     for t in unknown:
@@ -227,10 +236,10 @@ def main(argv=None) -> int:
             "margin": rm[1][0] / rm[0][0],
         }
         if rm[0][1] != table.labels[t]:
-            raise SystemExit(f"{table.source_path}: label of {t} is not its best controller")
+            raise UserError(f"{table.source_path}: label of {t} is not its best controller")
         for name, z in spaces.items():
-            k, d = _nearest(z, t, known)
-            row[name] = {"nearest": k, "distance": d, "regret": _regret(ev, k)}
+            k, d = nearest_known(z, t, known)
+            row[name] = {"nearest": k, "distance": d, "regret": choice_regret(ev, k)}
         rows[t] = row
     # does distance in one space predict distance in another? (pairs of classified terrains)
     iu = np.triu_indices(len(pool), 1)
@@ -260,9 +269,11 @@ def main(argv=None) -> int:
             feats = lite0_features(cat, appearance, args.rho, args)
             fx = {t: np.concatenate(f).mean(0) for t, f in feats.items()}
             rank[f"lite0_{appearance}~physical"] = _spearman(
-                pdist(_z(fx)), pdist(spaces["physical"])
+                pdist(zscore(fx)), pdist(spaces["physical"])
             )
-            rank[f"lite0_{appearance}~texture"] = _spearman(pdist(_z(fx)), pdist(spaces["texture"]))
+            rank[f"lite0_{appearance}~texture"] = _spearman(
+                pdist(zscore(fx)), pdist(spaces["texture"])
+            )
             for metric in ("euclidean", "cosine"):
                 r = centroid_analysis(feats, known, unknown, table.labels, table.evidence, metric)
                 lite[f"{appearance}/{metric}"] = r
@@ -299,7 +310,8 @@ def _markdown(body: dict, known: list[str], unknown: list[str]) -> str:
     md = [
         "# Coupling diagnosis: paper-like material catalog (no training)",
         "",
-        f"`python bench/bench_coupling_diagnosis.py` ({body['settings']}); labels "
+        f"`python -m vinet_lightning.sweep.analysis coupling-diagnosis` ({body['settings']}); "
+        "labels "
         f"{body['label_table']}. Nearest known terrain per space (regret of choosing it: its "
         "controller's tracking RMSE over the best one's, minus 1). Lite0 columns: the class most "
         "of the terrain's patches go to (nearest class centroid), rho "
@@ -347,7 +359,3 @@ def _markdown(body: dict, known: list[str], unknown: list[str]) -> str:
         "",
     ]
     return "\n".join(md)
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

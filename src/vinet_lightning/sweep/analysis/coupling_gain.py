@@ -7,11 +7,11 @@ mean ± std over seeds of val acc (known terrains), unknown-terrain accuracy, it
 baseline, balanced accuracy and navigation regret; the fusion gain
 G = acc(VINet) - max(acc(IMU), acc(image pre-trained)) per seed (a seed sets the same split for
 every model of a condition) with a 95 % t-interval, for VINet pre-trained and VINet scratch;
-the predictions P1-P5 judged (bench/coupling_verdicts.py); a plot of G against rho.
+the predictions P1-P5 judged (verdicts.py); a plot of G against rho (gain_plot.py).
 
-    python bench/bench_coupling_gain.py --out sweeps/results/coupling/gain.json
-    python bench/bench_coupling_gain.py --spec coupling coupling_ext coupling_s2 \\
-        --out sweeps/results/coupling-all/gain.json     # every catalog in one table and plot
+    python -m vinet_lightning.sweep.analysis coupling-gain --out sweeps/results/coupling/gain.json
+    python -m vinet_lightning.sweep.analysis coupling-gain --spec coupling coupling_ext \\
+        coupling_s2 --out sweeps/results/coupling-all/gain.json  # every catalog in one table
 """
 
 from __future__ import annotations
@@ -23,7 +23,14 @@ from pathlib import Path
 
 import numpy as np
 
-import coupling_verdicts as cv  # bench/: shared with bench_coupling_frozen.py
+from vinet_lightning.errors import UserError
+from vinet_lightning.provenance import write_result
+from vinet_lightning.sweep.analysis.gain_plot import plot_gain
+from vinet_lightning.sweep.analysis.intervals import fmt, gain
+from vinet_lightning.sweep.analysis.verdicts import predictions
+from vinet_lightning.sweep.spec import load_spec
+
+__all__ = ["add_arguments", "collect", "merge", "render", "run", "summarise"]
 
 METRICS = (
     ("val/acc", "val acc (known)"),
@@ -70,8 +77,9 @@ def collect(study, spec) -> dict[str, dict[str, dict[str, dict[int, dict]]]]:
 
 
 def summarise(res: dict) -> dict[str, dict[str, dict]]:
-    """coupling_verdicts' catalogs: per condition the per-seed unknown accuracies (seeds that
-    every model of the condition completed, in order) and G of each fusion."""
+    """The verdicts' catalogs (verdicts.predictions): per condition the per-seed unknown
+    accuracies (seeds that every model of the condition completed, in order) and G of each
+    fusion."""
     cats: dict[str, dict[str, dict]] = {}
     for cat, conds in res.items():
         for cond, models in conds.items():
@@ -89,7 +97,7 @@ def summarise(res: dict) -> dict[str, dict[str, dict]]:
                     set(acc.get(fusion, {})) & set(acc.get(imu, {})) & set(acc.get(image, {}))
                 )
                 if common:
-                    entry["gains"][fusion] = cv.gain(
+                    entry["gains"][fusion] = gain(
                         {m: [acc[m][s] for s in common] for m in (fusion, imu, image)},
                         fusion,
                         imu,
@@ -117,7 +125,7 @@ def render(
     md = [
         f"# Coupling study: trained models ({spec})",
         "",
-        f"`python bench/bench_coupling_gain.py` (gain.json) on the study(ies) `{study}`; mean ± std "
+        f"`python -m vinet_lightning.sweep.analysis coupling-gain` (gain.json) on the study(ies) `{study}`; mean ± std "
         "over seeds (a seed sets the split and the initialisation); test on the unknown "
         "terrains against the simulator's own eq. (1) labels.",
         "",
@@ -144,7 +152,7 @@ def render(
             g = e["gains"]
             n = max((len(x["values"]) for x in g.values()), default=0)
             md.append(
-                f"| {cat} | {cond} | " + " | ".join(cv.fmt(g.get(f)) for f in shown) + f" | {n} |"
+                f"| {cat} | {cond} | " + " | ".join(fmt(g.get(f)) for f in shown) + f" | {n} |"
             )
     md += [
         "",
@@ -154,7 +162,7 @@ def render(
         "",
         "## Predictions (written in sweeps/coupling.yaml before the study ran) beside the outcome",
         "",
-        *cv.predictions(cats, who="VINet pre-trained", pretrain=("vinet_pre", "vinet")),
+        *predictions(cats, who="VINet pre-trained", pretrain=("vinet_pre", "vinet")),
     ]
     return md
 
@@ -181,7 +189,7 @@ def merge(into: dict, res: dict, study: str, owners: dict) -> None:
                 for seed, metrics in seeds.items():
                     key = (cat, cond, model, seed)
                     if key in owners:
-                        raise SystemExit(
+                        raise UserError(
                             f"{cat}/{cond} {model} seed {seed} is in both studies "
                             f"{owners[key]!r} and {study!r}; pass specs whose cells differ"
                         )
@@ -191,10 +199,8 @@ def merge(into: dict, res: dict, study: str, owners: dict) -> None:
                     )
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
+def add_arguments(ap: argparse.ArgumentParser) -> None:
+    """The flags of ``coupling-gain``."""
     ap.add_argument(
         "--spec",
         nargs="+",
@@ -205,14 +211,15 @@ def main(argv=None) -> int:
     ap.add_argument("--study", default=None, help="study name (one spec; default: its stem)")
     ap.add_argument("--storage", default="sqlite:///registry/optuna.db", help="Optuna storage URL")
     ap.add_argument("--out", default="sweeps/results/coupling/gain.json")
-    args = ap.parse_args(argv)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Pool the studies' completed trials, write gain.json, gain.md and gain.png."""
     if args.study and len(args.spec) > 1:
-        ap.error("--study names the study of one spec; with several specs each study is its stem")
-
-    import optuna
-
-    from vinet_lightning.errors import UserError
-    from vinet_lightning.sweep.spec import load_spec
+        raise UserError(
+            "--study names the study of one spec; with several specs each study is its stem"
+        )
+    import optuna  # after parsing: --help needs no Optuna
 
     t0 = time.perf_counter()
     res: dict = {}
@@ -222,19 +229,14 @@ def main(argv=None) -> int:
     sources: set[str] = set()
     shown = []
     for spec_name in args.spec:
-        try:
-            spec = load_spec(spec_name)
-        except UserError as exc:
-            raise SystemExit(str(exc)) from None
+        spec = load_spec(spec_name)
         name = args.study or Path(spec.path).stem
         try:
             study = optuna.load_study(study_name=name, storage=args.storage)
         except KeyError:
-            raise SystemExit(
+            raise UserError(
                 f"{args.storage}: no study {name!r}; run `make sweep SWEEP={name}` first"
             ) from None
-        except UserError as exc:
-            raise SystemExit(str(exc)) from None
         merge(res, collect(study, spec), name, owners)
         studies[name] = study.user_attrs.get("spec_fingerprint")
         planned = max(planned, len(spec.seeds))
@@ -246,8 +248,6 @@ def main(argv=None) -> int:
 
 
 def _write(args, res, studies, planned, sources, shown, t0) -> int:
-    from vinet_lightning.provenance import write_result
-
     cats = summarise(res)
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -275,17 +275,11 @@ def _write(args, res, studies, planned, sources, shown, t0) -> int:
             s = {c: e["gains"].get(fusion) for c, e in conds.items()}
             if any(s.values()):
                 series[f"{cat}: {label}"] = s
-    cv.plot_gain(
-        series, out.with_name("gain.png"), "Fusion gain on unknown terrains (trained VINet)"
-    )
+    plot_gain(series, out.with_name("gain.png"), "Fusion gain on unknown terrains (trained VINet)")
     done = sum(len(s) for conds in res.values() for m in conds.values() for s in m.values())
     print(f"wrote {out}, {out.with_suffix('.md').name}, gain.png: {done} completed trials")
     for cat, conds in cats.items():
         for cond, e in conds.items():
-            gains = ", ".join(f"G({f}) {cv.fmt(g)}" for f, g in e["gains"].items())
+            gains = ", ".join(f"G({f}) {fmt(g)}" for f, g in e["gains"].items())
             print(f"  {cat}/{cond}: {gains or 'no fusion with both branches'}")
     return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -12,7 +12,7 @@ are scored against the simulator's own eq. (1) labels (authored terrains: conf/l
 material terrains m_*: --labels-material). The majority-class baseline of the same unknown
 samples is printed beside each accuracy.
 
-    python bench/bench_coupling_probe.py --out sweeps/results/coupling_probe/probe.json
+    python -m vinet_lightning.sweep.analysis coupling-probe --out sweeps/results/coupling_probe/probe.json
 """
 
 from __future__ import annotations
@@ -22,6 +22,12 @@ import time
 from pathlib import Path
 
 import numpy as np
+
+from vinet_lightning.data.labels import load_label_table
+from vinet_lightning.provenance import write_result
+from vinet_lightning.terrains import load_catalog
+
+__all__ = ["add_arguments", "lite0", "nearest_centroid", "patches", "run"]
 
 CONDITIONS = {
     "authored": ("authored", 1.0, "paper", "sim_eq1"),
@@ -45,7 +51,8 @@ def _imu_features(imu, ro, window_s: float) -> np.ndarray:
     return np.asarray(feats)
 
 
-def _patches(sim, world, robot, ro, n: int) -> np.ndarray:
+def patches(sim, world, robot, ro, n: int) -> np.ndarray:
+    """``n`` camera patches of a run: the centre of the lower image half, resized to 128 px."""
     import cv2
 
     from vinet_lightning.sim.camera import GroundRenderer
@@ -66,8 +73,9 @@ def _patches(sim, world, robot, ro, n: int) -> np.ndarray:
     return np.asarray(out)
 
 
-def _lite0():
-    import torch
+def lite0():
+    """Frozen EfficientNet-Lite0 (ImageNet weights): patches (N, H, W, 3) -> pooled features."""
+    import torch  # after parsing: --help needs no torch
 
     from vinet_lightning.models.backbone import create_backbone
 
@@ -84,7 +92,7 @@ def _lite0():
     return feats
 
 
-def _nearest_centroid(
+def nearest_centroid(
     train: dict, test: dict, labels: dict, classes: list[str], metric: str = "euclidean"
 ) -> dict:
     """``euclidean``: z-scored features, Euclidean distance; ``cosine``: features centred on the
@@ -116,10 +124,8 @@ def _nearest_centroid(
     return {"acc": hits / n, "majority": float(counts.max() / n), "samples": n, "per_terrain": per}
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
+def add_arguments(ap: argparse.ArgumentParser) -> None:
+    """The flags of ``coupling-probe``."""
     ap.add_argument("--conditions", nargs="+", default=list(CONDITIONS), choices=list(CONDITIONS))
     ap.add_argument("--logs", type=int, default=3, help="logs per terrain")
     ap.add_argument("--duration", type=float, default=12.0, help="seconds per log")
@@ -130,7 +136,7 @@ def main(argv=None) -> int:
         "--metric",
         choices=["euclidean", "cosine"],
         default="euclidean",
-        help="nearest-centroid distance (see _nearest_centroid)",
+        help="nearest-centroid distance (see nearest_centroid)",
     )
     ap.add_argument(
         "--labels-material",
@@ -138,20 +144,20 @@ def main(argv=None) -> int:
         help="eq. (1) table of the material terrains (nav label on paper_material)",
     )
     ap.add_argument("--out", default="sweeps/results/coupling_probe/probe.json")
-    args = ap.parse_args(argv)
 
-    from vinet_lightning.data.labels import load_label_table
-    from vinet_lightning.provenance import write_result
+
+def run(args: argparse.Namespace) -> int:
+    """Drive, render and featurise every condition; score the nearest centroids; write."""
+    # after parsing: the simulator and torch take seconds to import, --help needs neither
     from vinet_lightning.sim.dataset import LogSpec, log_terrains
     from vinet_lightning.sim.imu import make_profiles, simulate_imu
     from vinet_lightning.sim.recorder import make_driver
     from vinet_lightning.sim.robot import load_robot
-    from vinet_lightning.sim.simulator import Simulator
+    from vinet_lightning.sim.simulator import HISTORY_FIELDS, Simulator
     from vinet_lightning.sim.world import load_world
-    from vinet_lightning.terrains import load_catalog
 
     t0 = time.perf_counter()
-    robot, lite0 = load_robot(), _lite0()
+    robot, features = load_robot(), lite0()
     imu_cache: dict[tuple[str, int], np.ndarray] = {}
     results = {}
     print(f"{'condition':<16} {'features':<8} {'unknown acc':>11} {'majority':>9} {'known acc':>9}")
@@ -185,11 +191,9 @@ def main(argv=None) -> int:
                 ro = sim.run(
                     make_driver("wander", robot, world, seed), args.duration, keep_history=True
                 )
-                img[terrain].append(lite0(_patches(sim, world, robot, ro, args.frames)))
+                img[terrain].append(features(patches(sim, world, robot, ro, args.frames)))
                 key = (terrain, seed)
                 if key not in imu_cache:  # the IMU does not depend on the look
-                    from vinet_lightning.sim.simulator import HISTORY_FIELDS
-
                     hist = {f: ro.history[:, i] for i, f in enumerate(HISTORY_FIELDS)}
                     data = simulate_imu(
                         hist,
@@ -205,11 +209,11 @@ def main(argv=None) -> int:
             known = list(cat.known)
             train = {t: np.concatenate(feats[t]) for t in known}
             test = {t: np.concatenate(feats[t]) for t in cat.unknown}
-            r = _nearest_centroid(train, test, labels.labels, known, args.metric)
+            r = nearest_centroid(train, test, labels.labels, known, args.metric)
             # known terrains: centroids from all but the last log, tested on the last one
             tr = {t: np.concatenate(feats[t][:-1]) for t in known}
             te = {t: feats[t][-1] for t in known}
-            r["known_acc"] = _nearest_centroid(tr, te, {t: t for t in known}, known, args.metric)[
+            r["known_acc"] = nearest_centroid(tr, te, {t: t for t in known}, known, args.metric)[
                 "acc"
             ]
             res[name] = r
@@ -250,12 +254,8 @@ def main(argv=None) -> int:
             )
     out.with_suffix(".md").write_text(
         "# Coupling probe (nearest class centroid, no training)\n\n"
-        f"`python bench/bench_coupling_probe.py` ({body['settings']}); unknown terrains scored "
+        f"`python -m vinet_lightning.sweep.analysis coupling-probe` ({body['settings']}); unknown terrains scored "
         "against the simulator's eq. (1) labels.\n\n" + "\n".join(md) + "\n"
     )
     print(f"wrote {out} and {out.with_suffix('.md')} ({body['seconds']} s)")
     return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

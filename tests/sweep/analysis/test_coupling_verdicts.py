@@ -1,17 +1,13 @@
-"""bench/coupling_verdicts.py: the interval arithmetic the coupling verdicts stand on."""
+"""sweep/analysis/intervals.py: the interval arithmetic the coupling verdicts stand on."""
 
 from __future__ import annotations
 
 import math
-import sys
-from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(ROOT / "bench"))
-
-import coupling_verdicts as cv  # noqa: E402
+from vinet_lightning.sweep.analysis import intervals as cv
+from vinet_lightning.sweep.analysis.verdicts import BAND
 
 
 def _with_seeds(values, seeds):
@@ -40,11 +36,11 @@ def test_in_band_and_side_use_the_whole_interval():
     def x(mean, ci):
         return {"values": [], "mean": mean, "ci95": ci}
 
-    assert cv.in_band(x(0.0, 0.049)) == "inside"
-    assert cv.in_band(x(0.02, 0.04)) == "straddles"  # mean inside, upper end 0.06
-    assert cv.in_band(x(-0.08, 0.03)) == "outside"  # upper end -0.05: the band is open
-    assert cv.in_band(x(0.08, 0.04)) == "straddles"  # mean outside, lower end 0.04
-    assert cv.in_band(x(0.0, math.nan)) is None
+    assert cv.in_band(x(0.0, 0.049), BAND) == "inside"
+    assert cv.in_band(x(0.02, 0.04), BAND) == "straddles"  # mean inside, upper end 0.06
+    assert cv.in_band(x(-0.08, 0.03), BAND) == "outside"  # upper end -0.05: the band is open
+    assert cv.in_band(x(0.08, 0.04), BAND) == "straddles"  # mean outside, lower end 0.04
+    assert cv.in_band(x(0.0, math.nan), BAND) is None
     assert cv.side(x(0.05, 0.04)) == 1 and cv.side(x(-0.05, 0.04)) == -1
     assert cv.side(x(0.05, 0.06)) == 0 and cv.side(x(0.05, math.nan)) is None
 

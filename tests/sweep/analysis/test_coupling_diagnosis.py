@@ -1,4 +1,4 @@
-"""bench/bench_coupling_diagnosis.py (issue 18): the parameter-space part on the real
+"""sweep/analysis/diagnosis.py (coupling-diagnosis, issue 18): the parameter-space part on the real
 paper-like material catalog and its eq. (1) table, and the nearest-centroid failure it found
 (a centroid near the known terrains' mean attracts samples far from every class)."""
 
@@ -8,18 +8,16 @@ import json
 from pathlib import Path
 
 import numpy as np
-from bench_helpers import load_bench
+from analysis_helpers import analysis
 
-ROOT = Path(__file__).resolve().parents[2]
+from vinet_lightning.sweep.analysis import probe
 
-
-_bench = load_bench
+ROOT = Path(__file__).resolve().parents[3]
 
 
 def test_parameter_spaces_of_the_material_catalog(tmp_path):
-    diag = _bench("bench_coupling_diagnosis")
     out = tmp_path / "diag.json"
-    assert diag.main(["--no-lite0", "--out", str(out)]) == 0
+    assert analysis("coupling-diagnosis", "--no-lite0", "--out", str(out)) == 0
     body = json.loads(out.read_text())
     assert body["provenance"]["args"]["no_lite0"] is True
     rows = body["unknown"]
@@ -38,7 +36,6 @@ def test_parameter_spaces_of_the_material_catalog(tmp_path):
 
 
 def test_euclidean_centroid_hub_and_cosine():
-    probe = _bench("bench_coupling_probe")
     rng = np.random.default_rng(0)
     # three known classes: "a" and "b" far out on either side of the known mean, "hub" next to
     # it; an unknown terrain labelled "a" lies off the known terrains' axis, in a's direction:
@@ -51,7 +48,7 @@ def test_euclidean_centroid_hub_and_cosine():
     }
     test = {"u": rng.normal([0.6, 0.6, 0.1], 0.02, (10, 3))}
     classes = ["a", "b", "hub"]
-    eu = probe._nearest_centroid(train, test, {"u": "a"}, classes, "euclidean")
-    co = probe._nearest_centroid(train, test, {"u": "a"}, classes, "cosine")
+    eu = probe.nearest_centroid(train, test, {"u": "a"}, classes, "euclidean")
+    co = probe.nearest_centroid(train, test, {"u": "a"}, classes, "cosine")
     assert eu["acc"] == 0.0 and eu["per_terrain"]["u"]["predicted"] == {"hub": 10}
     assert co["acc"] == 1.0

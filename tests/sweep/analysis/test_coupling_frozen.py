@@ -1,20 +1,16 @@
-"""bench/bench_coupling_frozen.py: the predictions' verdicts from hand-made results, and the
+"""sweep/analysis/frozen.py (coupling-frozen): the predictions' verdicts from hand-made results, and the
 heads' regularisation chosen on validation data."""
 
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import numpy as np
-import pytest
-from bench_helpers import load_bench
+from analysis_helpers import analysis, refused
 
-ROOT = Path(__file__).resolve().parents[2]
-
-
-def _bench():
-    return load_bench("bench_coupling_frozen")
+from vinet_lightning.sweep.analysis import frozen
 
 
 def _cell(imu: float, image: float, fusion: float) -> dict:
@@ -39,7 +35,7 @@ def _line(text: str, p: str) -> str:
 
 
 def test_prediction_verdicts():
-    bcf = _bench()
+    bcf = frozen
     res = {
         "paper_rho0": _dataset([0.01, -0.01, 0.0]),
         "paper_rho0.5": _dataset([0.05, 0.06, 0.07]),
@@ -61,7 +57,7 @@ def test_prediction_verdicts():
 
 
 def test_p1_judges_the_interval_not_the_mean():
-    bcf = _bench()
+    bcf = frozen
     # mean +0.020 inside the band, but its interval (+-0.108) straddles it
     res = {"paper_rho0": _dataset([0.04, -0.03, 0.05])}
     p1 = _line("\n".join(bcf._predictions(res)), "P1")
@@ -94,7 +90,7 @@ def test_p1_judges_the_interval_not_the_mean():
 
 
 def test_p2_a_step_inside_its_interval_is_on_par():
-    bcf = _bench()
+    bcf = frozen
     res = {
         "paper_rho0": _dataset([0.01, -0.01, 0.0]),
         "paper_rho0.5": _dataset([0.05, 0.06, 0.07]),
@@ -108,7 +104,7 @@ def test_p2_a_step_inside_its_interval_is_on_par():
 
 
 def test_p2_pairs_the_seeds():
-    bcf = _bench()
+    bcf = frozen
     # G(1) - G(0.5) is +0.05 on every seed, though the seeds scatter by 0.1: rises, paired
     res = {
         "paper_rho0": _dataset([-0.2, -0.1, 0.0]),
@@ -121,7 +117,7 @@ def test_p2_pairs_the_seeds():
 
 
 def test_p5_between_on_par_and_beyond():
-    bcf = _bench()
+    bcf = frozen
     ends = {"paper_rho0": _dataset([0.0, 0.01, -0.01]), "paper_rho1": _dataset([0.3, 0.31, 0.29])}
 
     def p5(authored):
@@ -160,12 +156,11 @@ def _result_file(tmp_path: Path, res: dict) -> Path:
 
 
 def test_rejudge_rewrites_the_verdicts_from_the_result_file_alone(tmp_path):
-    bcf = _bench()
     res = {"paper_rho0": _dataset([0.04, -0.03, 0.05])}
     path = _result_file(tmp_path, res)
     path.with_suffix(".md").write_text("- P1 (|G| < 0.05 under permuted and at rho 0): confirmed\n")
     before = json.loads(path.read_text())
-    assert bcf.main(["--rejudge", str(path)]) == 0
+    assert analysis("coupling-frozen", "--rejudge", str(path)) == 0
     md = path.with_suffix(".md").read_text()
     assert "P1 (|G| < 0.05 under permuted and at rho 0): undecided (the interval straddles" in md
     assert "| paper_rho0 | IMU | " in md  # the tables are rewritten from the same results
@@ -178,21 +173,18 @@ def test_rejudge_rewrites_the_verdicts_from_the_result_file_alone(tmp_path):
     assert not (tmp_path / "frozen_gain.png").exists()  # nothing but the md and the record
 
 
-def test_rejudge_refuses_a_file_that_is_not_a_result(tmp_path):
-    bcf = _bench()
+def test_rejudge_refuses_a_file_that_is_not_a_result(tmp_path, capsys):
     missing = tmp_path / "none.json"
-    with pytest.raises(SystemExit, match=r"none\.json: no such result file"):
-        bcf.main(["--rejudge", str(missing)])
+    err = refused(capsys, "coupling-frozen", "--rejudge", str(missing))
+    assert re.search(r"none\.json: no such result file", err)
     other = tmp_path / "gain.json"
     other.write_text(json.dumps({"trials": {}, "provenance": {}}))
-    with pytest.raises(
-        SystemExit, match=r"gain\.json: not a result file of .*no 'results' or 'models'"
-    ):
-        bcf.main(["--rejudge", str(other)])
+    err = refused(capsys, "coupling-frozen", "--rejudge", str(other))
+    assert re.search(r"gain\.json: not a result file of .*no 'results' or 'models'", err)
 
 
 def test_head_regularisation_is_chosen_on_validation():
-    bcf = _bench()
+    bcf = frozen
     rng = np.random.default_rng(0)
     x = rng.normal(size=(60, 5))
     y = (x[:, 0] > 0).astype(int)

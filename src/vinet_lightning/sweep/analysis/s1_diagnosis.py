@@ -28,10 +28,16 @@ gathers the evidence, in three parts:
    25 % of the best counts as right, and the regret of the models against the constant
    (majority) predictor's.
 
-Reads registry/mlflow.db read-only (sqlite ``mode=ro``) and the runs' artifacts; writes nothing
-but ``--out`` (refitted controllers go to a temporary folder).
+Part 2's simulator reruns are a navigation experiment (nav fit + nav label), above the study
+analyses: ``python -m vinet_lightning.nav.label_spread`` writes them, ``--reuse-sim`` reads them
+(or an earlier result of this analysis); ``--no-sim`` leaves them out.
 
-    python bench/bench_s1_diagnosis.py --out bench/results/s1_diagnosis.json
+Reads registry/mlflow.db read-only (sqlite ``mode=ro``) and the runs' artifacts; writes nothing
+but ``--out``.
+
+    python -m vinet_lightning.nav.label_spread --out bench/results/s1_label_spread.json
+    python -m vinet_lightning.sweep.analysis s1-diagnosis --out bench/results/s1_diagnosis.json \\
+        --reuse-sim bench/results/s1_label_spread.json
 """
 
 from __future__ import annotations
@@ -40,15 +46,36 @@ import argparse
 import json
 import math
 import sqlite3
-import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 
-from bench_coupling_diagnosis import physical_vector  # bench/: one physical vector
+from vinet_lightning.config import conf_path
+from vinet_lightning.data.labels import load_label_table
+from vinet_lightning.errors import UserError
+from vinet_lightning.lit.nav_metrics import navigation_regret
+from vinet_lightning.provenance import write_result
+from vinet_lightning.sweep.analysis.diagnosis import nearest_known, physical_vector, zscore
+from vinet_lightning.terrains import load_catalog
 
-ROOT = Path(__file__).resolve().parents[1]
+__all__ = [
+    "accuracy_remapped",
+    "accuracy_under",
+    "add_arguments",
+    "check_datamodule",
+    "constant_predictors",
+    "diverged_references",
+    "fold_semantic",
+    "label_analysis",
+    "margin",
+    "model_analysis",
+    "nearest",
+    "pooled",
+    "ranked",
+    "run",
+    "tolerant_accuracy",
+]
 S1 = {
     "s1/rho1": "out/coupling/s1_rho1",
     "s1/rho0": "out/coupling/s1_rho0",
@@ -63,7 +90,7 @@ DIVERGED_M = 0.1  # a tracking RMSE above this (40x the controllers' own 2-3 mm)
 
 
 # ---------------------------------------------------------------------------------------------
-# pure helpers (tested in tests/bench/test_s1_diagnosis.py)
+# pure helpers (tested in tests/sweep/analysis/test_s1_diagnosis.py)
 # ---------------------------------------------------------------------------------------------
 
 
@@ -127,11 +154,7 @@ def fold_semantic(sem, terrain_names, class_names, label_map: dict[str, str]) ->
 
 def nearest(vectors: dict[str, np.ndarray], t: str, known) -> str:
     """The known terrain nearest to ``t`` (Euclidean, vectors z-scored over all of them)."""
-    x = np.stack(list(vectors.values()))
-    sd = x.std(0)
-    sd[sd < 1e-12] = 1.0
-    z = {k: (v - x.mean(0)) / sd for k, v in vectors.items()}
-    return min(known, key=lambda k: float(np.linalg.norm(z[t] - z[k])))
+    return nearest_known(zscore(vectors), t, list(known))[0]
 
 
 def modal(row) -> int:
@@ -195,7 +218,7 @@ def mlflow_runs(db: Path) -> list[dict]:
 
 def terrain_info(names) -> dict[str, dict]:
     """Structure, roughness level and physical vector of each (material) sim terrain."""
-    from vinet_lightning.sim.terrain import load_terrains
+    from vinet_lightning.sim.terrain import load_terrains  # after parsing: the simulator
 
     terr = load_terrains()
     out = {}
@@ -219,8 +242,7 @@ def check_datamodule(source: str, catalog: str, table_name: str, runs: list[dict
     """The datamodule's view of one dataset against the label table and the logged runs."""
     from scipy.stats import spearmanr
 
-    from vinet_lightning.data import VINetDataModule
-    from vinet_lightning.data.labels import load_label_table
+    from vinet_lightning.data import VINetDataModule  # after parsing: torch
 
     table = load_label_table(table_name)
     dm = VINetDataModule(
@@ -305,59 +327,6 @@ def check_datamodule(source: str, catalog: str, table_name: str, runs: list[dict
 # ---------------------------------------------------------------------------------------------
 # part 2: the labels in the simulator
 # ---------------------------------------------------------------------------------------------
-
-
-def _as_dict(res) -> dict:
-    return {
-        "evidence": {
-            t: {c: e.as_dict() for c, e in per.items()} for t, per in res.evidence.items()
-        },
-        "per_reference": {
-            t: {
-                c: {
-                    r: {"overall": round(e.overall, 6), "samples": e.samples} for r, e in by.items()
-                }
-                for c, by in per.items()
-            }
-            for t, per in res.per_reference.items()
-        },
-        "faulty_steps": res.faults,
-    }
-
-
-def simulate(args, cat) -> dict:
-    """eq. (1) rerun: shipped controllers (seed 0 on known + unknown, seed 1 on unknown), and
-    controllers refitted from each excitation seed in ``args.fit_seeds`` (seed 0, all)."""
-    from vinet_lightning.control.settings import load_reference_specs
-    from vinet_lightning.nav.fit import fit_controllers, load_controllers
-    from vinet_lightning.nav.label import label_terrains
-
-    specs = load_reference_specs()
-    out: dict = {"references": list(specs)}
-    ctls = load_controllers(args.controllers)
-    t0 = time.time()
-    res = label_terrains(ctls, specs, list(cat.known) + list(cat.unknown), (0,), catalog=cat)
-    out["shipped"] = {**_as_dict(res), "wall_s": round(time.time() - t0, 1)}
-    print(f"shipped controllers, sim seed 0: {time.time() - t0:.0f} s", flush=True)
-    t0 = time.time()
-    res = label_terrains(ctls, specs, list(cat.unknown), (1,), catalog=cat)
-    out["shipped_seed1"] = {**_as_dict(res), "wall_s": round(time.time() - t0, 1)}
-    print(f"shipped controllers, sim seed 1: {time.time() - t0:.0f} s", flush=True)
-    for s in args.fit_seeds:
-        with tempfile.TemporaryDirectory(prefix="s1_refit_") as tmp:
-            t0 = time.time()
-            refit = fit_controllers(tmp, catalog=cat, seed=s, duration_s=args.fit_duration)
-            fit_s = time.time() - t0
-            res = label_terrains(
-                refit, specs, list(cat.known) + list(cat.unknown), (0,), catalog=cat
-            )
-        out[f"refit_seed{s}"] = {
-            **_as_dict(res),
-            "fit_s": round(fit_s, 1),
-            "wall_s": round(time.time() - t0, 1),
-        }
-        print(f"refit excitation seed {s}: {time.time() - t0:.0f} s", flush=True)
-    return out
 
 
 def _reference_winners(run: dict, terrain: str, known, references) -> list[str]:
@@ -498,8 +467,6 @@ def model_analysis(runs, table, alt: dict[str, dict[str, str]], premise=None) ->
     """Per condition x model: pooled terrain confusion, modal class, accuracies, regret; with
     ``premise`` (known class -> the controller that tracks its own terrain best) also the
     accuracy when each prediction counts as that controller."""
-    from vinet_lightning.lit.nav_metrics import navigation_regret
-
     cells: dict[tuple[str, str], dict] = {}
     for r in runs:
         key = (r["condition"], r["model"])
@@ -562,8 +529,6 @@ def model_analysis(runs, table, alt: dict[str, dict[str, str]], premise=None) ->
 def constant_predictors(run: dict, table) -> dict:
     """Accuracy, tolerant accuracy and regret of predicting one class for every test sample of
     ``run``'s test set (the majority baseline is the best constant's accuracy)."""
-    from vinet_lightning.lit.nav_metrics import navigation_regret
-
     res = run["results"]
     cn, tn = res["class_names"], res["terrain_names"]
     counts = np.asarray(res["semantic_confusion"]).sum(1)
@@ -668,39 +633,65 @@ def report(body: dict) -> None:
         )
 
 
-def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The flags of ``s1-diagnosis``."""
     p.add_argument("--out", default="bench/results/s1_diagnosis.json")
     p.add_argument("--mlflow-db", default="registry/mlflow.db", help="read only")
-    p.add_argument("--controllers", default="out/sampled_s1/controllers")
+    p.add_argument(
+        "--controllers",
+        default="out/sampled_s1/controllers",
+        help="the shipped controllers (recorded in the provenance; the reruns of part 2: "
+        "python -m vinet_lightning.nav.label_spread --controllers)",
+    )
     p.add_argument(
         "--fit-seeds",
         nargs="*",
         type=int,
         default=[1, 2],
-        help="excitation seeds of the refitted controllers (nav fit --seed)",
+        help="excitation seeds of the refitted controllers (nav fit --seed; for nav.label_spread)",
     )
     p.add_argument("--fit-duration", type=float, default=80.0, help="nav fit's default 80 s")
     p.add_argument("--no-sim", action="store_true", help="skip part 2's simulator runs")
     p.add_argument(
         "--reuse-sim",
         default=None,
-        help="take part 2's simulator runs from an earlier result file of this script",
+        help="take part 2's simulator runs from a result file of nav.label_spread or of this "
+        "analysis",
     )
-    args = p.parse_args(argv)
 
-    from vinet_lightning.data.labels import load_label_table
-    from vinet_lightning.provenance import write_result
-    from vinet_lightning.terrains import load_catalog
 
+def _simulator(args: argparse.Namespace) -> dict | None:
+    """Part 2's simulator runs: from ``--reuse-sim``, none with ``--no-sim``."""
+    if args.no_sim:
+        return None
+    if not args.reuse_sim:
+        seeds = " ".join(str(s) for s in args.fit_seeds)
+        raise UserError(
+            "s1-diagnosis: part 2's simulator reruns are a navigation experiment; run "
+            f"`python -m vinet_lightning.nav.label_spread --controllers {args.controllers} "
+            f"--fit-seeds {seeds} --fit-duration {args.fit_duration:g} --out SIM.json` and pass "
+            "--reuse-sim SIM.json (or --no-sim to leave part 2's reruns out)"
+        )
+    path = Path(args.reuse_sim)
+    try:
+        return json.loads(path.read_text())["simulator"]
+    except (OSError, json.JSONDecodeError, KeyError, TypeError) as exc:
+        raise UserError(
+            f"--reuse-sim {path}: not a result file with a 'simulator' part ({exc!r})"
+        ) from None
+
+
+def run(args: argparse.Namespace) -> int:
+    """Parts 1-3 from the MLflow store, the label tables and the simulator runs; write --out."""
+    sim = _simulator(args)
     t_start = time.time()
-    db = (ROOT / args.mlflow_db).resolve()
+    db = Path(args.mlflow_db).resolve()
     runs = mlflow_runs(db)
     sources = {**S1, **PAPER}
     for r in runs:
         r["source"] = sources.get(r["condition"])
     if not any(r["condition"].startswith("s1/") for r in runs):
-        raise SystemExit(f"{db}: no finished coupling_ext runs of catalog s1 with test results")
+        raise UserError(f"{db}: no finished coupling_ext runs of catalog s1 with test results")
     s1_runs = [r for r in runs if r["condition"].startswith("s1/")]
     paper_runs = [r for r in runs if r["condition"] == "paper/rho1"]
     body: dict = {"runs": {f"{r['condition']}|{r['model']}|{r['seed']}": r["run"] for r in runs}}
@@ -716,11 +707,6 @@ def main(argv=None) -> int:
     )
 
     cat, table = load_catalog(S1_CATALOG), load_label_table(S1_TABLE)
-    sim = None
-    if args.reuse_sim:
-        sim = json.loads(Path(args.reuse_sim).read_text())["simulator"]
-    elif not args.no_sim:
-        sim = simulate(args, cat)
     body["simulator"] = sim
     body["labels"] = {"s1": label_analysis(table, cat, sim)}
     pcat, ptable = load_catalog(PAPER_CATALOG), load_label_table(PAPER_TABLE)
@@ -739,16 +725,12 @@ def main(argv=None) -> int:
     body["wall_s"] = round(time.time() - t_start, 1)
     report(body)
     data = [
-        ROOT / "conf/labels/sampled_s1_eq1.yaml",
-        ROOT / "conf/sim/sampled/sampled_s1.yaml",
-        ROOT / "conf/labels/sim_eq1_material.yaml",
-        ROOT / args.controllers / "controllers.json",
-        *[ROOT / s / "dataset.json" for s in sources.values()],
+        conf_path("labels", "sampled_s1_eq1.yaml"),
+        conf_path("sim", "sampled", "sampled_s1.yaml"),
+        conf_path("labels", "sim_eq1_material.yaml"),
+        Path(args.controllers).resolve() / "controllers.json",
+        *[Path(s).resolve() / "dataset.json" for s in sources.values()],
     ]
     write_result(args.out, body, args=args, data=[str(d) for d in data])
     print(f"\nwrote {args.out} ({body['wall_s']:.0f} s)")
     return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -1,4 +1,4 @@
-"""bench/bench_coupling_gain.py on a real Optuna sqlite study with hand-made trials: the gain is
+"""sweep/analysis/coupling_gain.py (coupling-gain) on a real Optuna sqlite study with hand-made trials: the gain is
 paired by seed, the predictions are judged, and the files are written with provenance."""
 
 from __future__ import annotations
@@ -8,19 +8,15 @@ from pathlib import Path
 
 import optuna
 import pytest
-from bench_helpers import load_bench
+from analysis_helpers import analysis, refused
 from optuna.distributions import CategoricalDistribution
 from optuna.trial import TrialState, create_trial
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 CONDITIONS = [f"paper/{c}" for c in ("rho0", "rho0.5", "rho1", "permuted", "authored")] + [
     "s2/rho1",
     "s2/rho0",
 ]
-
-
-def _bench():
-    return load_bench("bench_coupling_gain")
 
 
 def _add(study, condition, model, seed, acc, state=TrialState.COMPLETE):
@@ -70,9 +66,8 @@ def test_gain_is_paired_by_seed_and_predictions_judged(tmp_path, monkeypatch):
         _add(study, "paper/rho0", "image_pre", seed, 0.3)
         _add(study, "paper/rho0", "vinet_pre", seed, 0.55 + 0.01 * seed)
     _add(study, "paper/rho0", "vinet", 0, 0.0, state=TrialState.FAIL)
-    bcg = _bench()
     out = tmp_path / "res" / "gain.json"
-    assert bcg.main(["--storage", url, "--out", str(out)]) == 0
+    assert analysis("coupling-gain", "--storage", url, "--out", str(out)) == 0
     body = json.loads(out.read_text())
     g1 = body["summary"]["paper"]["rho1"]["gains"]["vinet_pre"]
     assert g1["values"] == pytest.approx([0.10, 0.12, 0.08])
@@ -115,9 +110,8 @@ def test_verdicts_judge_intervals_of_per_seed_differences(tmp_path):
     _add(study, "paper/rho1", "vinet", 2, 0.50)  # vinet_pre 0.60 -> +0.10
     for seed in range(3):  # at rho 0 pre-training changes nothing
         _add(study, "paper/rho0", "vinet", seed, [0.54, 0.47, 0.55][seed])
-    bcg = _bench()
     out = tmp_path / "gain.json"
-    assert bcg.main(["--storage", url, "--out", str(out)]) == 0
+    assert analysis("coupling-gain", "--storage", url, "--out", str(out)) == 0
     lines = {
         ln[2:4]: ln for ln in out.with_suffix(".md").read_text().splitlines() if ln[:3] == "- P"
     }
@@ -146,12 +140,11 @@ def test_verdicts_judge_intervals_of_per_seed_differences(tmp_path):
     assert "G(authored) - G(1) -0.057 ± 0.072 (on par)" in lines["P5"]
 
 
-def test_a_missing_study_is_one_clear_error(tmp_path):
-    bcg = _bench()
+def test_a_missing_study_is_one_clear_error(tmp_path, capsys):
     url = f"sqlite:///{tmp_path / 'empty.db'}"
     optuna.create_study(study_name="other", storage=url)
-    with pytest.raises(SystemExit, match="no study 'coupling'"):
-        bcg.main(["--storage", url, "--out", str(tmp_path / "g.json")])
+    err = refused(capsys, "coupling-gain", "--storage", url, "--out", str(tmp_path / "g.json"))
+    assert "no study 'coupling'" in err
 
 
 def _spec(tmp_path, name, conditions):
@@ -173,7 +166,7 @@ def _spec(tmp_path, name, conditions):
     return str(path)
 
 
-def test_several_specs_pool_their_catalogs_and_refuse_a_cell_in_two(tmp_path, monkeypatch):
+def test_several_specs_pool_their_catalogs_and_refuse_a_cell_in_two(tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(ROOT)  # the specs' base config is the repository's
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     url = f"sqlite:///{tmp_path / 'optuna.db'}"
@@ -186,9 +179,8 @@ def test_several_specs_pool_their_catalogs_and_refuse_a_cell_in_two(tmp_path, mo
         _add(b, "s2/rho1", "imu_spectral", seed, 0.6)
         _add(b, "s2/rho1", "vinet_pre_spectral_mdrop", seed, 0.65)
     specs = [_spec(tmp_path, "cpa", ["paper/rho1"]), _spec(tmp_path, "cpb", ["s2/rho1", "s2/rho0"])]
-    bcg = _bench()
     out = tmp_path / "all" / "gain.json"
-    assert bcg.main(["--spec", *specs, "--storage", url, "--out", str(out)]) == 0
+    assert analysis("coupling-gain", "--spec", *specs, "--storage", url, "--out", str(out)) == 0
     body = json.loads(out.read_text())
     assert body["study"] == ["cpa", "cpb"]
     assert sorted(body["provenance"]["spec_fingerprint"]) == ["cpa", "cpb"]
@@ -204,9 +196,19 @@ def test_several_specs_pool_their_catalogs_and_refuse_a_cell_in_two(tmp_path, mo
     # the same cell completed in both studies: refused, naming both
     _add(b, "paper/rho1", "imu", 1, 0.5)
     specs[1] = _spec(tmp_path, "cpb", ["s2/rho1", "s2/rho0", "paper/rho1"])
-    with pytest.raises(
-        SystemExit, match=r"paper/rho1 imu seed 1 is in both studies 'cpa' and 'cpb'"
-    ):
-        bcg.main(["--spec", *specs, "--storage", url, "--out", str(out)])
-    with pytest.raises(SystemExit):  # --study names one study only
-        bcg.main(["--spec", *specs, "--study", "cpa", "--storage", url, "--out", str(out)])
+    err = refused(capsys, "coupling-gain", "--spec", *specs, "--storage", url, "--out", str(out))
+    assert "paper/rho1 imu seed 1 is in both studies 'cpa' and 'cpb'" in err
+    # --study names one study only
+    err = refused(
+        capsys,
+        "coupling-gain",
+        "--spec",
+        *specs,
+        "--study",
+        "cpa",
+        "--storage",
+        url,
+        "--out",
+        str(out),
+    )
+    assert "--study names the study of one spec" in err

@@ -9,7 +9,7 @@ the IMU statistics are the checkpoint's). In ``cls5`` the val split holds the kn
 (held-out time blocks; note: ``best.ckpt`` was picked on the ``nearest`` val accuracy) and the test
 split the unknown terrains, scored against their navigation labels.
 
-    python bench/bench_pairing_skew.py --ckpt runs/cls5/checkpoints/best.ckpt \\
+    python -m vinet_lightning.sweep.analysis pairing-skew --ckpt runs/cls5/checkpoints/best.ckpt \\
         --config conf/experiment/cls5.yaml --config conf/profile/cpu_smoke.yaml [-- EXTRA CLI ARGS]
 
 Prints a table and writes bench/results/pairing_skew.json (with provenance).
@@ -19,9 +19,10 @@ from __future__ import annotations
 
 import argparse
 import os
-import sys
 
-os.environ.setdefault("JSONARGPARSE_DEPRECATION_WARNINGS", "off")
+from vinet_lightning.provenance import write_result
+
+__all__ = ["add_arguments", "run"]
 
 METRICS = ("test/acc", "test/balanced_acc", "test/acc_unknown", "test/acc_known")
 VAL_METRICS = ("val/acc", "val/balanced_acc")
@@ -33,7 +34,7 @@ def _evaluate(
 ) -> dict[str, float]:
     """One ``validate`` or ``test`` run of ``ckpt`` on ``pairing`` samples: its metrics and the
     number of samples of the split (``val_samples`` / ``test_samples``)."""
-    from vinet_lightning.lit.cli import cli
+    from vinet_lightning.lit.cli import cli  # after parsing: --help needs no Lightning
 
     split, names = STAGES[stage]
     args = [stage]
@@ -58,21 +59,25 @@ def _evaluate(
     return metrics
 
 
-def main() -> int:
-    ap = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
+def add_arguments(ap: argparse.ArgumentParser) -> None:
+    """The flags of ``pairing-skew``."""
     ap.add_argument("--ckpt", required=True, help="a checkpoint of `python -m vinet_lightning fit`")
     ap.add_argument("--config", action="append", required=True, help="the run's config(s)")
     ap.add_argument("--out", default="bench/results/pairing_skew.json")
     ap.add_argument("--stages", nargs="+", choices=list(STAGES), default=["validate", "test"])
     ap.add_argument("extra", nargs="*", help="after --: more CLI arguments for every run")
-    args = ap.parse_args()
 
-    from vinet_lightning.lit.checkpoint import read_checkpoint_dict, spec_from_checkpoint
-    from vinet_lightning.provenance import write_result
 
-    spec = spec_from_checkpoint(read_checkpoint_dict(args.ckpt, "--ckpt"), f"--ckpt {args.ckpt}")
+def run(args: argparse.Namespace) -> int:
+    """Validate and test the checkpoint on both pairings; print the table and write the JSON."""
+    os.environ.setdefault("JSONARGPARSE_DEPRECATION_WARNINGS", "off")
+    from vinet_lightning.artifacts.checkpoint_dict import (
+        description_from_checkpoint,
+        read_checkpoint_dict,
+    )
+
+    raw = read_checkpoint_dict(args.ckpt, "--ckpt")
+    spec = description_from_checkpoint(raw, f"--ckpt {args.ckpt}")
     trained = spec.pairing if spec is not None else "unknown"
     rows: dict[str, dict[str, float]] = {}
     for p in ("nearest", "same_time"):
@@ -104,7 +109,3 @@ def main() -> int:
     write_result(args.out, out, args=args, data=data)
     print(f"wrote {args.out}")
     return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -1,138 +1,37 @@
-"""The coupling study's arithmetic, shared by its two benches (bench_coupling_frozen.py: frozen
-features and linear heads; bench_coupling_gain.py: the trained sweep, sweeps/coupling.yaml).
+"""The coupling study's predictions P1-P5 (written in sweeps/coupling.yaml before the study ran),
+judged in one place for whichever conditions ran, by the trained sweep (coupling_gain.py) and
+the frozen-feature variant (frozen.py) alike.
 
 A *condition* is one dataset of one catalog: ``authored``, ``permuted`` or ``rho<r>``. Its
 summary holds the per-seed unknown-terrain accuracies of each model (``acc[model]``, seeds in
 the same order for every model, since a seed sets the same split for each; ``seeds[model]``
 names them where known) and the fusion gain G = acc(fusion) - max(acc(IMU), acc(image)) per
-seed with a 95 % t-interval (``seeds`` in it where known). The predictions P1-P5 written in
-sweeps/coupling.yaml before the study ran are judged here, in one place, for whichever
-conditions ran, on intervals, never on means alone: a difference whose interval holds 0 counts
-as on par, a G whose interval straddles P1's band as undecided. Differences between two
-conditions are per seed where the seeds pair (a seed sets the same split in every condition of
-a catalog), else means subtracted and half-widths added in quadrature.
+seed with a 95 % t-interval (``seeds`` in it where known). The verdicts stand on intervals
+(intervals.py), never on means alone: a difference whose interval holds 0 counts as on par, a
+G whose interval straddles P1's band as undecided.
 """
 
 from __future__ import annotations
 
-import math
 import re
 from collections.abc import Sequence
-from pathlib import Path
 
 import numpy as np
 
-#: two-sided 95 % Student t quantiles by sample size (n - 1 degrees of freedom)
-_T95 = {2: 12.706, 3: 4.303, 4: 3.182, 5: 2.776, 6: 2.571, 7: 2.447, 8: 2.365, 9: 2.306}
+from vinet_lightning.sweep.analysis.intervals import difference, fmt, in_band, interval, side
+
+__all__ = ["BAND", "predictions", "rho_of"]
+
 #: P1's band: |G| below it is "about 0"
 BAND = 0.05
 #: a difference's interval against 0, in the verdicts' words
 _SIDE = {1: "above 0", -1: "below 0", 0: "on par", None: "one seed, no interval"}
 
 
-def t95(n: int) -> float:
-    """The 95 % t quantile for a mean of ``n`` values (NaN for one value)."""
-    if n < 2:
-        return math.nan
-    if n in _T95:
-        return _T95[n]
-    from scipy.stats import t
-
-    return float(t.ppf(0.975, n - 1))
-
-
-def interval(values: Sequence[float]) -> dict:
-    """Mean and 95 % t half-width of ``values`` (``ci95`` NaN for fewer than two)."""
-    v = [float(x) for x in values]
-    k = len(v)
-    sd = float(np.std(v, ddof=1)) if k > 1 else math.nan
-    return {
-        "values": v,
-        "mean": float(np.mean(v)) if v else math.nan,
-        "ci95": t95(k) * sd / math.sqrt(k) if k > 1 else math.nan,
-    }
-
-
-def paired(a: Sequence[float], b: Sequence[float]) -> dict:
-    """Per-seed differences a - b with their interval (the seeds pair the same split)."""
-    return interval([x - y for x, y in zip(a, b)])
-
-
-def difference(a: dict, b: dict) -> dict:
-    """``a - b`` of two :func:`interval` s of per-seed values, with ``paired`` saying how: per
-    seed over the seeds both name (``seeds``), or position by position where neither names
-    them and the counts agree; otherwise (fewer than two common seeds) means subtracted and
-    half-widths added in quadrature."""
-    sa, sb = a.get("seeds"), b.get("seeds")
-    if sa is not None and sb is not None:
-        va, vb = dict(zip(sa, a["values"])), dict(zip(sb, b["values"]))
-        common = [s for s in sa if s in vb]
-        pairs = ([va[s] for s in common], [vb[s] for s in common])
-    elif sa is None and sb is None and len(a["values"]) == len(b["values"]):
-        common, pairs = None, (a["values"], b["values"])
-    else:
-        pairs = ([], [])
-    if len(pairs[0]) >= 2:
-        d = paired(*pairs)
-        d["paired"] = True
-        if common is not None:
-            d["seeds"] = common
-        return d
-    return {
-        "values": [],
-        "mean": a["mean"] - b["mean"],
-        "ci95": math.hypot(a["ci95"], b["ci95"]),  # NaN when either is
-        "paired": False,
-    }
-
-
-def side(x: dict, ref: float = 0.0) -> int | None:
-    """+1 where the whole 95 % interval of ``x`` lies above ``ref``, -1 below it, 0 where it
-    holds ``ref`` (on par); None without an interval (one seed)."""
-    ci = x["ci95"]
-    if not math.isfinite(ci):
-        return None
-    if x["mean"] - ci > ref:
-        return 1
-    if x["mean"] + ci < ref:
-        return -1
-    return 0
-
-
-def in_band(x: dict, half: float = BAND) -> str | None:
-    """Where the 95 % interval of ``x`` lies against the band (-half, half): ``inside`` (all of
-    it), ``outside`` (none of it: |x| >= half across the interval) or ``straddles``; None
-    without an interval."""
-    ci = x["ci95"]
-    if not math.isfinite(ci):
-        return None
-    lo, hi = x["mean"] - ci, x["mean"] + ci
-    if -half < lo and hi < half:
-        return "inside"
-    if lo >= half or hi <= -half:
-        return "outside"
-    return "straddles"
-
-
-def gain(acc: dict[str, Sequence[float]], fusion: str, imu: str, image: str) -> dict | None:
-    """G per seed: ``fusion`` minus the better branch of the same seed; None without them."""
-    if not all(acc.get(m) for m in (fusion, imu, image)):
-        return None
-    n = min(len(acc[m]) for m in (fusion, imu, image))
-    return interval([acc[fusion][i] - max(acc[imu][i], acc[image][i]) for i in range(n)])
-
-
 def rho_of(condition: str) -> float | None:
     """0.5 for ``rho0.5`` / ``paper_rho0.5`` / ``s1/rho0.5``; None for authored or permuted."""
     m = re.search(r"rho([0-9.]*[0-9])", condition)
     return float(m.group(1)) if m else None
-
-
-def fmt(x: dict | None) -> str:
-    if not x:
-        return "not run"
-    ci = x["ci95"]
-    return f"{x['mean']:+.3f} ± {ci:.3f}" if math.isfinite(ci) else f"{x['mean']:+.3f}"
 
 
 def _how(diffs: Sequence[dict]) -> str:
@@ -160,7 +59,7 @@ def predictions(
     for P3 (None: not run).
     """
     out = [
-        "Judged on 95 % intervals (bench/coupling_verdicts.py), not on means: a difference whose "
+        "Judged on 95 % intervals (vinet_lightning.sweep.analysis.verdicts), not on means: a difference whose "
         f"interval holds 0 is on par; a G whose interval straddles P1's band ±{BAND} leaves P1 "
         "undecided.",
         "",
@@ -183,10 +82,11 @@ def predictions(
 def _p1(rho0: dict | None, perm: dict | None) -> str:
     head = f"- P1 (|G| < {BAND} under permuted and at rho 0)"
     cases = [("rho 0", rho0), ("permuted", perm)]
-    ran = [(k, v, in_band(v)) for k, v in cases if v]
+    ran = [(k, v, in_band(v, BAND)) for k, v in cases if v]
     where = {"inside": "inside", "outside": "outside", "straddles": "straddles", None: "one seed"}
     parts = ", ".join(
-        f"G({k}) {fmt(v)}" + (f" ({where[in_band(v)]} ±{BAND})" if v else "") for k, v in cases
+        f"G({k}) {fmt(v)}" + (f" ({where[in_band(v, BAND)]} ±{BAND})" if v else "")
+        for k, v in cases
     )
     if not ran:
         return f"{head}: undecided (not run) — {parts}."
@@ -328,65 +228,3 @@ def _p5(auth: dict | None, rho0: dict | None, rho1: dict | None) -> str:
         + ", ".join(f"G(authored) - {k} {fmt(x)} ({_SIDE[side(x)]})" for k, x in d.items())
         + f" ({_how(list(d.values()))})."
     )
-
-
-def plot_gain(series: dict[str, dict[str, dict | None]], path: Path, title: str) -> None:
-    """G against rho with 95 % intervals; one panel per catalog (the part of a series name
-    before ``": "``), one colour per fusion (the rest of the name, the same colour in every
-    panel); authored and permuted as points left of rho 0; the legend below the panels."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    panels: dict[str, dict[str, dict]] = {}
-    for name, conds in series.items():
-        cat, sep, fusion = name.partition(": ")
-        panels.setdefault(cat if sep else "", {})[fusion if sep else name] = conds
-    fusions = list(dict.fromkeys(f for p in panels.values() for f in p))
-    n = len(panels)
-    fig, axes = plt.subplots(1, n, figsize=(1.0 + 3.6 * n, 3.6), sharey=True, squeeze=False)
-    drawn = False
-    for ax, (cat, members) in zip(axes[0], panels.items()):
-        for fusion, conds in members.items():
-            k = fusions.index(fusion)
-            color = f"C{k}"
-            line = []
-            for c, g in conds.items():
-                if not g:
-                    continue
-                ci = g["ci95"] if math.isfinite(g["ci95"]) else 0.0
-                rho = rho_of(c)
-                x = rho if rho is not None else (-0.25 if "permuted" in c else -0.15)
-                x += 0.02 * k  # fusions side by side
-                ax.errorbar([x], [g["mean"]], yerr=[ci], fmt="o", color=color, capsize=3)
-                if rho is not None:
-                    line.append((x, g["mean"]))
-                else:
-                    ax.annotate(
-                        "perm." if "permuted" in c else "auth.",
-                        (x, g["mean"]),
-                        textcoords="offset points",
-                        xytext=(3, 3),
-                        fontsize=7,
-                        color=color,
-                    )
-                drawn = True
-            if line:
-                xs, ys = zip(*sorted(line))
-                ax.plot(xs, ys, "-", color=color, lw=1)
-        ax.axhline(0.0, color="0.6", lw=0.8)
-        ax.set_xlabel("rho (left: authored / permuted)", fontsize=8)
-        if cat:
-            ax.set_title(f"catalog {cat}", fontsize=8)
-    if not drawn:
-        plt.close(fig)
-        return
-    axes[0][0].set_ylabel("G = acc(fusion) - max(IMU, image)", fontsize=8)
-    handles = [plt.Line2D([], [], color=f"C{k}", marker="o", lw=1) for k in range(len(fusions))]
-    fig.legend(handles, fusions, loc="lower center", ncol=min(len(fusions), 2), fontsize=7)
-    fig.suptitle(title, fontsize=9)
-    rows = math.ceil(len(fusions) / 2)
-    fig.tight_layout(rect=(0, 0.06 + 0.05 * rows, 1, 1))
-    fig.savefig(path, dpi=120)
-    plt.close(fig)

@@ -6,8 +6,9 @@ zeroed before the fusion (the head sees only the IMU branch), and with F_imu zer
 image branch). A model whose accuracy does not move when the IMU is silenced ignores the IMU.
 Also printed: the learned fusion weights' mean per branch (``LearnedWeightFusion``).
 
-    python bench/bench_modality_reliance.py runs/sweeps/cls5_comparison-cpu_smoke/trial_00*/ \\
-        [--sources out/sim_default] [--metric test/acc_unknown]
+    python -m vinet_lightning.sweep.analysis modality-reliance \\
+        runs/sweeps/cls5_comparison-cpu_smoke/trial_00*/ [--sources out/sim_default] \\
+        [--metric test/acc_unknown]
 
 Writes bench/results/modality_reliance.json (one row per checkpoint).
 """
@@ -18,11 +19,15 @@ import argparse
 import json
 import os
 import statistics
-import sys
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-RESULTS = ROOT / "bench" / "results" / "modality_reliance.json"
+from vinet_lightning.errors import UserError
+from vinet_lightning.provenance import write_result
+
+__all__ = ["add_arguments", "reliance", "run"]
+
+#: relative to the working directory (the repository root), as every other result path
+RESULTS = Path("bench") / "results" / "modality_reliance.json"
 
 
 def _checkpoint(path: Path) -> Path:
@@ -56,20 +61,16 @@ def _sources(path: Path, override: str | None) -> str:
         return override
     job = path / "job.json" if path.is_dir() else path.parent.parent / "job.json"
     sources = next((v for k, v in _job_pairs(job) or [] if k == "--data.init_args.sources"), None)
-    return sources or str(ROOT / "out" / "sim_default")
+    return sources or str(Path("out") / "sim_default")
 
 
 def reliance(ckpt: Path, sources: str, metric: str) -> dict:
-    import lightning.pytorch as pl
+    import lightning.pytorch as pl  # after parsing: --help needs no Lightning
     import torch
 
+    from vinet_lightning.artifacts.checkpoint_dict import datamodule_state, read_checkpoint_dict
     from vinet_lightning.data import VINetDataModule
-    from vinet_lightning.errors import UserError
-    from vinet_lightning.lit.checkpoint import (
-        datamodule_state,
-        load_vinet_checkpoint,
-        read_checkpoint_dict,
-    )
+    from vinet_lightning.lit.checkpoint import load_vinet_checkpoint
 
     module = load_vinet_checkpoint(ckpt)[0]  # weights only: no code in the file runs
     state = datamodule_state(read_checkpoint_dict(ckpt, "checkpoint"))
@@ -95,7 +96,7 @@ def reliance(ckpt: Path, sources: str, metric: str) -> dict:
     )
     fusion = module.net.fusion
     if fusion is None:
-        raise SystemExit(f"{ckpt}: not a two-branch VINet (modality {module.net_config.modality})")
+        raise UserError(f"{ckpt}: not a two-branch VINet (modality {module.net_config.modality})")
     silence: dict[str, str | None] = {"mode": None}
 
     def hook(_m, args):
@@ -128,20 +129,8 @@ def reliance(ckpt: Path, sources: str, metric: str) -> dict:
     return out
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Run the bench; a checkpoint refused by the safe loader (or any UserError): one line on
-    stderr, exit 2."""
-    from vinet_lightning.errors import UserError
-
-    try:
-        return _main(argv)
-    except UserError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-
-
-def _main(argv: list[str] | None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The flags of ``modality-reliance``."""
     p.add_argument("paths", nargs="+", type=Path, help="trial folders or checkpoint files")
     p.add_argument(
         "--sources",
@@ -151,10 +140,11 @@ def _main(argv: list[str] | None) -> int:
     )
     p.add_argument("--metric", default="test/acc_unknown")
     p.add_argument("--out", type=Path, default=RESULTS)
-    args = p.parse_args(argv)
-    os.environ.setdefault("OMP_NUM_THREADS", "1")
-    from vinet_lightning.provenance import write_result
 
+
+def run(args: argparse.Namespace) -> int:
+    """Test every checkpoint three times (as trained, image silenced, IMU silenced); write."""
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
     rows = []
     for path in args.paths:
         sources = _sources(path, args.sources)
@@ -197,7 +187,3 @@ def _main(argv: list[str] | None) -> int:
     )
     print(f"wrote {args.out}")
     return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -7,7 +7,7 @@ IMU branch sees them). Printed: the rms per channel below 12 Hz and above 15 Hz,
 accuracy of a nearest-centroid classifier on the log-std of the six channels (trained on seed 1,
 tested on seed 2) over the 5 known terrains and over all 12, at 30 Hz and at the native 200 Hz.
 
-    python bench/bench_sim_imu_bands.py [--seconds 60]
+    python -m vinet_lightning.sweep.analysis imu-bands [--seconds 60]
 
 Writes bench/results/bench_sim_imu_bands.json.
 """
@@ -15,19 +15,25 @@ Writes bench/results/bench_sim_imu_bands.json.
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-RESULTS = Path(__file__).resolve().parent / "results" / "bench_sim_imu_bands.json"
+from vinet_lightning.config import conf_path
+from vinet_lightning.preprocess.resample import ImuResampler
+from vinet_lightning.provenance import write_result
+
+__all__ = ["add_arguments", "band_rms", "features", "nearest_centroid", "run", "windows"]
+
+#: relative to the working directory (the repository root), as every other result path
+RESULTS = Path("bench") / "results" / "bench_sim_imu_bands.json"
 CHANNELS = ("ax", "ay", "az", "gx", "gy", "gz")
 
 
 def simulate(terrain: str, seed: int, seconds: float):
     """IMU times (N,), values (N, 6) and the mean |v| of a wandering drive on a field."""
-    from vinet_lightning.sim import Simulator, WanderDriver
+    from vinet_lightning.sim import Simulator, WanderDriver  # after parsing: the simulator
     from vinet_lightning.sim.imu import make_profiles, simulate_imu
     from vinet_lightning.sim.simulator import HISTORY_FIELDS
 
@@ -41,8 +47,6 @@ def simulate(terrain: str, seed: int, seconds: float):
 
 def windows(t: np.ndarray, x: np.ndarray, rate: float, length: int = 60) -> np.ndarray:
     """(M, length, 6) windows at ``rate`` Hz, one per second (data/'s resampler)."""
-    from vinet_lightning.preprocess.resample import ImuResampler
-
     rs = ImuResampler(t, x, rate, 0.1)
     starts = np.arange(2.0, t[-1] - length / rate - 0.1, 1.0)
     w, ok = rs.sample(starts[:, None] + np.arange(length) / rate)
@@ -78,14 +82,14 @@ def nearest_centroid(train: dict, test: dict, names: list[str]) -> tuple[float, 
     return round(float(np.mean(list(acc.values()))), 3), {"per_class": acc, "confused": confused}
 
 
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+def add_arguments(ap: argparse.ArgumentParser) -> None:
+    """The flags of ``imu-bands``."""
     ap.add_argument("--seconds", type=float, default=60.0, help="simulated seconds per drive")
     ap.add_argument("--out", default=str(RESULTS), help="JSON output")
-    args = ap.parse_args(argv)
 
-    from vinet_lightning.config import conf_path
-    from vinet_lightning.provenance import write_result
+
+def run(args: argparse.Namespace) -> int:
+    """Simulate every terrain twice, print the bands and the classifier; write the JSON."""
     from vinet_lightning.sim import load_terrains
     from vinet_lightning.terrains import default_catalog
 
@@ -134,7 +138,3 @@ def main(argv: list[str] | None = None) -> int:
     write_result(args.out, out, args=args, seed=[1, 2], data=sim_conf)
     print(f"wrote {args.out} ({out['wall_s']} s)")
     return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -17,11 +17,11 @@ fixed grid; test data are never used for a choice. Reported per cell: val acc (k
 acc, its majority baseline, balanced accuracy and navigation regret (lit/nav_metrics.py), and the
 fusion gain G = acc(fusion) - max(acc(IMU), acc(image)) per seed with a 95 % t-interval.
 
-    python bench/bench_coupling_frozen.py --datasets paper_rho0 paper_rho1 \\
+    python -m vinet_lightning.sweep.analysis coupling-frozen --datasets paper_rho0 paper_rho1 \\
         --out sweeps/results/coupling-frozen/frozen.json
 
 ``--rejudge frozen.json`` rewrites only the md from a result file (no features, no heads), after a
-change of the verdicts in coupling_verdicts.py.
+change of the verdicts in verdicts.py.
 """
 
 from __future__ import annotations
@@ -33,7 +33,16 @@ from pathlib import Path
 
 import numpy as np
 
-import coupling_verdicts as cv  # bench/: shared with bench_coupling_gain.py
+from vinet_lightning.atomic import atomic_write_json
+from vinet_lightning.errors import UserError
+from vinet_lightning.lit.metrics import confusion_matrix
+from vinet_lightning.lit.nav_metrics import balanced_accuracy, nav_test_metrics
+from vinet_lightning.provenance import provenance, write_result
+from vinet_lightning.sweep.analysis.gain_plot import plot_gain
+from vinet_lightning.sweep.analysis.intervals import gain
+from vinet_lightning.sweep.analysis.verdicts import predictions
+
+__all__ = ["add_arguments", "rejudge", "run", "run_cell"]
 
 # dataset name prefix -> (catalog, label table)
 CATALOGS = {
@@ -48,7 +57,7 @@ def _catalog_of(name: str) -> tuple[str, str]:
     for prefix, v in CATALOGS.items():
         if name.startswith(prefix):
             return v
-    raise SystemExit(f"{name}: no catalog known for this dataset name ({', '.join(CATALOGS)})")
+    raise UserError(f"{name}: no catalog known for this dataset name ({', '.join(CATALOGS)})")
 
 
 def _collect(loader) -> dict[str, np.ndarray]:
@@ -97,8 +106,7 @@ def _fit_head(xtr, ytr, xva, yva):
 
 
 def run_cell(name: str, seed: int, lite0, feat_cache: dict, args) -> dict:
-    from vinet_lightning.data.datamodule import VINetDataModule
-    from vinet_lightning.lit.nav_metrics import balanced_accuracy, nav_test_metrics
+    from vinet_lightning.data.datamodule import VINetDataModule  # after parsing: torch
     from vinet_lightning.models.svm_pca import imu_window_features
 
     catalog, table = _catalog_of(name)
@@ -150,10 +158,8 @@ def run_cell(name: str, seed: int, lite0, feat_cache: dict, args) -> dict:
         )
         pred = head.predict(x(te)[mask])
         y, sem = te["label"][mask], te["semantic"][mask]
-        cm = np.zeros((n, n), dtype=np.int64)
-        np.add.at(cm, (y, pred), 1)
-        semcm = np.zeros((len(terrains), n), dtype=np.int64)
-        np.add.at(semcm, (sem, pred), 1)
+        cm = confusion_matrix(pred, y, n)
+        semcm = confusion_matrix(pred, sem, len(terrains), n)
         nav = nav_test_metrics(cm, semcm, classes, terrains, evidence)
         out[model] = {
             "val_acc": val_acc,
@@ -169,10 +175,8 @@ def run_cell(name: str, seed: int, lite0, feat_cache: dict, args) -> dict:
     return out
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
+def add_arguments(ap: argparse.ArgumentParser) -> None:
+    """The flags of ``coupling-frozen``."""
     ap.add_argument("--datasets", nargs="*", default=[], help="folders under --root")
     ap.add_argument("--root", default="out/coupling")
     ap.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
@@ -191,15 +195,16 @@ def main(argv=None) -> int:
         help="rewrite this result file's md (its verdicts) from the file alone, computing "
         "nothing; its provenance is kept and the re-judge's added",
     )
-    args = ap.parse_args(argv)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Fit the heads per dataset and seed (or only re-judge a result file); write the files."""
     if args.rejudge is not None:
         if args.datasets or args.merge:
-            ap.error("--rejudge takes no --datasets or --merge")
+            raise UserError("--rejudge takes no --datasets or --merge")
         rejudge(args.rejudge)
         print(f"re-judged {args.rejudge} -> {args.rejudge.with_suffix('.md')}")
         return 0
-
-    from vinet_lightning.provenance import write_result
 
     t0 = time.perf_counter()
     lite0 = _lite0_pooled() if args.datasets else None
@@ -222,17 +227,17 @@ def main(argv=None) -> int:
                 flush=True,
             )
         seeds = [r for k, r in res[name].items() if k != "gain"]
-        res[name]["gain"] = cv.gain(
+        res[name]["gain"] = gain(
             {m: [r[m]["acc_unknown"] for r in seeds] for m in MODELS}, "fusion", "imu", "image"
         )
-        _write(out, res, args, t0, write_result)
+        _write(out, res, args, t0)
     if not args.datasets:
-        _write(out, res, args, t0, write_result)
+        _write(out, res, args, t0)
     print(f"wrote {out} ({time.perf_counter() - t0:.0f} s)")
     return 0
 
 
-def _write(out: Path, res: dict, args, t0: float, write_result) -> None:
+def _write(out: Path, res: dict, args, t0: float) -> None:
     out.parent.mkdir(parents=True, exist_ok=True)
     body = {
         "results": res,
@@ -253,19 +258,16 @@ def rejudge(path: Path) -> None:
     """Rewrite ``path``'s md (tables and verdicts) from the committed result file, computing
     nothing: the results and their provenance stay as they are; the re-judge's own provenance
     is added under ``rejudged`` (one entry per re-judge) and named in the md."""
-    from vinet_lightning.atomic import atomic_write_json
-    from vinet_lightning.provenance import provenance
-
     try:
         body = json.loads(path.read_text())
     except FileNotFoundError:
-        raise SystemExit(f"{path}: no such result file (--rejudge)") from None
+        raise UserError(f"{path}: no such result file (--rejudge)") from None
     except json.JSONDecodeError as exc:
-        raise SystemExit(f"{path}: not JSON (--rejudge): {exc}") from None
+        raise UserError(f"{path}: not JSON (--rejudge): {exc}") from None
     missing = [k for k in ("results", "models") if not isinstance(body, dict) or k not in body]
     if missing:
-        raise SystemExit(
-            f"{path}: not a result file of bench_coupling_frozen.py (--rejudge): "
+        raise UserError(
+            f"{path}: not a result file of coupling-frozen (--rejudge): "
             f"no {' or '.join(repr(k) for k in missing)}"
         )
     body.setdefault("rejudged", []).append(
@@ -283,7 +285,7 @@ def _markdown(out: Path, body: dict) -> list[str]:
     md = [
         "# Coupling study, frozen-feature variant (no VINet training)",
         "",
-        f"`python bench/bench_coupling_frozen.py` ({out.name}); heads' C chosen on val; "
+        f"`python -m vinet_lightning.sweep.analysis coupling-frozen` ({out.name}); heads' C chosen on val; "
         "mean ± std over seeds (the seed sets the split).",
         "",
     ]
@@ -325,11 +327,11 @@ def _markdown(out: Path, body: dict) -> list[str]:
 
 
 def _catalogs(res: dict) -> dict[str, dict[str, dict]]:
-    """This bench's results as coupling_verdicts' catalogs: family (``paper`` of paper_rho1,
+    """This variant's results as the verdicts' catalogs: family (``paper`` of paper_rho1,
     paper_authored) -> condition -> per-seed accuracies and gain."""
     out: dict[str, dict[str, dict]] = {}
     for name, r in res.items():
-        ids = [int(k) for k in r if k != "gain"]  # the order main() computed the gain in
+        ids = [int(k) for k in r if k != "gain"]  # the order run() computed the gain in
         seeds = [r[str(k)] for k in ids]
         g = r.get("gain")
         out.setdefault(name.split("_")[0], {})[name] = {
@@ -349,7 +351,7 @@ def _predictions(res: dict) -> list[str]:
         "The predictions speak of VINet pre-trained; these rows use the frozen-feature linear "
         "heads above, so they test the same question with a different fusion.",
         "",
-        *cv.predictions(_catalogs(res), who="frozen Lite0 + IMU features, linear head"),
+        *predictions(_catalogs(res), who="frozen Lite0 + IMU features, linear head"),
     ]
 
 
@@ -359,8 +361,4 @@ def _plot_gain(res: dict, path: Path) -> None:
         f"{cat} (linear heads)": {c: s["gain"] for c, s in conds.items()}
         for cat, conds in _catalogs(res).items()
     }
-    cv.plot_gain(series, path, "Fusion gain on unknown terrains (frozen Lite0, linear heads)")
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())
+    plot_gain(series, path, "Fusion gain on unknown terrains (frozen Lite0, linear heads)")

@@ -1,4 +1,4 @@
-"""bench_s1_diagnosis: the pure helpers behind the catalog-s1 diagnosis (issue 18)."""
+"""sweep/analysis/s1_diagnosis.py (s1-diagnosis): the pure helpers behind the catalog-s1 diagnosis (issue 18)."""
 
 from __future__ import annotations
 
@@ -7,16 +7,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from bench_helpers import load_bench
 
 from vinet_lightning.control.tracking import TrackingError, pool
 from vinet_lightning.lit.nav_metrics import majority_baseline
+from vinet_lightning.sweep.analysis import s1_diagnosis
 
-ROOT = Path(__file__).resolve().parents[2]
-
-
-def _bench():
-    return load_bench("bench_s1_diagnosis")
+ROOT = Path(__file__).resolve().parents[3]
 
 
 CLASSES = ["a", "b", "c"]
@@ -30,14 +26,14 @@ EVIDENCE = {
 
 
 def test_ranked_and_margin():
-    b = _bench()
+    b = s1_diagnosis
     assert [c for c, _ in b.ranked(EVIDENCE["u"])] == ["a", "b", "c"]
     assert b.margin(EVIDENCE["u"]) == pytest.approx(1.05)
     assert b.margin(EVIDENCE["v"]) == pytest.approx(1.2)
 
 
 def test_accuracies_under_maps_remaps_and_tolerance():
-    b = _bench()
+    b = s1_diagnosis
     labels = {"u": "a", "v": "a"}  # eq. (1) on EVIDENCE
     assert b.accuracy_under(SEM, TERRAINS, CLASSES, labels) == pytest.approx(6 / 20)
     assert b.accuracy_under(SEM, TERRAINS, CLASSES, {"u": "a", "v": "b"}) == pytest.approx(14 / 20)
@@ -50,14 +46,14 @@ def test_accuracies_under_maps_remaps_and_tolerance():
 
 
 def test_fold_semantic_gives_the_navigation_confusion():
-    b = _bench()
+    b = s1_diagnosis
     cm = b.fold_semantic(SEM, TERRAINS, CLASSES, {"u": "a", "v": "c"})
     assert cm.tolist() == [[6, 3, 1], [0, 0, 0], [0, 8, 2]]
     assert majority_baseline(cm) == pytest.approx(10 / 20)
 
 
 def test_pooled_matches_tracking_pool():
-    b = _bench()
+    b = s1_diagnosis
     errs = {
         "r1": TrackingError(0.003, 0.002, math.sqrt(0.003**2 - 0.002**2), 300),
         "r2": TrackingError(0.010, 0.008, 0.006, 100),
@@ -68,7 +64,7 @@ def test_pooled_matches_tracking_pool():
 
 
 def test_diverged_references_and_nearest():
-    b = _bench()
+    b = s1_diagnosis
     run = {
         "per_reference": {
             "u": {"a": {"r1": {"overall": 0.004}, "r2": {"overall": 1.2}}},

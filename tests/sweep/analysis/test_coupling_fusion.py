@@ -1,4 +1,4 @@
-"""bench/bench_coupling_fusion.py on hand-made result files: F1-F3 judged on per-seed paired
+"""sweep/analysis/fusion.py (coupling-fusion) on hand-made result files: F1-F3 judged on per-seed paired
 intervals, reliance rows matched to their cell by sources, label and seed."""
 
 from __future__ import annotations
@@ -7,13 +7,9 @@ import json
 from pathlib import Path
 
 import pytest
-from bench_helpers import load_bench
+from analysis_helpers import analysis, refused
 
-ROOT = Path(__file__).resolve().parents[2]
-
-
-def _bench():
-    return load_bench("bench_coupling_fusion")
+ROOT = Path(__file__).resolve().parents[3]
 
 
 def _seeds(values):
@@ -33,7 +29,6 @@ def _row(cond, dropout, seed, both, imu_silenced):
 
 
 def test_predictions_are_judged_seed_by_seed(tmp_path):
-    bcf = _bench()
     trials = {
         # paper: dropout +0.05 on every seed at rho 1 (whole interval above 0); rho 0 on par
         "paper": {
@@ -66,7 +61,10 @@ def test_predictions_are_judged_seed_by_seed(tmp_path):
     rel = tmp_path / "rel.json"
     rel.write_text(json.dumps({"rows": rows, "provenance": {}}))
     out = tmp_path / "f" / "fusion.json"
-    assert bcf.main(["--gain", str(gain), "--reliance", str(rel), "--out", str(out)]) == 0
+    assert (
+        analysis("coupling-fusion", "--gain", str(gain), "--reliance", str(rel), "--out", str(out))
+        == 0
+    )
     body = json.loads(out.read_text())
     assert body["F1"]["paper/rho1"]["values"] == pytest.approx([0.05, 0.05, 0.05])
     assert body["F1"]["s2/rho1"]["mean"] == pytest.approx(-0.11)
@@ -82,15 +80,14 @@ def test_predictions_are_judged_seed_by_seed(tmp_path):
     assert ": confirmed — paper/rho1: cost" in f["F3"]
 
 
-def test_nothing_run_is_undecided_and_a_foreign_file_is_refused(tmp_path):
-    bcf = _bench()
+def test_nothing_run_is_undecided_and_a_foreign_file_is_refused(tmp_path, capsys):
     gain = tmp_path / "gain.json"
     gain.write_text(json.dumps({"trials": {}, "summary": {}, "provenance": {}}))
     out = tmp_path / "fusion.json"
-    assert bcf.main(["--gain", str(gain), "--out", str(out)]) == 0
+    assert analysis("coupling-fusion", "--gain", str(gain), "--out", str(out)) == 0
     md = out.with_suffix(".md").read_text()
     assert md.count("undecided (not run)") == 3
     bad = tmp_path / "bad.json"
     bad.write_text(json.dumps({"rows": []}))
-    with pytest.raises(SystemExit, match="not a bench result"):
-        bcf.main(["--gain", str(bad), "--out", str(out)])
+    err = refused(capsys, "coupling-fusion", "--gain", str(bad), "--out", str(out))
+    assert "not a bench result" in err
