@@ -12,7 +12,12 @@ import torch
 from tqdm import tqdm
 
 from vinet_lightning.errors import UserError
-from vinet_lightning.lit.metrics import save_confusion_png, summarize_confusion, test_summary
+from vinet_lightning.lit.metrics import (
+    confusion_matrix,
+    save_confusion_png,
+    summarize_confusion,
+    test_summary,
+)
 from vinet_lightning.lit.mlflow_logging import git_commit, log_artifact, publish_test_artifacts
 from vinet_lightning.lit.nav_metrics import nav_test_metrics
 from vinet_lightning.models.svm_pca import SVMPCAConfig, build_svm_pca, imu_window_features
@@ -47,11 +52,9 @@ def evaluate_svm(
     out: dict[str, dict] = {}
     for name, data in splits.items():
         pred = model.predict(imu_window_features(data["imu"], cfg.fft_bands))
-        cm = np.zeros((n, n), dtype=np.int64)
-        np.add.at(cm, (data["label"], pred), 1)
+        cm = confusion_matrix(pred, data["label"], n)
         if name == "test":
-            sem = np.zeros((k, n), dtype=np.int64)
-            np.add.at(sem, (data["semantic"], pred), 1)
+            sem = confusion_matrix(pred, data["semantic"], k, n)
             hits = np.zeros((k, 2), dtype=np.int64)
             np.add.at(hits[:, 0], data["semantic"], (pred == data["label"]).astype(np.int64))
             np.add.at(hits[:, 1], data["semantic"], 1)
