@@ -12,6 +12,7 @@ from collections.abc import Sequence
 
 __all__ = [
     "MSGDEFS",
+    "SRVDEFS",
     "TERRAIN_PREDICTION",
     "TRACK_PWM",
     "odometry",
@@ -285,6 +286,149 @@ float64[] effort
     + _HEADER_DEPS
 )
 
+# vision_msgs (ROS 2 Humble and later; not in rosbags' type store: written from the upstream
+# interfaces). The runtime's classification: one ObjectHypothesis per class, class_id = str(index).
+OBJECT_HYPOTHESIS = """\
+string class_id
+float64 score
+"""
+
+CLASSIFICATION = (
+    """\
+std_msgs/Header header
+vision_msgs/ObjectHypothesis[] results
+"""
+    + _HEADER_DEPS
+    + """\
+================================================================================
+MSG: vision_msgs/ObjectHypothesis
+string class_id
+float64 score
+"""
+)
+
+VISION_CLASS = """\
+uint16 class_id
+string class_name
+"""
+
+# the class names of the Classification's class ids; published latched (transient local)
+LABEL_INFO = (
+    """\
+std_msgs/Header header
+vision_msgs/VisionClass[] class_map
+float32 threshold
+"""
+    + _HEADER_DEPS
+    + """\
+================================================================================
+MSG: vision_msgs/VisionClass
+uint16 class_id
+string class_name
+"""
+)
+
+# diagnostic_msgs and lifecycle_msgs: rosbags' ROS 2 Humble definitions (its Header's ``time``
+# spelled builtin_interfaces/Time, as in the types above; tests/test_msgs.py compares them)
+_DIAGNOSTIC_STATUS = """\
+byte OK=0
+byte WARN=1
+byte ERROR=2
+byte STALE=3
+byte level
+string name
+string message
+string hardware_id
+diagnostic_msgs/KeyValue[] values
+"""
+
+DIAGNOSTIC_ARRAY = (
+    """\
+std_msgs/Header header
+diagnostic_msgs/DiagnosticStatus[] status
+"""
+    + _HEADER_DEPS
+    + """\
+================================================================================
+MSG: diagnostic_msgs/DiagnosticStatus
+"""
+    + _DIAGNOSTIC_STATUS
+    + """\
+================================================================================
+MSG: diagnostic_msgs/KeyValue
+string key
+string value
+"""
+)
+
+_TRANSITION = """\
+uint8 TRANSITION_CREATE=0
+uint8 TRANSITION_CONFIGURE=1
+uint8 TRANSITION_CLEANUP=2
+uint8 TRANSITION_ACTIVATE=3
+uint8 TRANSITION_DEACTIVATE=4
+uint8 TRANSITION_UNCONFIGURED_SHUTDOWN=5
+uint8 TRANSITION_INACTIVE_SHUTDOWN=6
+uint8 TRANSITION_ACTIVE_SHUTDOWN=7
+uint8 TRANSITION_DESTROY=8
+uint8 TRANSITION_ON_CONFIGURE_SUCCESS=10
+uint8 TRANSITION_ON_CONFIGURE_FAILURE=11
+uint8 TRANSITION_ON_CONFIGURE_ERROR=12
+uint8 TRANSITION_ON_CLEANUP_SUCCESS=20
+uint8 TRANSITION_ON_CLEANUP_FAILURE=21
+uint8 TRANSITION_ON_CLEANUP_ERROR=22
+uint8 TRANSITION_ON_ACTIVATE_SUCCESS=30
+uint8 TRANSITION_ON_ACTIVATE_FAILURE=31
+uint8 TRANSITION_ON_ACTIVATE_ERROR=32
+uint8 TRANSITION_ON_DEACTIVATE_SUCCESS=40
+uint8 TRANSITION_ON_DEACTIVATE_FAILURE=41
+uint8 TRANSITION_ON_DEACTIVATE_ERROR=42
+uint8 TRANSITION_ON_SHUTDOWN_SUCCESS=50
+uint8 TRANSITION_ON_SHUTDOWN_FAILURE=51
+uint8 TRANSITION_ON_SHUTDOWN_ERROR=52
+uint8 TRANSITION_ON_ERROR_SUCCESS=60
+uint8 TRANSITION_ON_ERROR_FAILURE=61
+uint8 TRANSITION_ON_ERROR_ERROR=62
+uint8 TRANSITION_CALLBACK_SUCCESS=97
+uint8 TRANSITION_CALLBACK_FAILURE=98
+uint8 TRANSITION_CALLBACK_ERROR=99
+uint8 id
+string label
+"""
+
+_STATE = """\
+uint8 PRIMARY_STATE_UNKNOWN=0
+uint8 PRIMARY_STATE_UNCONFIGURED=1
+uint8 PRIMARY_STATE_INACTIVE=2
+uint8 PRIMARY_STATE_ACTIVE=3
+uint8 PRIMARY_STATE_FINALIZED=4
+uint8 TRANSITION_STATE_CONFIGURING=10
+uint8 TRANSITION_STATE_CLEANINGUP=11
+uint8 TRANSITION_STATE_SHUTTINGDOWN=12
+uint8 TRANSITION_STATE_ACTIVATING=13
+uint8 TRANSITION_STATE_DEACTIVATING=14
+uint8 TRANSITION_STATE_ERRORPROCESSING=15
+uint8 id
+string label
+"""
+
+_SEP = "================================================================================\n"
+
+TRANSITION_EVENT = (
+    """\
+uint64 timestamp
+lifecycle_msgs/Transition transition
+lifecycle_msgs/State start_state
+lifecycle_msgs/State goal_state
+"""
+    + _SEP
+    + "MSG: lifecycle_msgs/Transition\n"
+    + _TRANSITION
+    + _SEP
+    + "MSG: lifecycle_msgs/State\n"
+    + _STATE
+)
+
 MSGDEFS: dict[str, str] = {
     "sensor_msgs/msg/CompressedImage": COMPRESSED_IMAGE,
     "sensor_msgs/msg/Image": IMAGE,
@@ -298,6 +442,27 @@ MSGDEFS: dict[str, str] = {
     "sensor_msgs/msg/JointState": JOINT_STATE,
     "vinet_msgs/msg/TrackPwm": TRACK_PWM,
     "vinet_msgs/msg/TerrainPrediction": TERRAIN_PREDICTION,
+    "vision_msgs/msg/Classification": CLASSIFICATION,
+    "vision_msgs/msg/LabelInfo": LABEL_INFO,
+    "diagnostic_msgs/msg/DiagnosticArray": DIAGNOSTIC_ARRAY,
+    "lifecycle_msgs/msg/TransitionEvent": TRANSITION_EVENT,
+}
+
+#: ROS 2 services (``lifecycle_msgs``; rosbags has no services): ``pkg/srv/Name_Request`` and
+#: ``_Response`` as rosidl splits a ``.srv``; an empty request has no fields here (rosidl's
+#: ``structure_needs_at_least_one_member`` byte is not read). On DDS they carry rmw_cyclonedds'
+#: request header first (``runtime/dds_types.py``).
+SRVDEFS: dict[str, str] = {
+    "lifecycle_msgs/srv/ChangeState_Request": "lifecycle_msgs/Transition transition\n"
+    + _SEP
+    + "MSG: lifecycle_msgs/Transition\n"
+    + _TRANSITION,
+    "lifecycle_msgs/srv/ChangeState_Response": "bool success\n",
+    "lifecycle_msgs/srv/GetState_Request": "",
+    "lifecycle_msgs/srv/GetState_Response": "lifecycle_msgs/State current_state\n"
+    + _SEP
+    + "MSG: lifecycle_msgs/State\n"
+    + _STATE,
 }
 
 

@@ -1,8 +1,14 @@
 """ROS 2 messages as Cyclone DDS types, made from the ``ros2msg`` definitions of ``msgs.py``.
 
 ROS 2 over DDS (``rmw_cyclonedds_cpp``): the topic ``/x`` is the DDS topic ``rt/x`` and the type
-``pkg/msg/Name`` is the DDS type ``pkg::msg::dds_::Name_``, serialized as plain CDR (XCDR1). The
-definitions have one home (``vinet_lightning.msgs.MSGDEFS``, the text the MCAP writer registers);
+``pkg/msg/Name`` is the DDS type ``pkg::msg::dds_::Name_``, serialized as plain CDR (XCDR1). A
+service ``/s`` is two topics, ``rq/sRequest`` and ``rr/sReply``, of types
+``pkg::srv::dds_::Name_Request_`` / ``_Response_``, each sample led by rmw_cyclonedds' request
+header (``cdds_request_header_t {uint64_t guid; int64_t seq;}`` in rmw_cyclonedds_cpp's
+src/serdata.hpp, github.com/ros2/rmw_cyclonedds): here the fields ``guid`` and ``seq``, which a
+server copies from the request into its reply. The
+definitions have one home (``vinet_lightning.msgs.MSGDEFS`` and ``SRVDEFS``, the text the MCAP
+writer registers);
 this module turns each into an ``IdlStruct`` with that type name, converts the message dicts of
 ``runtime/messages.py`` into instances, and writes ROS 2 ``.idl`` text for our own messages.
 Instances have the standard field names, so ``runtime/messages.py`` reads them as it reads rclpy's
@@ -15,9 +21,10 @@ import functools
 import re
 from typing import Any
 
-from vinet_lightning.msgs import MSGDEFS
+from vinet_lightning.msgs import MSGDEFS, SRVDEFS
 
 __all__ = [
+    "dds_service_topics",
     "dds_topic",
     "dds_type",
     "dds_type_name",
@@ -43,18 +50,31 @@ def dds_topic(ros_topic: str) -> str:
     return "rt/" + ros_topic.lstrip("/")
 
 
+def dds_service_topics(ros_service: str) -> tuple[str, str]:
+    """ROS 2 service ``/n/s`` → its DDS request and reply topics (``rq/n/sRequest``,
+    ``rr/n/sReply``), as rmw_cyclonedds names them."""
+    s = ros_service.lstrip("/")
+    return f"rq/{s}Request", f"rr/{s}Reply"
+
+
 def dds_type_name(ros_type: str) -> str:
-    """``pkg/msg/Name`` → ``pkg::msg::dds_::Name_``."""
-    pkg, _, name = _full(ros_type).split("/")
-    return f"{pkg}::msg::dds_::{name}_"
+    """``pkg/msg/Name`` → ``pkg::msg::dds_::Name_`` (``pkg/srv/Name_Request`` →
+    ``pkg::srv::dds_::Name_Request_``)."""
+    pkg, kind, name = _full(ros_type).split("/")
+    return f"{pkg}::{kind}::dds_::{name}_"
 
 
 def ros_type_name(dds_name: str) -> str:
     """``pkg::msg::dds_::Name_`` → ``pkg/msg/Name`` (the inverse of :func:`dds_type_name`)."""
     parts = dds_name.split("::")
-    if len(parts) != 4 or parts[1:3] != ["msg", "dds_"] or not parts[3].endswith("_"):
+    if (
+        len(parts) != 4
+        or parts[1] not in ("msg", "srv")
+        or parts[2] != "dds_"
+        or not parts[3].endswith("_")
+    ):
         raise ValueError(f"{dds_name!r} is not a ROS 2 DDS type name (pkg::msg::dds_::Name_)")
-    return f"{parts[0]}/msg/{parts[3][:-1]}"
+    return f"{parts[0]}/{parts[1]}/{parts[3][:-1]}"
 
 
 def _full(name: str, pkg: str | None = None) -> str:
@@ -76,7 +96,7 @@ def _definitions() -> dict[str, list[tuple[str, str, str | None, bool]]]:
     """Every message type in ``MSGDEFS`` (and their dependencies) → fields (name, element type,
     array size: None scalar, '' unbounded, 'N' fixed, '<=N' bounded; element is a message)."""
     out: dict[str, list] = {}
-    for top, text in MSGDEFS.items():
+    for top, text in {**MSGDEFS, **SRVDEFS}.items():
         sections = re.split(r"^=+\s*$", text, flags=re.M)
         for k, sec in enumerate(sections):
             lines = sec.strip().splitlines()
@@ -104,6 +124,8 @@ def _definitions() -> dict[str, list[tuple[str, str, str | None, bool]]]:
                 size = None if m["arr"] is None else (("<=" if m["bound"] else "") + m["n"])
                 is_msg = base not in _PRIMS and base not in ("string", "wstring")
                 fields.append((fname, _full(base, pkg) if is_msg else base, size, is_msg))
+            if "/srv/" in name:  # rmw_cyclonedds' request header leads every request and reply
+                fields = [("guid", "uint64", None, False), ("seq", "int64", None, False), *fields]
             out[name] = fields
     return out
 
