@@ -1,6 +1,7 @@
-"""The house as a newcomer reads it: every package is listed where the docs say it is, the
-import contracts of pyproject.toml (import-linter) hold, and no import circle hides anywhere
-(deferred imports inside functions counted: the AST of every module is walked)."""
+"""The house as a newcomer reads it: every package is listed in the package map of
+docs/architecture.md, the import contracts of pyproject.toml (import-linter) hold, and no import
+circle hides anywhere (deferred imports inside functions counted: the AST of every module is
+walked)."""
 
 from __future__ import annotations
 
@@ -24,16 +25,16 @@ def _packages() -> list[str]:
 
 
 def _where_things_live() -> str:
-    text = (ROOT / "README.md").read_text()
+    text = (ROOT / "docs" / "architecture.md").read_text()
     m = re.search(r"^## Where things live\n(.*?)(?=^## |\Z)", text, re.S | re.M)
-    assert m, "README.md has no '## Where things live' section"
+    assert m, "docs/architecture.md has no '## Where things live' section"
     return m.group(1)
 
 
-def test_every_package_is_listed_in_the_readme():
+def test_every_package_is_listed_in_the_package_map():
     block = _where_things_live()
     missing = [p for p in _packages() if not re.search(rf"^\s+{re.escape(p)}/\s", block, re.M)]
-    assert not missing, f"README.md 'Where things live' does not list: {missing}"
+    assert not missing, f"docs/architecture.md 'Where things live' does not list: {missing}"
 
 
 def test_every_package_is_described_in_docs_architecture():

@@ -1,6 +1,7 @@
-"""The benches behind the README's sizes and times: dataset size (recorded and planned), gp.pt
-per variance option, one uncached NMPC compile, a test file's duration. Real parts only: a
-recorded simulator dataset, a fitted GP, the C compiler, a pytest subprocess."""
+"""The benches behind the docs' sizes and times: dataset size (recorded and planned,
+docs/simulator.md), gp.pt per variance option and one uncached NMPC compile (docs/deploy.md), a
+test file's duration (docs/runtime.md). Real parts only: a recorded simulator dataset, a fitted
+GP, the C compiler, a pytest subprocess."""
 
 from __future__ import annotations
 
