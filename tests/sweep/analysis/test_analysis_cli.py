@@ -57,7 +57,7 @@ def test_help_imports_no_training_stack():
     code = (
         "import sys; from vinet_lightning.sweep.analysis.__main__ import main\n"
         "try:\n    main(['--help'])\nexcept SystemExit:\n    pass\n"
-        "print(sorted(m for m in ('torch', 'lightning', 'sklearn', 'timm') if m in sys.modules))"
+        "print(sorted(m for m in ('lightning', 'sklearn', 'timm', 'scipy.signal') if m in sys.modules))"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip().splitlines()[-1] == "[]"

@@ -21,7 +21,6 @@ from pathlib import Path
 import numpy as np
 
 from vinet_lightning.config import conf_path
-from vinet_lightning.preprocess.resample import ImuResampler
 from vinet_lightning.provenance import write_result
 
 __all__ = ["add_arguments", "band_rms", "features", "nearest_centroid", "run", "windows"]
@@ -47,6 +46,8 @@ def simulate(terrain: str, seed: int, seconds: float):
 
 def windows(t: np.ndarray, x: np.ndarray, rate: float, length: int = 60) -> np.ndarray:
     """(M, length, 6) windows at ``rate`` Hz, one per second (data/'s resampler)."""
+    from vinet_lightning.preprocess.resample import ImuResampler  # scipy.signal: 3 s to import
+
     rs = ImuResampler(t, x, rate, 0.1)
     starts = np.arange(2.0, t[-1] - length / rate - 0.1, 1.0)
     w, ok = rs.sample(starts[:, None] + np.arange(length) / rate)
