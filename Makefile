@@ -94,14 +94,14 @@ nav: setup  ## full-size controllers, eq. (1) label table (conf/labels/sim_eq1.y
 	$(PY) -m vinet_lightning.nav navigate --controllers out/controllers --baselines all --force
 
 BOREALTC ?= ../shared/data/borealtc
-BTC_OUT ?= sweeps/results/borealtc-nested
-BTC_RUN ?= --protocol protocol by_log
-borealtc: setup  ## real Husky data: import BorealTC; IMU branch (spectral) with hyper-parameters chosen on inner folds of each training split, 3 seeds x 5 folds of 2 protocols, + SVM-PCA; table in $(BTC_OUT)/ (many hours on 2 cores; resumable) [BTC_OUT=dir BTC_RUN=...]
+BTC_OUT ?= sweeps/results/borealtc_nested
+borealtc: setup  ## real Husky data: import BorealTC; the nested protocol through LightningCLI sweeps: sweeps/borealtc_nested_inner.yaml scores the candidates on inner folds of each training split, sweeps/borealtc_nested.yaml refits each outer fold's choice with 3 seeds (5 folds x 2 protocols), + SVM-PCA (sweeps/borealtc_svm.yaml); report in $(BTC_OUT)/ (many hours on 2 cores; resumable) [BTC_OUT=dir STORAGE=url WORKERS=n]
 	$(PY) -m vinet_lightning.data import borealtc $(BOREALTC) out/borealtc/runs
 	$(PY) -m vinet_lightning.data import borealtc $(BOREALTC) out/borealtc/partitions --partition-s 5
-	nice $(PY) bench/bench_borealtc.py nested $(BTC_RUN) --out $(BTC_OUT)
-	nice $(PY) bench/bench_borealtc.py run $(BTC_RUN) --model svm --out $(BTC_OUT)
-	$(PY) bench/bench_borealtc.py report --out $(BTC_OUT)
+	nice $(PY) -m vinet_lightning.sweep run borealtc_nested_inner --storage $(STORAGE) --workers $(WORKERS)
+	nice $(PY) -m vinet_lightning.sweep run borealtc_nested --storage $(STORAGE) --workers $(WORKERS)
+	nice $(PY) -m vinet_lightning.sweep run borealtc_svm --storage $(STORAGE) --workers $(WORKERS)
+	$(PY) -m vinet_lightning.sweep.analysis borealtc --export --storage $(STORAGE) --out $(BTC_OUT)
 
 MLFLOW_PORT ?= 5000
 mlflow-ui: setup  ## browse registered models and runs on http://127.0.0.1:5000/#/models [MLFLOW_PORT=5000]

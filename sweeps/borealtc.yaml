@@ -9,9 +9,10 @@
 # VINet default (30 Hz, D = 60). Normalisation statistics always come from the training folds.
 # The hyper-parameters here are the experiment's, fixed: this grid does NOT choose them. The honest
 # protocol (hyper-parameters chosen on inner folds of each training split only, 3 seeds per fold,
-# mean ± std over seeds x folds) is `make borealtc` (bench/bench_borealtc.py nested, into
-# sweeps/results/borealtc-nested/). Seeds vary the initialisation only: the folds stay fixed
-# (data.init_args.seed: 0), so each row is 5 folds x 3 seeds of one split.
+# mean ± std over seeds x folds) is `make borealtc` (sweeps/borealtc_nested_inner.yaml, then
+# sweeps/borealtc_nested.yaml; its committed figures: sweeps/results/borealtc-nested/). Seeds
+# vary the initialisation only: the folds stay fixed (data.init_args.seed: 0), so each row is
+# 5 folds x 3 seeds of one split.
 # Import first (make borealtc does it), then:
 #   make sweep SWEEP=borealtc [WORKERS=2]
 description: BorealTC - IMU branch (6/8/10 channels) and SVM-PCA, 5 folds, published protocol and whole runs held out.

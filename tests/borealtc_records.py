@@ -1,26 +1,13 @@
-"""bench/bench_borealtc.py loaded as a module, and the fold records its report reads: outer
-(nested) results and the inner-fold results that make their choices (tests/bench and tests/logs).
-"""
+"""The fold records the BorealTC report (sweep/analysis/borealtc.py) reads: outer (nested)
+results and the inner-fold results that make their choices (tests/sweep)."""
 
 from __future__ import annotations
 
-import importlib.util
 import json
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
 CANDS = {"f16e8": {"filters": 16, "epochs": 8}, "f32e12": {"filters": 32, "epochs": 12}}
 ROW = "protocol/protocol/spectral/10/nested"
-
-
-def load_bench():
-    """bench/bench_borealtc.py as a fresh module (bench/ is not a package)."""
-    spec = importlib.util.spec_from_file_location(
-        "bench_borealtc", ROOT / "bench" / "bench_borealtc.py"
-    )
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
 
 
 def outer(fold: int, seed: int, chosen: str = "f16e8", data: str = "abc", **changes) -> dict:

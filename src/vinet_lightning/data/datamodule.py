@@ -57,6 +57,8 @@ class VINetDataModule(L.LightningDataModule):
         guard_s: float = 3.0,
         folds: int = 0,
         fold: int = 0,
+        inner_folds: int = 0,
+        inner_fold: int = 0,
         seed: int = 0,
         augment: bool = False,
         drop_last: bool = False,
@@ -81,7 +83,8 @@ class VINetDataModule(L.LightningDataModule):
             skipped).
         prep_config: preprocessing YAML (default conf/data/default.yaml); cache_dir, pairing
         (``nearest``/``same_time``) override it. val/test_fraction, block_s, guard_s, folds, fold,
-        seed: see ``splits.SplitSpec``. augment: train-time augmentations (never on val/test).
+        seed, inner_folds, inner_fold (by_log: inner folds of an outer fold's training logs):
+        see ``splits.SplitSpec``. augment: train-time augmentations (never on val/test).
         """
         super().__init__()
         if modality not in ("both", "image", "imu"):
@@ -97,7 +100,16 @@ class VINetDataModule(L.LightningDataModule):
         self.unlisted = unlisted
         self.sources = [sources] if isinstance(sources, str) else list(sources)
         self.spec = SplitSpec(
-            split, val_fraction, test_fraction, block_s, guard_s, folds, fold, seed
+            split,
+            val_fraction,
+            test_fraction,
+            block_s,
+            guard_s,
+            folds,
+            fold,
+            seed,
+            inner_folds,
+            inner_fold,
         )
         if label_table is None and self.catalog.name == DEFAULT_CATALOG:
             label_table = "paper"  # the paper's transcribed table for the paper's catalog

@@ -17,13 +17,16 @@ seeded shuffle. Samples closer than ``guard_s`` to a sample of another split in 
 dropped (from the more plentiful split), so frames and overlapping IMU windows never straddle two
 splits. ``folds`` > 1 turns the held-out part into fold ``fold`` of a k-fold partition (val in
 ``known_unknown``, test otherwise). Navigation-only terrains and terrains the catalog lacks are
-never in a split.
+never in a split. ``by_log`` also nests: ``inner_folds`` > 1 splits only the training logs (train
++ val) of outer fold ``fold`` of ``folds``, into ``inner_folds`` folds with inner fold
+``inner_fold`` as the test set; the outer fold's test logs are in no split (model selection on
+inner folds never reads them).
 """
 
 from __future__ import annotations
 
 import zlib
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -60,6 +63,8 @@ class SplitSpec:
     folds: int = 0
     fold: int = 0
     seed: int = 0
+    inner_folds: int = 0
+    inner_fold: int = 0
 
     def __post_init__(self) -> None:
         if self.name not in SPLIT_KINDS and self.name not in PAPER_SPLITS:
@@ -69,6 +74,15 @@ class SplitSpec:
             )
         if self.folds > 1 and not 0 <= self.fold < self.folds:
             raise ConfigError(f"fold: {self.fold} not in [0, {self.folds})")
+        if self.inner_folds > 1:
+            if self.kind != "by_log" or self.folds < 2:
+                raise ConfigError(
+                    f"inner_folds: {self.inner_folds} needs split by_log with folds > 1 (the "
+                    f"outer folds whose training logs it splits), not split {self.name} with "
+                    f"folds {self.folds}"
+                )
+            if not 0 <= self.inner_fold < self.inner_folds:
+                raise ConfigError(f"inner_fold: {self.inner_fold} not in [0, {self.inner_folds})")
         if not (0 <= self.val_fraction < 1 and 0 < self.test_fraction < 1):
             raise ConfigError("need 0 <= val_fraction < 1 and 0 < test_fraction < 1")
 
@@ -191,8 +205,17 @@ def _by_log(
 
     Each log goes to the part whose per-terrain sample counts lag their target most (relative to
     the terrain's total); with ``folds`` > 1 the logs are dealt into k folds that way first and
-    fold ``fold`` is the test set. Val is then carved from the remaining logs the same way.
+    fold ``fold`` is the test set. Val is then carved from the remaining logs the same way. With
+    ``inner_folds`` > 1 the train + val logs of that outer split are split again the same way
+    (``inner_fold`` of ``inner_folds`` as test); the outer test logs get no split.
     """
+    if spec.inner_folds > 1:
+        outer = _by_log(log_id, terrain, replace(spec, inner_folds=0, inner_fold=0), cat)
+        inner = replace(spec, folds=spec.inner_folds, fold=spec.inner_fold, inner_folds=0)
+        split = np.full(len(terrain), NONE, dtype=np.int8)
+        rows = np.flatnonzero((outer == TRAIN) | (outer == VAL))
+        split[rows] = _by_log(log_id[rows], terrain[rows], inner, cat)
+        return split
     classes = list(spec.classes(cat))
     use = np.isin(terrain, classes)
     split = np.full(len(terrain), NONE, dtype=np.int8)

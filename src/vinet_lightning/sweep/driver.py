@@ -18,6 +18,7 @@ from vinet_lightning.errors import UserError
 from vinet_lightning.sweep import tracking
 from vinet_lightning.sweep.plots import write_plots
 from vinet_lightning.sweep.results import write_tables
+from vinet_lightning.sweep.selection import resolve
 from vinet_lightning.sweep.spec import SweepSpec, load_spec
 from vinet_lightning.sweep.storage import open_storage, public_url, resolve_url, study_lock
 from vinet_lightning.sweep.study import open_study
@@ -50,6 +51,10 @@ def _load(spec_name: str, storage: str | None, study: str | None, profile: str |
     name = study_name_for(spec, prof, study)
     url = resolve_url(storage)
     st = open_storage(url, spec.heartbeat_interval if hb else None, spec.grace_period)
+    spec, picks = resolve(spec, st, lambda chooser: study_name_for(chooser, prof, None))
+    for pick in picks.values():
+        means = ", ".join(f"{o} {m:.4f}" for o, m in pick["mean"].items())
+        print(f"select {pick['where']}: {means} -> {pick['chosen']}")
     return spec, prof, name, url, st
 
 
@@ -153,7 +158,7 @@ def run_sweep(
         raise UserError(f"--workers {workers}: give 1 or more")
     spec = load_spec(spec_name)
     prof = _profile(spec, profile)
-    validate_spec(spec, prof)
+    validate_spec(spec.with_selection(None), prof)  # a refit spec: every option it may choose
     # the validation imported the training stack: fork the trial launchers now, while this
     # process has no threads and no database connections yet
     launchers = _fork_launchers(workers)

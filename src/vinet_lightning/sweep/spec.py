@@ -5,7 +5,10 @@ through that CLI. Parameters are either CLI keys (``model.net.shared_dim: [256, 
 *choices* whose options bundle config fragments, CLI settings and the command (``svm`` for the
 SVM-PCA baseline), so a table row such as "IMU branch" is one label. ``grid`` is a product of
 parameters, or a list of products (their union) when the table's rows are not a full product;
-``search`` holds distributions for a sampler (TPE) instead.
+``search`` holds distributions for a sampler (TPE) instead. ``select`` makes a refit spec: one
+choice of its cells is taken from another (grid) spec's study, per combination of the ``by``
+parameters, as the option with the best mean ``metric`` there (inner folds choose, the refit
+tests on the outer fold; sweep/selection.py).
 """
 
 from __future__ import annotations
@@ -13,7 +16,7 @@ from __future__ import annotations
 import hashlib
 import itertools
 import json
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Literal
 
@@ -24,6 +27,7 @@ __all__ = [
     "Cell",
     "Choice",
     "Distribution",
+    "Selection",
     "SweepSpec",
     "TableSpec",
     "cli_value",
@@ -73,6 +77,20 @@ class TableSpec:
 
 
 @dataclass(frozen=True)
+class Selection:
+    """``select:`` of a refit spec: its choice ``choice`` is, per value combination of ``by``,
+    the option of that choice with the best mean ``metric`` over the cells of spec ``spec``'s
+    study that share those values (the choice's options, and those of ``by`` choices the refit
+    spec does not define, come from that spec)."""
+
+    spec: str
+    choice: str
+    by: tuple[str, ...]
+    metric: str
+    direction: str = "maximize"
+
+
+@dataclass(frozen=True)
 class Cell:
     """One grid cell: parameter values (choice labels or CLI values) and a seed."""
 
@@ -114,6 +132,7 @@ class SweepSpec:
     grace_period: int
     table: TableSpec
     experiment: str
+    select: Selection | None = None
 
     @property
     def is_grid(self) -> bool:
@@ -177,10 +196,46 @@ class SweepSpec:
                 return self.choices[name][str(value)].command
         return "fit"
 
+    def with_selection(self, chosen: dict[str, str] | None) -> SweepSpec:
+        """A refit spec with its selected choice filled in: per ``by`` combination of each grid
+        block (key: :meth:`selection_key`), the option ``chosen`` names, or with ``chosen`` None
+        every option (the plan that validation parses). A spec without ``select``: itself."""
+        if self.select is None:
+            return self
+        sel = self.select
+        options = tuple(self.choices[sel.choice])
+        blocks = []
+        for block in self.grid:
+            rest = {k: v for k, v in block.items() if k not in sel.by}
+            for combo in itertools.product(*(block[b] for b in sel.by)):
+                where = dict(zip(sel.by, combo))
+                pick = options if chosen is None else (chosen[self.selection_key(where)],)
+                blocks.append({**{b: (v,) for b, v in where.items()}, **rest, sel.choice: pick})
+        return replace(self, grid=tuple(blocks))
+
+    def selection_key(self, where: dict[str, Any]) -> str:
+        """The identity of one ``by`` combination (``where``: by-parameter -> value)."""
+        assert self.select is not None
+        return json.dumps({b: where[b] for b in self.select.by}, sort_keys=True)
+
+    def selection_combos(self) -> list[dict[str, Any]]:
+        """Every ``by`` combination of the grid, in spec order (each once)."""
+        assert self.select is not None
+        out, seen = [], set()
+        for block in self.grid:
+            for combo in itertools.product(*(block[b] for b in self.select.by)):
+                where = dict(zip(self.select.by, combo))
+                if self.selection_key(where) not in seen:
+                    seen.add(self.selection_key(where))
+                    out.append(where)
+        return out
+
     def fingerprint(self, profile: str | None) -> str:
         """A hash of what the trials run (a study refuses a different spec under its name)."""
+        extra = {"select": vars(self.select)} if self.select else {}  # others' hashes unchanged
         blob = json.dumps(
             {
+                **extra,
                 "base": self.base,
                 "profile": profile,
                 "fixed": self.fixed,
@@ -278,6 +333,15 @@ class _TableFile:
 
 
 @dataclass(frozen=True)
+class _SelectFile:
+    spec: str
+    choice: str
+    by: list[str]
+    metric: str
+    direction: Literal["maximize", "minimize"] = "maximize"
+
+
+@dataclass(frozen=True)
 class _SpecFile:
     """The top level of ``sweeps/<name>.yaml`` (see the module docstring)."""
 
@@ -297,6 +361,7 @@ class _SpecFile:
     heartbeat: _HeartbeatFile | None = None
     table: _TableFile | None = None
     experiment: str | None = None
+    select: _SelectFile | None = None
 
 
 def _err(path: Path, where: str, msg: str) -> ConfigError:
@@ -429,6 +494,7 @@ def load_spec(name_or_path: str | Path) -> SweepSpec:
             path, "base", "give the training --config fragments (e.g. conf/experiment/cls5.yaml)"
         )
     choices = _choices(path, raw.choices)
+    select = _select(path, raw.select, choices)
     grid = _grid(path, raw.grid, choices)
     search = _search(path, raw.search)
     if bool(grid) == bool(search):
@@ -455,6 +521,18 @@ def load_spec(name_or_path: str | Path) -> SweepSpec:
     if interval <= 0 or grace <= interval:
         raise _err(path, "heartbeat", "interval > 0 and grace > interval (seconds)")
     params = [n for b in grid for n in b] or list(search)
+    if select is not None:
+        if not grid:
+            raise _err(path, "select", "a refit spec is a grid sweep (give grid:)")
+        bad = [b for b in select.by if any(b not in block for block in grid)]
+        if select.choice in params or bad:
+            raise _err(
+                path,
+                "select",
+                f"every grid block names the by parameters {list(select.by)} and not the "
+                f"selected choice {select.choice!r} (it is filled in from {select.spec})",
+            )
+        params.append(select.choice)
     metric = raw.objective.metric
     table = _table(path, raw.table, list(dict.fromkeys(params)))
     if not table.metrics:
@@ -480,4 +558,32 @@ def load_spec(name_or_path: str | Path) -> SweepSpec:
         grace_period=grace,
         table=table,
         experiment=raw.experiment or f"sweep-{path.stem}",
+        select=select,
     )
+
+
+def _select(path: Path, raw: _SelectFile | None, choices: dict) -> Selection | None:
+    """``select:``: the choosing spec's own choices (the selected one and the ``by`` ones this
+    spec does not define) join this spec's; one defined in both must be the same."""
+    if raw is None:
+        return None
+    if not raw.by:
+        raise _err(path, "select.by", "name the parameters the choice is made per (e.g. fold)")
+    other = load_spec(raw.spec)
+    if other.select is not None or not other.is_grid:
+        raise _err(path, "select.spec", f"{raw.spec}: the choosing spec is a plain grid spec")
+    if raw.choice not in other.choices:
+        raise _err(
+            path,
+            "select.choice",
+            f"{raw.choice!r} is not a choice of {other.path} ({list(other.choices)})",
+        )
+    for name in (raw.choice, *raw.by):
+        if name not in other.choices:
+            continue
+        if name in choices and choices[name] != other.choices[name]:
+            raise _err(
+                path, f"choices.{name}", f"differs from {other.path}'s (they must mean the same)"
+            )
+        choices[name] = other.choices[name]
+    return Selection(raw.spec, raw.choice, tuple(raw.by), raw.metric, raw.direction)

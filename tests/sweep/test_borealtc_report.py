@@ -1,23 +1,31 @@
-"""bench/bench_borealtc.py report: a nested row is refused when its members disagree on anything
+"""The BorealTC report (sweep/analysis/borealtc.py): a nested row is refused when its members disagree on anything
 they must share: the data they ran on, the choice of the seeds of one fold, the hyper-parameters
 of the chosen candidate, and the choice its inner folds make (real fold files written and read
 back by the report)."""
 
 from __future__ import annotations
 
+import argparse
 import json
 from pathlib import Path
 
 import pytest
 
-from borealtc_records import ROW, inner_choosing, load_bench, outer, write_runs
+from borealtc_records import ROW, inner_choosing, outer, write_runs
+from vinet_lightning.errors import UserError
+from vinet_lightning.sweep.analysis import borealtc
 
 
 def _report(tmp_path: Path, records: list[dict], capsys) -> tuple[int, str]:
+    """The report through its CLI functions; (2, the error) for a refused row, as the CLI."""
     write_runs(tmp_path, records)
     capsys.readouterr()
-    rc = load_bench().main(["report", "--out", str(tmp_path)])
-    return rc, capsys.readouterr().err
+    parser = argparse.ArgumentParser()
+    borealtc.add_arguments(parser)
+    try:
+        return borealtc.run(parser.parse_args(["--out", str(tmp_path)])), ""
+    except UserError as exc:
+        return 2, str(exc)
 
 
 @pytest.fixture
@@ -89,7 +97,7 @@ def test_folds_with_fewer_seeds_are_said_and_the_aim_waits_for_all_folds(tmp_pat
     assert "| 2 (3 runs; seeds per fold 2/1) |" in md
     assert "seeds done per fold [2, 1]" in md
     assert "aim ≥ 95.5 %: not decided (2 of 5 outer folds done)" in md
-    bench = load_bench()
+    bench = borealtc
     assert bench.aim_status("protocol", 95.6, 0.7, 5).startswith("aim ≥ 95.5 %: met (mean 95.60")
     assert bench.aim_status("by_log", 89.0, 2.0, 5).startswith("aim ≥ 90.0 %: not met")
 
@@ -106,7 +114,7 @@ def test_folds_choosing_differently_are_reported_and_another_lr_is_refused(tmp_p
     md = (tmp_path / "results.md").read_text()
     assert "## Nested protocol" in md and "fold 0: `f16e8`, fold 1: `f32e12`" in md
     assert "partial: 2 of 5 outer folds done" in md
-    bench = load_bench()
+    bench = borealtc
     assert bench.versus_peer(95.0, 1.0).startswith("on par with the peer's 94.52 %")
     assert bench.versus_peer(96.0, 1.0).startswith("above")
     records[1] = outer(0, 1, lr=3e-4)
