@@ -6,7 +6,10 @@
 # windows every 0.1 s, IMU 100 Hz, wheel data held), fold 0, IMU + wheel velocities + currents:
 #   python -m vinet_lightning fit --config conf/experiment/borealtc.yaml
 # The hyper-parameters below are one fixed candidate (f32e12); `make borealtc` chooses between
-# candidates per outer fold on inner folds of its training logs only (bench/bench_borealtc.py nested).
+# candidates (conf/experiment/borealtc_f16e8.yaml, borealtc_f32e12.yaml) per outer fold on inner
+# folds of its training logs only (sweeps/borealtc_nested_inner.yaml, then the refit
+# sweeps/borealtc_nested.yaml); one inner fold by hand:
+#   --data.init_args.inner_folds 2 --data.init_args.inner_fold 0..1
 # The IMU branch uses the spectral encoder (Hamming spectra of 0.4 s frames every 0.2 s, 32-map
 # CNN; models/imu_spectral.py), 12 epochs; the paper's attention encoder (eq. 2-3) is
 #   --model.net.imu_encoder attention
