@@ -88,7 +88,7 @@ def main(argv: list[str] | None = None) -> int:
     import torch
 
     from vinet_lightning.provenance import write_result
-    from vinet_lightning.registry.model_card import read_checkpoint
+    from vinet_lightning.registry.model_record import read_model_checkpoint
     from vinet_lightning.registry.policy import default_policy_path  # noqa: F401
     from vinet_lightning.registry.register import register
     from vinet_lightning.registry.store import open_store
@@ -103,14 +103,16 @@ def main(argv: list[str] | None = None) -> int:
     )
     uri = f"sqlite:///{tmp / 'registry' / 'mlflow.db'}"
     store = open_store(uri)
-    card = read_checkpoint(ckpt)
+    model_of = read_model_checkpoint(ckpt).model
 
     reg_s = []
     for k in range(args.repeats):
         t = time.perf_counter()
         made = register(store, ckpt=ckpt, controllers=ctl, name=f"bench_{k}")
         reg_s.append(time.perf_counter() - t)
-        assert made.bundle is not None and len(made.bundle.terrains) == len(card.controllers_needed)
+        assert made.bundle is not None and len(made.bundle.terrains) == len(
+            model_of.controllers_needed
+        )
     env = {
         **os.environ,
         "OMP_NUM_THREADS": os.environ.get("OMP_NUM_THREADS", "1"),
@@ -149,7 +151,7 @@ def main(argv: list[str] | None = None) -> int:
         t = time.perf_counter()
         model = mlflow.pyfunc.load_model("models:/vinet@champion")
         load_s.append(time.perf_counter() - t)
-        if spec is None:  # the version's own PerceptionSpec gives the input shapes
+        if spec is None:  # the version's own ModelDescription gives the input shapes
             spec = model.unwrap_python_model().spec
             p, d, c = spec.patch_px, spec.window, spec.imu_channels
             batch = {
@@ -169,7 +171,7 @@ def main(argv: list[str] | None = None) -> int:
         "version_model_mb": statistics.median(model_mb),
         "version_model_over_checkpoint": statistics.median(model_mb) / (ckpt.stat().st_size / 1e6),
         "version_controllers_mb": ctl_mb / (args.repeats + 1),
-        "controllers": len(card.controllers_needed),
+        "controllers": len(model_of.controllers_needed),
         "register_s_median": statistics.median(reg_s),
         "register_s": reg_s,
         "register_cli_s": cli_s,

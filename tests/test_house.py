@@ -54,9 +54,7 @@ def test_import_contracts_hold():
 
 # module-level circles inside one package that predate the check (each its owner's to untie); the
 # test fails when one is added, and when one of these is gone (then drop it here)
-KNOWN_MODULE_CIRCLES = [
-    ["vinet_lightning.lit.checkpoint", "vinet_lightning.lit.module"],
-]
+KNOWN_MODULE_CIRCLES: list[list[str]] = []
 
 
 def test_the_circle_finder_finds_a_circle():

@@ -31,7 +31,6 @@ trainer:
       experiment_name: borealtc
 model:
   net:
-    num_classes: 5
     modality: imu
     imu_encoder: spectral    # Hamming spectra + CNN; frames in samples at 100 Hz (0.4 s / 0.2 s)
     spectral_frame: 40

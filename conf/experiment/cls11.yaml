@@ -6,9 +6,6 @@ trainer:
     class_path: vinet_lightning.lit.mlflow_logging.VINetMLFlowLogger
     init_args:
       experiment_name: cls11
-model:
-  net:
-    num_classes: 11
 data:
   class_path: vinet_lightning.data.VINetDataModule
   init_args:

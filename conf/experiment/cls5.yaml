@@ -12,9 +12,6 @@ trainer:
     class_path: vinet_lightning.lit.mlflow_logging.VINetMLFlowLogger
     init_args:
       experiment_name: cls5
-model:
-  net:
-    num_classes: 5
 data:
   class_path: vinet_lightning.data.VINetDataModule
   init_args:

@@ -10,7 +10,6 @@ trainer:
       experiment_name: synthetic
 model:
   net:
-    num_classes: 5
     backbone: test_efficientnet
     patch_size: 32
     shared_dim: 32

@@ -2,7 +2,7 @@
 # Loaded as defaults by `python -m vinet_lightning`; experiments and profiles override parts.
 model:
   net:
-    num_classes: 5
+    num_classes: null         # the data's: its terrain catalog + split decide the classes
     modality: both            # both | image | imu
     backbone: efficientnet_b0 # any timm model name
     pretrained: "off"         # "off" | timm | lite0_pypi | path/to/weights.(pth|safetensors)

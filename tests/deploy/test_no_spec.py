@@ -39,8 +39,8 @@ def test_a_checkpoint_without_a_spec_is_one_error_saying_how(trained, tmp_path, 
 
 
 def test_a_checkpoint_with_its_preprocessing_gets_its_spec_and_upgrades_once(trained, tmp_path):
+    from vinet_lightning.artifacts.checkpoint_dict import read_checkpoint_dict
     from vinet_lightning.lit.checkpoint import main as checkpoint_cli
-    from vinet_lightning.lit.checkpoint import read_checkpoint_dict
     from vinet_lightning.registry.pyfunc_model import VINetPyfunc
 
     _, ckpt, _ = trained

@@ -161,3 +161,21 @@ def test_test_of_a_checkpoint_does_not_read_the_pretrained_weights_again(workdir
     main(["test", *args, "--ckpt_path", str(workdir / "runs/synthetic/checkpoints/best.ckpt")])
     (run,) = _runs(mlflow_client)
     assert run.data.params["net/pretrained"] == str(weights) and "test/acc" in run.data.metrics
+
+
+def test_num_classes_is_the_datamodules_and_a_disagreeing_one_is_refused(workdir, capsys):
+    """conf/experiment/synthetic.yaml states no model.net.num_classes: the synthetic datamodule
+    states its own (5); `--model.net.num_classes 3` disagrees: one error naming both, before
+    training."""
+    from vinet_lightning.lit.cli import cli
+
+    made = cli(["--config", SYNTHETIC, *QUICK], run=False)
+    assert made.config["model"]["net"]["num_classes"] is None
+    assert made.model.net is None and made.datamodule.num_classes == 5
+    with pytest.raises(SystemExit) as info:
+        main(["fit", "--config", SYNTHETIC, *QUICK, "--model.net.num_classes", "3"])
+    assert info.value.code == 2
+    err = capsys.readouterr().err
+    assert "model.net.num_classes is 3, but data (SyntheticDataModule) has 5 classes" in err
+    assert "Traceback" not in err
+    assert not (workdir / "runs/synthetic/checkpoints/last.ckpt").exists()

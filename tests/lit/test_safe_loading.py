@@ -55,19 +55,16 @@ def test_the_payload_is_real(evil):
 
 
 def test_readers_refuse_it(evil):
-    from vinet_lightning.lit.checkpoint import (
-        CheckpointRefused,
-        load_vinet_checkpoint,
-        read_checkpoint_dict,
-    )
-    from vinet_lightning.registry.model_card import read_checkpoint
+    from vinet_lightning.artifacts.checkpoint_dict import CheckpointRefused, read_checkpoint_dict
+    from vinet_lightning.lit.checkpoint import load_vinet_checkpoint
+    from vinet_lightning.registry.model_record import read_model_checkpoint
     from vinet_lightning.registry.pyfunc_model import VINetPyfunc
 
     path, marker = evil
     for call in (
         lambda: read_checkpoint_dict(path),
         lambda: load_vinet_checkpoint(path),
-        lambda: read_checkpoint(path),
+        lambda: read_model_checkpoint(path),
         lambda: VINetPyfunc().load(str(path)),
     ):
         with pytest.raises(
@@ -135,7 +132,7 @@ def test_registry_and_deploy_refuse_it(workdir, evil, capsys):
 
 def test_a_real_checkpoint_still_loads(tmp_path):
     """Weights only reads what fit writes (tensors, plain data): nothing to allow-list."""
-    from vinet_lightning.lit.checkpoint import read_checkpoint_dict
+    from vinet_lightning.artifacts.checkpoint_dict import read_checkpoint_dict
 
     path = tmp_path / "plain.ckpt"
     torch.save({"state_dict": {"w": torch.ones(2)}, "vinet": {"net": {"window": 60}}}, path)

@@ -78,13 +78,26 @@ def test_register_makes_a_complete_version(champion, capsys):
     assert json.loads((arts / "spec.json").read_text()) == mine["vinet"]["spec"]
     assert mine["vinet"]["spec"] == full["vinet"]["spec"]
     assert (arts / "config" / "config_fit.yaml").is_file()
-    assert json.loads((arts / "catalog.json").read_text())["known"] == KNOWN
-    assert json.loads((arts / "class_names.json").read_text()) == KNOWN
-    assert json.loads((arts / "label_map.json").read_text())["label_map"] == {
-        "green_carpet": "black_carpet",
-        "rocky_surface": "concrete",
-    }
-    assert json.loads((arts / "normalization.json").read_text())["imu_mean"] == MEAN
+    # the description once (spec.json), read back as the checkpoint's; the origin beside it
+    from vinet_lightning.registry.model_record import read_model_checkpoint
+
+    model = got.record.model
+    assert model == read_model_checkpoint(champion.ckpt).model
+    assert model.format == "vinet_model/2" and model.calibration.temperature == 1.0
+    assert list(model.catalog["known"]) == list(model.class_names) == KNOWN
+    assert model.label_map == {"green_carpet": "black_carpet", "rocky_surface": "concrete"}
+    assert list(model.imu_mean) == pytest.approx(MEAN)
+    card = json.loads((arts / "vinet.json").read_text())
+    assert card["format"] == "vinet_version/2" and sorted(card) == [
+        "controllers",
+        "format",
+        "origin",
+    ]
+    assert card["origin"]["checkpoint_sha256"] == full_sha == got.record.origin.checkpoint_sha256
+    assert card["origin"]["mlflow_run_id"] == champion.run_id
+    assert card["controllers"]["terrains"] == KNOWN
+    for copy in ("catalog.json", "class_names.json", "label_map.json", "normalization.json"):
+        assert not (arts / copy).exists()  # no second copy of the description's fields
     assert sorted(p.name for p in got.controllers.iterdir() if p.is_dir()) == sorted(KNOWN)
     for t in KNOWN:
         man = json.loads((got.controllers / t / "manifest.json").read_text())

@@ -60,7 +60,7 @@ def test_ui_shows_version_alias_and_controllers(trained, tmp_path, capsys):
         page.goto(f"{url}/{paths['artifacts']}")
         page.wait_text("MLmodel", "artifacts")
         page.click_text("artifacts")
-        page.wait_text("model.ckpt", "controllers", "vinet.json", "catalog.json")
+        page.wait_text("model.ckpt", "controllers", "vinet.json", "spec.json")
         page.click_text("controllers")
         page.wait_text("controllers.json", *KNOWN)
         page.click_text("grass")

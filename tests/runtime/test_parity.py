@@ -17,10 +17,13 @@ from vinet_lightning.runtime.replay import replay
 
 @pytest.fixture(scope="module")
 def ckpt_spec(trained):
-    """The PerceptionSpec the checkpoint itself carries (written at fit)."""
-    from vinet_lightning.lit.checkpoint import read_checkpoint_dict, spec_from_checkpoint
+    """The ModelDescription the checkpoint itself carries (written at fit)."""
+    from vinet_lightning.artifacts.checkpoint_dict import (
+        description_from_checkpoint,
+        read_checkpoint_dict,
+    )
 
-    return spec_from_checkpoint(read_checkpoint_dict(trained[1]), "checkpoint")
+    return description_from_checkpoint(read_checkpoint_dict(trained[1]), "checkpoint")
 
 
 def test_replayed_samples_are_bit_identical_to_process_log(robot_bundle, log, settings, ckpt_spec):
@@ -99,8 +102,11 @@ def test_changing_d_in_the_preprocessing_changes_model_checkpoint_manifest_and_r
     import yaml
 
     from vinet_lightning.__main__ import main
+    from vinet_lightning.artifacts.checkpoint_dict import (
+        description_from_checkpoint,
+        read_checkpoint_dict,
+    )
     from vinet_lightning.config import conf_path, load_yaml
-    from vinet_lightning.lit.checkpoint import read_checkpoint_dict, spec_from_checkpoint
     from vinet_lightning.preprocess.settings import prep_config_from_resolved
     from vinet_lightning.runtime.imu_window import ImuWindows
 
@@ -120,7 +126,7 @@ def test_changing_d_in_the_preprocessing_changes_model_checkpoint_manifest_and_r
     )
     raw40 = read_checkpoint_dict(tmp_path / "runs" / "checkpoints" / "best.ckpt")
     raw60 = read_checkpoint_dict(ckpt60)
-    spec40 = spec_from_checkpoint(raw40, "d40")
+    spec40 = description_from_checkpoint(raw40, "d40")
     assert (ckpt_spec.window, spec40.window) == (60, 40)
     assert raw40["hyper_parameters"]["net"]["window"] == 40 == spec40.net["window"]
     # the network: the IMU branch's weights follow D, nothing else changes shape

@@ -146,13 +146,13 @@ def _run_config(src: _Source, opt: BuildOptions, run_id: str | None, tmp: Path) 
 
 
 def parity_samples(
-    card, src: _Source, opt: BuildOptions, tmp: Path
+    rec, src: _Source, opt: BuildOptions, tmp: Path
 ) -> tuple[np.ndarray, np.ndarray, str]:
     """Up to ``opt.samples`` real validation samples of the run, as raw model inputs: uint8
     patches (B,3,P,P) and IMU windows in physical units (B,D,C); and where they came from."""
     import torch
 
-    cfg = _run_config(src, opt, card.mlflow_run_id, tmp)
+    cfg = _run_config(src, opt, rec.origin.mlflow_run_id, tmp)
     data = (cfg or {}).get("data") or {}
     class_path = data.get("class_path", "vinet_lightning.data.VINetDataModule")
     init = dict(data.get("init_args") or {})
@@ -188,8 +188,8 @@ def parity_samples(
     image = batch["image"][:n]
     if image.dtype != torch.uint8:
         image = (image.float() * 255).round().clamp(0, 255).to(torch.uint8)
-    mean = torch.tensor(card.imu_mean, dtype=torch.float32)
-    std = torch.tensor(card.imu_std, dtype=torch.float32)
+    mean = torch.tensor(rec.model.imu_mean, dtype=torch.float32)
+    std = torch.tensor(rec.model.imu_std, dtype=torch.float32)
     imu = batch["imu"][:n].float() * std + mean  # back to physical units
     where = f"{n} validation samples of {init.get('sources', class_path)}"
     return image.contiguous().numpy(), imu.contiguous().numpy(), where
@@ -643,7 +643,7 @@ def build_bundle(opt: BuildOptions, say: Callable[[str], None] = print) -> Path:
     from vinet_lightning.atomic import atomic_path, check_overwrite
     from vinet_lightning.lit.checkpoint import load_vinet_checkpoint
     from vinet_lightning.models.raw_input import RawInputVINet
-    from vinet_lightning.registry.model_card import read_checkpoint
+    from vinet_lightning.registry.model_record import read_model_checkpoint
 
     t0 = time.perf_counter()
     if opt.device.startswith("cuda") and not torch.cuda.is_available():
@@ -651,7 +651,8 @@ def build_bundle(opt: BuildOptions, say: Callable[[str], None] = print) -> Path:
     with tempfile.TemporaryDirectory(prefix="vinet-deploy-") as td:
         tmp = Path(td)
         src = _resolve_source(opt, tmp)
-        card = read_checkpoint(src.ckpt)
+        rec = read_model_checkpoint(src.ckpt)
+        card = rec.model
         name = f"{src.name}-v{src.version}" if src.version else src.name
         out = Path(opt.out) / name
         tarball = out.with_name(out.name + ".tar.gz")
@@ -672,7 +673,7 @@ def build_bundle(opt: BuildOptions, say: Callable[[str], None] = print) -> Path:
         model = RawInputVINet(module.net, spec.imu_mean, spec.imu_std).eval().to(opt.device)
         if opt.half:
             model = model.half()
-        image, imu, where = parity_samples(card, src, opt, tmp)
+        image, imu, where = parity_samples(rec, src, opt, tmp)
         say(f"parity inputs: {where}")
         with atomic_path(out) as b:
             (b / "perception").mkdir(parents=True)
@@ -688,9 +689,9 @@ def build_bundle(opt: BuildOptions, say: Callable[[str], None] = print) -> Path:
                 "model": {
                     "name": src.name,
                     "version": src.version,
-                    "run_id": src.run_id or card.mlflow_run_id,
+                    "run_id": src.run_id or rec.origin.mlflow_run_id,
                     "aliases": src.aliases,
-                    "checkpoint_sha256": card.checkpoint_sha256,
+                    "checkpoint_sha256": rec.origin.checkpoint_sha256,
                     "net": net,
                 },
                 "catalog": card.catalog,
@@ -752,9 +753,9 @@ def build_bundle(opt: BuildOptions, say: Callable[[str], None] = print) -> Path:
 def _perception_spec(module, ckpt: Path, say: Callable[[str], None]):
     """The checkpoint's PerceptionSpec (a bundle needs one); says when the training's pairing
     is not the robot's (``same_time``)."""
-    from vinet_lightning.perception.spec import require_spec
+    from vinet_lightning.artifacts.model import require_description
 
-    spec = require_spec(getattr(module, "spec", None), f"checkpoint {ckpt}")
+    spec = require_description(getattr(module, "spec", None), f"checkpoint {ckpt}")
     if spec.synthetic:
         raise UserError(
             f"checkpoint {ckpt}: trained on synthetic tensors, which no robot can compute; a "

@@ -6,20 +6,19 @@ import warnings
 from dataclasses import asdict, fields
 from typing import Any
 
+from vinet_lightning.artifacts.checkpoint_dict import CHECKPOINT_KEY
 from vinet_lightning.errors import ConfigError, UserError
 from vinet_lightning.models.config import VINetConfig
 
 __all__ = [
-    "CHECKPOINT_KEY",
     "check_batch",
     "check_checkpoint",
     "check_checkpoint_classes",
     "check_datamodule",
+    "check_num_classes",
     "data_geometry",
 ]
 
-#: the section every VINet checkpoint carries (format version, class names, network settings)
-CHECKPOINT_KEY = "vinet"
 
 # settings that do not change the weights' shapes or meaning
 _IGNORED = {"pretrained", "dropout"}
@@ -35,13 +34,7 @@ def check_datamodule(dm: Any, cfg: VINetConfig, stage: str | None) -> None:
                 "VINetDataModule batch contract (class_names, imu_channels, ...)"
             )
     classes = list(dm.class_names)
-    if len(classes) != cfg.num_classes:
-        cat = getattr(dm, "catalog", None)
-        of = f" (terrain catalog {cat.name!r}, {cat.source})" if hasattr(cat, "source") else ""
-        raise ConfigError(
-            f"model.net.num_classes is {cfg.num_classes}, but data ({name}){of} has "
-            f"{len(classes)} classes {classes}; set --model.net.num_classes {len(classes)}"
-        )
+    check_num_classes(dm, cfg.num_classes)
     if cfg.uses_imu and int(dm.imu_channels) != cfg.imu_dims:
         raise ConfigError(
             f"model.net.imu_dims is {cfg.imu_dims}, but data ({name}) yields IMU windows with "
@@ -73,9 +66,36 @@ def check_datamodule(dm: Any, cfg: VINetConfig, stage: str | None) -> None:
             warnings.warn(msg, stacklevel=2)
 
 
+def check_num_classes(dm: Any, num_classes: int | None) -> None:
+    """One ConfigError when a stated ``model.net.num_classes`` is not the number of classes of
+    ``dm`` (set up), naming both numbers and the catalog and split that decide the data's; a
+    ``num_classes`` of None (the data's) or one that agrees passes."""
+    classes = list(getattr(dm, "class_names", None) or [])
+    if num_classes is None or len(classes) == num_classes:
+        return
+    raise ConfigError(
+        f"model.net.num_classes is {num_classes}, but data ({type(dm).__name__})"
+        f"{_classes_of(dm)} has {len(classes)} classes {classes}; leave model.net.num_classes "
+        f"out (null: the data's), or set it to {len(classes)}"
+    )
+
+
+def _classes_of(dm: Any) -> str:
+    """Where a datamodule's classes come from: its terrain catalog and split (VINetDataModule),
+    as words for an error; empty for a datamodule that states its classes itself."""
+    cat = getattr(dm, "catalog", None)
+    if not hasattr(cat, "source"):
+        return ""
+    split = getattr(getattr(dm, "spec", None), "name", None)
+    tail = f"; split {split!r}" if split else ""
+    return f" (terrain catalog {cat.name!r}, {cat.source}{tail})"
+
+
 def data_geometry(dm: Any) -> dict[str, int]:
     """``patch_size``, ``imu_dims`` and ``window`` of the samples ``dm`` yields: its
-    preprocessing's (``dm.prep``: VINetDataModule) or its own settings (synthetic data)."""
+    preprocessing's (``dm.prep``: VINetDataModule) or its own settings (synthetic data); and
+    ``num_classes``, its classes (catalog + split, or the synthetic datamodule's own), once
+    ``dm`` is set up."""
     prep = getattr(dm, "prep", None)
     hp = getattr(dm, "hparams", {}) or {}
     if prep is not None and hasattr(prep, "window"):
@@ -89,7 +109,11 @@ def data_geometry(dm: Any) -> dict[str, int]:
             "(prep.patch.size_px, imu_channels, prep.window); give model.net.patch_size, "
             "imu_dims and window"
         )
-    return {"patch_size": int(patch), "imu_dims": int(channels), "window": int(window)}
+    out = {"patch_size": int(patch), "imu_dims": int(channels), "window": int(window)}
+    classes = list(getattr(dm, "class_names", None) or [])
+    if classes:
+        out["num_classes"] = len(classes)
+    return out
 
 
 def _class_counter(dm: Any) -> Any:

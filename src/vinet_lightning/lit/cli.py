@@ -99,7 +99,7 @@ class VINetCLI(LightningCLI):
         pretrained weights are not read again (see ``instantiate_classes``): the checkpoint holds
         the trained ones.
         """
-        from vinet_lightning.lit.checkpoint import read_checkpoint_dict
+        from vinet_lightning.artifacts.checkpoint_dict import read_checkpoint_dict
         from vinet_lightning.lit.checks import check_checkpoint
 
         sub = self.config.get("subcommand")

@@ -10,15 +10,16 @@ from typing import Any
 import lightning.pytorch as pl
 import torch
 
+from vinet_lightning.artifacts.checkpoint_dict import CHECKPOINT_KEY, datamodule_state
+from vinet_lightning.artifacts.model import describe_model
 from vinet_lightning.config import from_dict
 from vinet_lightning.errors import ConfigError
-from vinet_lightning.lit.checkpoint import datamodule_state
 from vinet_lightning.lit.checks import (
-    CHECKPOINT_KEY,
     check_batch,
     check_checkpoint,
     check_checkpoint_classes,
     check_datamodule,
+    check_num_classes,
     data_geometry,
 )
 from vinet_lightning.lit.losses import LossConfig, vinet_loss
@@ -32,7 +33,6 @@ from vinet_lightning.lit.mlflow_logging import log_artifact, publish_test_artifa
 from vinet_lightning.lit.nav_metrics import nav_test_metrics
 from vinet_lightning.models.config import VINetConfig
 from vinet_lightning.models.vinet import VINet
-from vinet_lightning.perception.spec import spec_of
 
 __all__ = ["VINetModule"]
 
@@ -90,7 +90,7 @@ class VINetModule(pl.LightningModule):
         self.loss_config = loss
         # None patch size / IMU dims / window (conf/model/vinet.yaml): the data's, known at setup
         self.net: VINet | None = None if net.derived else VINet(net)
-        self.class_names = [f"class_{i}" for i in range(net.num_classes)]
+        self.class_names = [f"class_{i}" for i in range(net.num_classes or 0)]
         self.terrain_names = list(self.class_names)
         self.catalog: dict[str, Any] | None = None  # the datamodule's terrain catalog (dict)
         self.test_results: dict[str, Any] = {}
@@ -124,9 +124,17 @@ class VINetModule(pl.LightningModule):
 
     def _build_from_data(self, dm: Any) -> None:
         """Build the network with the datamodule's geometry (its preprocessing's window D and
-        patch size, its IMU channels C): one value, one home; the checkpoint then holds them."""
+        patch size, its IMU channels C) and classes (its catalog and split): one value, one
+        home; the checkpoint then holds them. A stated number of classes that disagrees is
+        ``check_datamodule``'s error (it names the catalog and split)."""
         geometry = data_geometry(dm)
         net = self.net_config
+        check_num_classes(dm, net.num_classes)  # before building: it names catalog and split
+        if net.num_classes is None and "num_classes" not in geometry:
+            raise ConfigError(
+                f"data: {type(dm).__name__} has no class names after setup(); model.net."
+                "num_classes is null (the data's): give it, or a datamodule that names its classes"
+            )
         for key, have in (
             ("patch_size", net.patch_size),
             ("imu_dims", net.imu_dims),
@@ -298,11 +306,11 @@ class VINetModule(pl.LightningModule):
             "catalog": self.catalog,
             "mlflow_run_id": run_id_of(self.logger),
         }
-        # the PerceptionSpec, built once here from the network and the datamodule's state
-        # (already in the checkpoint; synthetic data: a spec flagged synthetic)
+        # the ModelDescription, built once here from the network and the datamodule's state
+        # (already in the checkpoint; synthetic data: a description flagged synthetic)
         dm = datamodule_state(checkpoint)
         if dm is not None:
-            section["spec"] = spec_of(section["net"], section, dm, "checkpoint").to_dict()
+            section["spec"] = describe_model(section["net"], section, dm, "checkpoint").to_dict()
         checkpoint[CHECKPOINT_KEY] = section
         hp = checkpoint.get("hyper_parameters")
         if isinstance(hp, dict) and isinstance(hp.get("net"), dict):

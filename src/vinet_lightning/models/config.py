@@ -20,7 +20,8 @@ class VINetConfig:
     """Architecture of VINet; defaults follow the paper's Implementation section.
 
     Fields:
-        num_classes: number of output classes (5 navigation classes in ``cls5``, 11 in ``cls11``).
+        num_classes: number of output classes (5 navigation classes in ``cls5``, 11 in ``cls11``);
+            None: the data's (its terrain catalog and split decide it), filled at setup.
         modality: ``both`` (VINet), ``image`` (IMG branch only) or ``imu`` (IMU branch only).
         backbone: timm model name of the image feature extractor (paper: ``efficientnet_b0``).
         pretrained: ``off`` (random init), ``timm`` (timm's hub; needs internet), ``lite0_pypi``
@@ -57,7 +58,7 @@ class VINetConfig:
             both features).
     """
 
-    num_classes: int = 5
+    num_classes: int | None = 5
     modality: Modality = "both"
     backbone: str = "efficientnet_b0"
     pretrained: str = "off"
@@ -80,7 +81,7 @@ class VINetConfig:
     modality_dropout: float = 0.0
 
     def __post_init__(self) -> None:
-        if self.num_classes < 2:
+        if self.num_classes is not None and self.num_classes < 2:
             raise ConfigError(f"num_classes: need at least 2 classes, got {self.num_classes}")
         if self.modality not in ("both", "image", "imu"):
             raise ConfigError(f"modality: {self.modality!r} is not one of 'both', 'image', 'imu'")
@@ -127,14 +128,18 @@ class VINetConfig:
 
     @property
     def derived(self) -> bool:
-        """Whether a field of the data's geometry (patch size, IMU dims, window) is still None."""
-        return None in (self.patch_size, self.imu_dims, self.window)
+        """Whether a field that is the data's (classes, patch size, IMU dims, window) is None."""
+        return None in (self.num_classes, self.patch_size, self.imu_dims, self.window)
 
-    def resolved(self, patch_size: int, imu_dims: int, window: int) -> VINetConfig:
+    def resolved(
+        self, patch_size: int, imu_dims: int, window: int, num_classes: int | None = None
+    ) -> VINetConfig:
         """The fields left None filled with the data's values (a given value stays, and must
         then match: see ``lit.checks.check_datamodule``); every check runs again."""
+        given = self.num_classes if self.num_classes is not None else num_classes
         return dataclasses.replace(
             self,
+            num_classes=None if given is None else int(given),
             patch_size=self.patch_size if self.patch_size is not None else int(patch_size),
             imu_dims=self.imu_dims if self.imu_dims is not None else int(imu_dims),
             window=self.window if self.window is not None else int(window),

@@ -7,7 +7,7 @@ frame's sample from the messages received so far with the training pipeline's ow
 IMU resampled to ``imu_rate_hz`` through the anti-aliasing filter, PWM held, window ``D``,
 ``same_time`` pairing: the window ends at the frame's time) and runs it through the one
 inference path (:class:`vinet_lightning.perception.Perception` on the checkpoint's
-PerceptionSpec, the raw-input model with the train-split normalisation inside, as the robot
+ModelDescription, the raw-input model with the train-split normalisation inside, as the robot
 bundle's) and returns the class with the highest score.
 Predictions come at the camera rate (5 Hz in the sim), one control tick after each frame.
 
@@ -34,11 +34,11 @@ from typing import Any
 
 import numpy as np
 
+from vinet_lightning.artifacts.model import ModelDescription, describe_model
 from vinet_lightning.errors import UserError
 
 # the loader lives with the LightningModule (lit/), so that registry/ and deploy/ use it too
 from vinet_lightning.lit.checkpoint import load_vinet_checkpoint
-from vinet_lightning.perception import PerceptionSpec
 from vinet_lightning.perception.backends import warn_once
 from vinet_lightning.perception.eager import eager_perception
 from vinet_lightning.preprocess.code_digest import code_digest
@@ -143,15 +143,14 @@ class VINetPredictor:
         self.skipped: Counter[str] = Counter()
         self.infer_s: list[float] = []
 
-    def _spec(self, mean: np.ndarray, std: np.ndarray) -> PerceptionSpec:
-        """The checkpoint's PerceptionSpec; for an older checkpoint without one (or a loaded
+    def _spec(self, mean: np.ndarray, std: np.ndarray) -> ModelDescription:
+        """The checkpoint's ModelDescription; for an older checkpoint without one (or a loaded
         checkpoint whose preprocessing was replaced), the same spec built from the preprocessing
         resolved above (its own, ``--prep`` or the default)."""
         spec = getattr(self.module, "spec", None)
         if spec is not None and spec.preprocessing == self.trained_prep:
             return spec
         from vinet_lightning.errors import ConfigError
-        from vinet_lightning.perception.spec import spec_of
 
         net = dataclasses.asdict(self.module.net_config)
         prep = self.trained_prep if self.trained_prep is not None else self.prep.resolved()
@@ -162,7 +161,7 @@ class VINetPredictor:
             "imu_channels": self.channels,
         }
         try:
-            return spec_of(net, {"class_names": self.class_names}, dm, f"--ckpt {self.ckpt}")
+            return describe_model(net, {"class_names": self.class_names}, dm, f"--ckpt {self.ckpt}")
         except ConfigError as exc:
             raise UserError(str(exc)) from None
 

@@ -1,7 +1,7 @@
-"""The perception contract (:class:`PerceptionSpec`) and the one inference path
-(:class:`Perception`: TorchScript, ONNX Runtime or torch.export backends)."""
+"""The one inference path (:class:`Perception`: TorchScript, ONNX Runtime or torch.export
+backends) on a model's typed description (:class:`vinet_lightning.artifacts.model.
+ModelDescription`)."""
 
 from vinet_lightning.perception.backends import BACKENDS, Perception, Prediction
-from vinet_lightning.perception.spec import SPEC_FORMAT, Channel, PerceptionSpec
 
-__all__ = ["BACKENDS", "SPEC_FORMAT", "Channel", "Perception", "PerceptionSpec", "Prediction"]
+__all__ = ["BACKENDS", "Perception", "Prediction"]

@@ -1,4 +1,4 @@
-"""The one inference path: a :class:`PerceptionSpec` and a backend that runs the raw-input model
+"""The one inference path: a :class:`ModelDescription` and a backend that runs the raw-input model
 (uint8 patches (B, 3, P, P) and raw IMU windows (B, D, C) in, probabilities (B, n) out).
 
 Backends: ``torchscript`` (the bundle's ``model.ts``; the default), ``onnxruntime`` (its
@@ -18,8 +18,8 @@ from typing import Any
 
 import numpy as np
 
+from vinet_lightning.artifacts.model import ModelDescription
 from vinet_lightning.errors import UserError
-from vinet_lightning.perception.spec import PerceptionSpec
 
 __all__ = ["BACKENDS", "Perception", "Prediction", "warn_once"]
 
@@ -113,7 +113,7 @@ _LOADERS = {"torchscript": _torchscript, "onnxruntime": _onnxruntime, "pt2": _pt
 class Perception:
     """A spec and a backend: ``predict`` for batches, ``__call__`` for the robot's one sample."""
 
-    def __init__(self, spec: PerceptionSpec, runner: Runner, backend: str) -> None:
+    def __init__(self, spec: ModelDescription, runner: Runner, backend: str) -> None:
         self.spec = spec
         self.backend = backend
         self.class_names = list(spec.class_names)
@@ -123,7 +123,7 @@ class Perception:
     @classmethod
     def from_files(
         cls,
-        spec: PerceptionSpec,
+        spec: ModelDescription,
         formats: dict[str, Path],
         backend: str = "torchscript",
         threads: int | None = 1,
@@ -147,7 +147,7 @@ class Perception:
         return cls(spec, _LOADERS[backend](Path(formats[fmt]), threads), backend)
 
     @classmethod
-    def eager(cls, spec: PerceptionSpec, module: Any, threads: int | None = None) -> Perception:
+    def eager(cls, spec: ModelDescription, module: Any, threads: int | None = None) -> Perception:
         """An in-memory raw-input model (:class:`~vinet_lightning.models.raw_input.RawInputVINet`)
         in eval mode."""
         _set_threads(threads)

@@ -6,14 +6,14 @@ from __future__ import annotations
 
 from typing import Any
 
+from vinet_lightning.artifacts.model import ModelDescription
 from vinet_lightning.models.raw_input import RawInputVINet
 from vinet_lightning.perception.backends import Perception
-from vinet_lightning.perception.spec import PerceptionSpec
 
 __all__ = ["eager_perception"]
 
 
-def eager_perception(spec: PerceptionSpec, net: Any, threads: int | None = None) -> Perception:
+def eager_perception(spec: ModelDescription, net: Any, threads: int | None = None) -> Perception:
     """:meth:`Perception.eager` on a trained network (a checkpoint's ``module.net``) wrapped as
     the bundle exports it: :class:`RawInputVINet` with the spec's normalisation (raw uint8
     patches and raw IMU windows in, probabilities out)."""

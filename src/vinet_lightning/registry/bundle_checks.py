@@ -16,9 +16,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from vinet_lightning.artifacts.model import ModelDescription
 from vinet_lightning.errors import UserError
 from vinet_lightning.hashing import sha256_file
-from vinet_lightning.registry.model_card import ModelCard
 
 __all__ = ["BUNDLE_FORMAT", "CONTROLLER_FORMAT", "BundleInfo", "check_bundle", "copy_bundle"]
 
@@ -40,7 +40,7 @@ class BundleInfo:
     notes: list[str] = field(default_factory=list)
 
     def summary(self) -> dict[str, Any]:
-        """Plain data for the model card and the version's tags."""
+        """Plain data for the version's ``vinet.json`` and its tags."""
         return {
             "terrains": self.terrains,
             "catalog": self.catalog,
@@ -99,8 +99,8 @@ def _check_controller(d: Path, terrain: str) -> int:
     return len(sums)
 
 
-def check_bundle(root: str | Path, card: ModelCard, load: bool = True) -> BundleInfo:
-    """Check the bundle ``root`` for the model described by ``card``; one UserError naming the
+def check_bundle(root: str | Path, model: ModelDescription, load: bool = True) -> BundleInfo:
+    """Check the bundle ``root`` for the model described by ``model``; one UserError naming the
     missing class, the other catalog, or the file that fails its check. ``load`` also loads
     each controller (GP + saved NMPC solver), the strongest check of files without sha256."""
     root = Path(root)
@@ -123,11 +123,11 @@ def check_bundle(root: str | Path, card: ModelCard, load: bool = True) -> Bundle
         cat = index.get("catalog")
         if isinstance(cat, dict):
             catalog_name = str(cat.get("name"))
-            if not _same_catalog(cat, card.catalog):
+            if not _same_catalog(cat, model.catalog):
                 raise UserError(
                     f"--controllers {root}: fitted for terrain catalog {cat.get('name')!r} "
                     f"(known {list(cat.get('known') or [])}), but the model's catalog is "
-                    f"{card.catalog.get('name')!r} (known {list(card.catalog.get('known') or [])});"
+                    f"{model.catalog.get('name')!r} (known {list(model.catalog.get('known') or [])});"
                     " fit controllers for the model's catalog (nav fit --terrains CATALOG)"
                 )
         listed = [str(t) for t in index.get("terrains") or []]
@@ -138,10 +138,10 @@ def check_bundle(root: str | Path, card: ModelCard, load: bool = True) -> Bundle
                 raise UserError(f"{index_path}: tracking_rmse.{t} is not a number") from None
     else:
         notes.append("no controllers.json (a bundle from before it was written): catalog unchecked")
-    needed = card.controllers_needed
+    needed = model.controllers_needed
     found = sorted(p.name for p in root.iterdir() if (p / "manifest.json").is_file())
-    for cls in card.class_names:
-        nav = card.navigation_class(cls)
+    for cls in model.class_names:
+        nav = model.navigation_class(cls)
         if nav not in found or (listed is not None and nav not in listed):
             via = f" (navigation class of {cls})" if nav != cls else ""
             raise UserError(
@@ -172,7 +172,7 @@ def check_bundle(root: str | Path, card: ModelCard, load: bool = True) -> Bundle
     return BundleInfo(root, needed, catalog_name, rmse, verified, notes)
 
 
-def copy_bundle(info: BundleInfo, dst: Path, card: ModelCard) -> Path:
+def copy_bundle(info: BundleInfo, dst: Path, model: ModelDescription) -> Path:
     """Copy the needed controllers (and controllers.json, or one written for an old bundle)
     into ``dst``."""
     dst.mkdir(parents=True)
@@ -184,7 +184,7 @@ def copy_bundle(info: BundleInfo, dst: Path, card: ModelCard) -> Path:
     else:
         index = {
             "format": BUNDLE_FORMAT,
-            "catalog": card.catalog,
+            "catalog": model.catalog,
             "terrains": info.terrains,
             "note": "written by the registry for a bundle without controllers.json",
         }

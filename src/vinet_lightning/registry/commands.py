@@ -40,7 +40,7 @@ def run_command(args: argparse.Namespace) -> None:
         ctl = ", ".join(made.bundle.terrains) if made.bundle else "none"
         print(
             f"registered {made.name} version {made.version} (run {made.run_id or 'none'}, "
-            f"classes {', '.join(made.card.class_names)}, controllers {ctl}) in "
+            f"classes {', '.join(made.record.model.class_names)}, controllers {ctl}) in "
             f"{made.seconds:.1f} s"
         )
         for note in made.bundle.notes if made.bundle else []:

@@ -6,7 +6,7 @@ as ``vinet_lightning.data`` builds it) returns a DataFrame: ``class`` (the predi
 and ``prob_<class>`` per class. Normalisation happens inside, with the train-split statistics
 of the checkpoint. The model is rebuilt from the version's weights-only checkpoint artifact by
 the project's own loader (weights only, no pickled module) and run through the one inference
-path (:class:`vinet_lightning.perception.Perception`) on the checkpoint's PerceptionSpec; logged
+path (:class:`vinet_lightning.perception.Perception`) on the checkpoint's ModelDescription; logged
 as MLflow "models from code" (``model_code.py``).
 """
 
@@ -18,7 +18,7 @@ from typing import Any
 import mlflow.pyfunc
 import numpy as np
 
-from vinet_lightning.perception.spec import PerceptionSpec
+from vinet_lightning.artifacts.model import ModelDescription, require_description
 
 __all__ = ["VINetPyfunc", "model_signature"]
 
@@ -55,10 +55,9 @@ class VINetPyfunc(mlflow.pyfunc.PythonModel):
         file is refused); returns self."""
         from vinet_lightning.lit.checkpoint import load_vinet_checkpoint
         from vinet_lightning.perception.eager import eager_perception
-        from vinet_lightning.perception.spec import require_spec
 
         module = load_vinet_checkpoint(path, "checkpoint")[0]
-        self.spec = spec = require_spec(module.spec, f"checkpoint {path}")
+        self.spec = spec = require_description(module.spec, f"checkpoint {path}")
         self.class_names = list(spec.class_names)
         # the robot bundle's model and the robot's inference path: raw uint8 patches and raw
         # IMU windows in, the train-split normalisation and the patch conversion inside
@@ -75,7 +74,7 @@ class VINetPyfunc(mlflow.pyfunc.PythonModel):
         return out
 
 
-def model_signature(spec: PerceptionSpec):
+def model_signature(spec: ModelDescription):
     """The MLflow signature: tensor inputs ``image`` uint8 (-1, 3, P, P) and ``imu`` float32
     (-1, D, C) (those the network uses), columns ``class`` and ``prob_<class>`` out."""
     from mlflow.models import ModelSignature

@@ -3,10 +3,11 @@ controllers.
 
 A version is an MLflow 3 logged model (pyfunc flavour, :mod:`.pyfunc_model`) whose artifacts
 are the weights-only copy of the checkpoint (no optimizer state; tag ``checkpoint_sha256`` names
-the run's full checkpoint, ``weights_sha256`` the copy), its PerceptionSpec (``spec.json``), the
-run's resolved config, the model card (terrain catalog, class names,
-navigation-label map, normalisation statistics) and the controller bundle; its tags carry the
-run's metrics, data fingerprint, git commit and, for a sweep trial, study and trial.
+the run's full checkpoint, ``weights_sha256`` the copy), its ModelDescription (``spec.json``:
+terrain catalog, class names, navigation-label map, normalisation, preprocessing), its origin
+and the controllers' summary (``vinet.json``), the run's resolved config and the controller
+bundle; its tags carry the run's metrics, data fingerprint, git commit and, for a sweep trial,
+study and trial.
 
 All-or-nothing: every check (run, checkpoint, controllers, duplicates) runs before the store is
 touched; the artifacts are complete before the version exists (it is created last, with its
@@ -25,13 +26,14 @@ import tempfile
 import time
 import warnings
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
+from vinet_lightning.artifacts.model import ModelDescription
 from vinet_lightning.errors import UserError
 from vinet_lightning.hashing import sha256_file
 from vinet_lightning.registry.bundle_checks import BundleInfo, check_bundle, copy_bundle
-from vinet_lightning.registry.model_card import ModelCard, read_checkpoint
+from vinet_lightning.registry.model_record import ModelRecord, read_model_checkpoint
 from vinet_lightning.registry.store import Store, mlflow_errors
 
 __all__ = ["DEFAULT_NAME", "Registered", "register"]
@@ -44,9 +46,10 @@ CHECKPOINT_ARTIFACTS = ("best/best.ckpt", "last/last.ckpt")
 _TAG_METRICS = ("val/", "test/")
 MODEL_DESCRIPTION = (
     "VINet terrain classifier (vinet_lightning) with its per-terrain GP + NMPC controllers. "
-    "Each version holds the checkpoint, the resolved training config, the terrain catalog, class "
-    "names, navigation-label map, normalisation statistics and the controller bundle "
-    "(artifacts/controllers/TERRAIN/). Load it with "
+    "Each version holds the checkpoint, its model description (spec.json: terrain catalog, class "
+    "names, navigation-label map, normalisation, preprocessing), its origin (vinet.json), the "
+    "resolved training config and the controller bundle (artifacts/controllers/TERRAIN/). Load "
+    "it with "
     "mlflow.pyfunc.load_model('models:/{name}@champion')."
 )
 
@@ -59,7 +62,7 @@ class Registered:
     version: str
     model_id: str
     run_id: str | None
-    card: ModelCard
+    record: ModelRecord
     bundle: BundleInfo | None
     tags: dict[str, str] = field(default_factory=dict)
     seconds: float = 0.0
@@ -118,20 +121,23 @@ def _metrics(run) -> dict[str, float]:
     }
 
 
-def _tags(card: ModelCard, run, bundle: BundleInfo | None, extra: dict[str, str]) -> dict[str, str]:
+def _tags(
+    rec: ModelRecord, run, bundle: BundleInfo | None, extra: dict[str, str]
+) -> dict[str, str]:
     rt = run.data.tags if run is not None else {}
+    origin = rec.origin
     tags = {
-        "checkpoint_sha256": card.checkpoint_sha256,
+        "checkpoint_sha256": origin.checkpoint_sha256,
         "run_id": run.info.run_id if run is not None else "none",
-        "data_fingerprint": str(card.fingerprint or rt.get("data_fingerprint", "unknown")),
+        "data_fingerprint": str(origin.data_fingerprint or rt.get("data_fingerprint", "unknown")),
         "git_commit": rt.get("git_commit", "unknown"),
-        "terrain_catalog": str(card.catalog.get("name")),
-        "catalog_source": card.catalog_source,
-        "classes": ",".join(card.class_names),
+        "terrain_catalog": str(rec.model.catalog.get("name")),
+        "catalog_source": origin.catalog_source,
+        "classes": ",".join(rec.model.class_names),
         "controllers": ",".join(bundle.terrains) if bundle else "none",
     }
-    if card.label_table:
-        tags["label_table"] = card.label_table
+    if origin.label_table:
+        tags["label_table"] = origin.label_table
     for key in ("optuna.study", "optuna.trial", "optuna.storage"):
         if key in rt:
             tags[key] = rt[key]
@@ -143,9 +149,10 @@ def _tags(card: ModelCard, run, bundle: BundleInfo | None, extra: dict[str, str]
     return {k: str(v)[:5000] for k, v in tags.items()}
 
 
-def _description(card: ModelCard, run, bundle: BundleInfo | None) -> str:
+def _description(rec: ModelRecord, run, bundle: BundleInfo | None) -> str:
+    model = rec.model
     lines = [
-        f"**classes** {', '.join(card.class_names)} (catalog `{card.catalog.get('name')}`)",
+        f"**classes** {', '.join(model.class_names)} (catalog `{model.catalog.get('name')}`)",
         f"**controllers** {', '.join(bundle.terrains) if bundle else 'none'}"
         + (" (artifacts/controllers/)" if bundle else ""),
     ]
@@ -220,49 +227,35 @@ def _pip_requirements() -> list[str]:
 
 
 def _stage(
-    card: ModelCard, weights: Path, spec, configs: list[Path], bundle: BundleInfo | None, tmp: Path
+    rec: ModelRecord, weights: Path, configs: list[Path], bundle: BundleInfo | None, tmp: Path
 ) -> dict[str, str]:
     """Lay out the version's artifacts under ``tmp``: {artifact name: local path}; the model is
-    the weights-only copy of the checkpoint (:func:`weights_only_checkpoint`) and its spec."""
+    the weights-only copy of the checkpoint (:func:`weights_only_checkpoint`), its description
+    (``spec.json``, once) and its origin with the controllers' summary (``vinet.json``)."""
     from vinet_lightning.atomic import atomic_write_json
 
     s = tmp / "stage"
     (s / "config").mkdir(parents=True)
     shutil.copy2(weights, s / "model.ckpt")
-    atomic_write_json(s / "spec.json", spec.to_dict())
+    atomic_write_json(s / "spec.json", rec.model.to_dict())
     for c in configs:
         shutil.copy2(c, s / "config" / c.name)
-    card_d = card.to_dict()
-    if bundle:
-        card_d["controllers"] = bundle.summary() | {"root": str(bundle.root)}
-    atomic_write_json(s / "vinet.json", card_d)
-    atomic_write_json(s / "catalog.json", card.catalog)
-    atomic_write_json(s / "class_names.json", card.class_names)
-    atomic_write_json(
-        s / "label_map.json", {"label_table": card.label_table, "label_map": card.label_map}
-    )
-    atomic_write_json(
-        s / "normalization.json",
-        {"imu_channels": card.imu_channels, "imu_mean": card.imu_mean, "imu_std": card.imu_std},
-    )
+    summary = bundle.summary() | {"root": str(bundle.root)} if bundle else None
+    atomic_write_json(s / "vinet.json", replace(rec, controllers=summary).version_json())
     arts = {
         "checkpoint": s / "model.ckpt",
         "config": s / "config",
-        "model_card": s / "vinet.json",
+        "origin": s / "vinet.json",
         "spec": s / "spec.json",
-        "catalog": s / "catalog.json",
-        "class_names": s / "class_names.json",
-        "label_map": s / "label_map.json",
-        "normalization": s / "normalization.json",
     }
     if bundle:
-        arts["controllers"] = copy_bundle(bundle, s / "controllers", card)
+        arts["controllers"] = copy_bundle(bundle, s / "controllers", rec.model)
     return {k: str(v) for k, v in arts.items()}
 
 
-def _smoke_predict(ckpt: Path, card: ModelCard):
+def _smoke_predict(ckpt: Path, model: ModelDescription) -> None:
     """Rebuild the network as the pyfunc will and run one batch: a version that cannot
-    predict is never registered. Returns the checkpoint's PerceptionSpec."""
+    predict is never registered."""
     import numpy as np
 
     from vinet_lightning.registry.pyfunc_model import VINetPyfunc
@@ -271,16 +264,15 @@ def _smoke_predict(ckpt: Path, card: ModelCard):
     p, d = m.spec.patch_px, m.spec.window
     batch = {
         "image": np.zeros((2, 3, p, p), np.uint8),
-        "imu": np.tile(np.asarray(card.imu_mean, np.float32), (2, d, 1)),
+        "imu": np.tile(np.asarray(model.imu_mean, np.float32), (2, d, 1)),
     }
     try:
         out = m.predict(None, batch)
     except Exception as exc:
         msg = " ".join(str(exc).split())[:240]
         raise UserError(f"checkpoint {ckpt}: the model does not predict ({msg})") from None
-    if not set(out["class"]) <= set(card.class_names):
+    if not set(out["class"]) <= set(model.class_names):
         raise UserError(f"checkpoint {ckpt}: predictions outside its classes")
-    return m.spec
 
 
 def register(
@@ -314,50 +306,52 @@ def register(
         else:
             ckpt_path = Path(ckpt)
         _say(progress, f"reading {ckpt_path.name}")
-        card = read_checkpoint(ckpt_path)
-        if run is not None and card.mlflow_run_id and card.mlflow_run_id != run.info.run_id:
+        rec = read_model_checkpoint(ckpt_path)
+        written_by = rec.origin.mlflow_run_id
+        if run is not None and written_by and written_by != run.info.run_id:
             raise UserError(
-                f"--ckpt {ckpt_path} was written by run {card.mlflow_run_id}, not --run "
+                f"--ckpt {ckpt_path} was written by run {written_by}, not --run "
                 f"{run.info.run_id}; pass the matching pair (or only one of them)"
             )
-        if run is None and card.mlflow_run_id:
+        if run is None and written_by:
             with contextlib.suppress(Exception):  # a run of another store: registered without it
-                run = client.get_run(card.mlflow_run_id)
+                run = client.get_run(written_by)
         bundle = None
         if controllers is not None:
             _say(progress, f"checking the controllers in {controllers}")
-            bundle = check_bundle(controllers, card)
+            bundle = check_bundle(controllers, rec.model)
         from vinet_lightning.lit.checkpoint import weights_only_checkpoint
 
         _say(progress, "writing its weights-only copy (no optimizer state)")
         weights = tmp / "weights" / "model.ckpt"
         weights_only_checkpoint(ckpt_path, weights)
         _say(progress, "checking that the model predicts")
-        spec = _smoke_predict(weights, card)
+        _smoke_predict(weights, rec.model)
         configs = []
         if run is not None:
             with mlflow_errors(f"run {run.info.run_id}: config artifacts", store.uri):
                 configs = _run_configs(store, run.info.run_id, tmp / "cfg")
         if not configs:
             configs = [_config_from_checkpoint(ckpt_path, tmp)]
-        arts = _stage(card, weights, spec, configs, bundle, tmp)
-        tags = _tags(card, run, bundle, extra_tags or {})
+        arts = _stage(rec, weights, configs, bundle, tmp)
+        tags = _tags(rec, run, bundle, extra_tags or {})
         tags["weights_sha256"] = sha256_file(weights)
-        tags["pairing"] = spec.pairing
+        tags["pairing"] = rec.model.pairing
+        sha = rec.origin.checkpoint_sha256
         with _register_lock(store, name):
-            dup = _versions_with(store, name, card.checkpoint_sha256)
+            dup = _versions_with(store, name, sha)
             if dup:
                 raise UserError(
-                    f"this checkpoint (sha256 {card.checkpoint_sha256[:12]}…) is already version "
+                    f"this checkpoint (sha256 {sha[:12]}…) is already version "
                     f"{dup[0]} of {name!r}; promote that version, or train anew"
                 )
             _say(progress, f"uploading the version's artifacts to {store.uri}")
-            made = _create(store, name, card, run, bundle, arts, tags, spec)
+            made = _create(store, name, rec, run, bundle, arts, tags)
     made.seconds = time.perf_counter() - t0
     return made
 
 
-def _create(store: Store, name: str, card: ModelCard, run, bundle, arts, tags, spec) -> Registered:
+def _create(store: Store, name: str, rec: ModelRecord, run, bundle, arts, tags) -> Registered:
     """The store writes: logged model + artifacts, then the version; undone on any failure."""
     import mlflow
     from mlflow.entities import LoggedModelStatus
@@ -367,6 +361,7 @@ def _create(store: Store, name: str, card: ModelCard, run, bundle, arts, tags, s
     from vinet_lightning.registry.pyfunc_model import model_signature
 
     client = store.client
+    sha = rec.origin.checkpoint_sha256
     mlflow.set_tracking_uri(store.uri)
     mlflow.set_registry_uri(store.uri)
     run_id = run.info.run_id if run is not None else None
@@ -380,7 +375,7 @@ def _create(store: Store, name: str, card: ModelCard, run, bundle, arts, tags, s
                 name=name,
                 source_run_id=run_id,
                 model_type="vinet",
-                tags={"checkpoint_sha256": card.checkpoint_sha256, "registered_model": name},
+                tags={"checkpoint_sha256": sha, "registered_model": name},
             )
             model_id = lm.model_id
             with warnings.catch_warnings():  # no input example: the signature is given
@@ -389,7 +384,7 @@ def _create(store: Store, name: str, card: ModelCard, run, bundle, arts, tags, s
                     name=name,
                     python_model=model_code.__file__,
                     artifacts=arts,
-                    signature=model_signature(spec),
+                    signature=model_signature(rec.model),
                     pip_requirements=_pip_requirements(),
                     model_id=model_id,
                 )
@@ -407,14 +402,14 @@ def _create(store: Store, name: str, card: ModelCard, run, bundle, arts, tags, s
                 f"models:/{model_id}",
                 run_id=run_id,
                 tags=tags,
-                description=_description(card, run, bundle),
+                description=_description(rec, run, bundle),
                 model_id=model_id,
             )
             version = mv.version
             # the logged model's page links to its version (what mlflow.register_model does)
             link = [{"name": name, "version": str(version)}]
             client.set_logged_model_tags(model_id, {"mlflow.modelVersions": json.dumps(link)})
-            dup = _versions_with(store, name, card.checkpoint_sha256)
+            dup = _versions_with(store, name, sha)
             if dup and dup[0] != version:
                 raise UserError(
                     f"a concurrent `register` made version {dup[0]} of {name!r} from this "
@@ -428,7 +423,7 @@ def _create(store: Store, name: str, card: ModelCard, run, bundle, arts, tags, s
     except BaseException:
         _undo(store, name, model_id, version, created_model)
         raise
-    return Registered(name, str(version), model_id, run_id, card, bundle, tags)
+    return Registered(name, str(version), model_id, run_id, rec, bundle, tags)
 
 
 def _undo(store: Store, name: str, model_id, version, created_model: bool) -> None:

@@ -8,9 +8,9 @@ import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 from vinet_lightning.errors import UserError
+from vinet_lightning.registry.model_record import ModelRecord, read_version_record
 from vinet_lightning.registry.store import Store, mlflow_errors, open_store
 
 __all__ = [
@@ -22,8 +22,8 @@ __all__ = [
     "logged_model_id",
     "parse_ref",
     "ui_paths",
-    "version_card",
     "version_metrics",
+    "version_record",
 ]
 
 
@@ -117,11 +117,17 @@ def _download(store: Store, uri: str, dst: str) -> Path:
         )
 
 
-def version_card(store: Store, mv) -> dict[str, Any]:
-    """The version's ``vinet.json`` (classes, catalog, label map, normalisation, controllers)."""
+def version_record(store: Store, mv) -> ModelRecord:
+    """The version's model description (``spec.json``) and origin (``vinet.json``), without its
+    checkpoint; a version registered before is migrated (:func:`read_version_record`)."""
+    base = _storage(store, mv).rstrip("/") + "/artifacts/"
     with tempfile.TemporaryDirectory() as tmp:
-        path = _download(store, _storage(store, mv).rstrip("/") + "/artifacts/vinet.json", tmp)
-        return json.loads(path.read_text("utf-8"))
+        _download(store, base + "vinet.json", tmp)
+        try:
+            _download(store, base + "spec.json", tmp)
+        except UserError:  # a version from before spec.json: its card alone describes it
+            pass
+        return read_version_record(tmp)
 
 
 @dataclass(frozen=True)
@@ -135,7 +141,7 @@ class FetchedVersion:
     root: Path
     checkpoint: Path
     controllers: Path | None
-    card: dict[str, Any]
+    record: ModelRecord
 
 
 def fetch_version(
@@ -143,7 +149,7 @@ def fetch_version(
 ) -> FetchedVersion:
     """Download version ``ref`` (``vinet@champion``, ``vinet/3``) into ``dst`` (a new temp
     folder by default): the MLflow model directory, whose ``artifacts/`` hold ``model.ckpt``,
-    ``controllers/<terrain>/`` and the card files."""
+    ``controllers/<terrain>/``, ``spec.json`` and ``vinet.json`` (read back as ``record``)."""
     store = open_store(tracking_uri)
     mv = get_version(store, ref)
     dst = Path(dst) if dst else Path(tempfile.mkdtemp(prefix=f"{mv.name}-{mv.version}-"))
@@ -156,7 +162,7 @@ def fetch_version(
             f"{mv.name}/{mv.version}: no artifacts/model.ckpt in {root}; the version "
             "was not made by `python -m vinet_lightning.registry register`"
         )
-    card = json.loads((arts / "vinet.json").read_text("utf-8"))
+    record = read_version_record(arts)
     ctl = arts / "controllers"
     return FetchedVersion(
         mv.name,
@@ -166,7 +172,7 @@ def fetch_version(
         root,
         ckpt,
         ctl if ctl.is_dir() else None,
-        card,
+        record,
     )
 
 
@@ -211,22 +217,23 @@ def format_list(store: Store, name: str | None = None) -> str:
 
 
 def format_show(store: Store, ref: str) -> str:
-    """One version: aliases, source run, metrics, card, and its controllers."""
+    """One version: aliases, source run, metrics, its model description, and its controllers."""
     mv = get_version(store, ref)
-    card = version_card(store, mv)
+    rec = version_record(store, mv)
+    model = rec.model
     m = version_metrics(store, mv)
-    cat = card.get("catalog") or {}
+    cat = model.catalog
     out = [
         f"{mv.name} version {mv.version}"
         + (f"  aliases: {', '.join(sorted(mv.aliases))}" if mv.aliases else "  (no alias)"),
         f"  source      {mv.source}  (run {mv.run_id or 'none'})",
         f"  artifacts   {_storage(store, mv)}",
         "  in the UI   " + "  ".join(f"{k}: {v}" for k, v in ui_paths(store, mv).items()),
-        f"  classes     {', '.join(card.get('class_names', []))}",
+        f"  classes     {', '.join(model.class_names)}",
         f"  catalog     {cat.get('name')} (known {', '.join(cat.get('known', []))}; unknown "
-        f"{', '.join(cat.get('unknown', [])) or '-'})  [{card.get('catalog_source')}]",
-        f"  label map   {json.dumps(card.get('label_map') or {})}",
-        f"  imu norm    {card.get('imu_channels')} channels, mean/std from the train split",
+        f"{', '.join(cat.get('unknown', [])) or '-'})  [{rec.origin.catalog_source}]",
+        f"  label map   {json.dumps(dict(model.label_map))}",
+        f"  imu norm    {model.imu_channels} channels, mean/std from the train split",
         f"  data        fingerprint {mv.tags.get('data_fingerprint')}, git "
         f"{mv.tags.get('git_commit')}",
     ]
@@ -242,7 +249,7 @@ def format_show(store: Store, ref: str) -> str:
     )
     if keys:
         out.append("  metrics     " + ", ".join(f"{k} {m[k]:.3f}" for k in keys))
-    ctl = card.get("controllers")
+    ctl = rec.controllers
     if not ctl:
         out.append("  controllers none (register with --controllers DIR)")
     else:

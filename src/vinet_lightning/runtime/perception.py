@@ -1,4 +1,4 @@
-"""The bundle's perception for the runtime: its manifest's PerceptionSpec and the chosen backend
+"""The bundle's perception for the runtime: its manifest's ModelDescription and the chosen backend
 (:class:`vinet_lightning.perception.Perception`; TorchScript by default) at batch 1."""
 
 from __future__ import annotations
@@ -6,14 +6,15 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from vinet_lightning.artifacts.model import ModelDescription
 from vinet_lightning.deploy.bundle import BundleError
-from vinet_lightning.perception import BACKENDS, Perception, PerceptionSpec, Prediction
+from vinet_lightning.perception import BACKENDS, Perception, Prediction
 
 __all__ = ["BACKENDS", "Perception", "Prediction", "bundle_perception", "bundle_spec"]
 
 
-def bundle_spec(manifest: dict[str, Any], root: Path) -> PerceptionSpec:
-    """The manifest's PerceptionSpec; BundleError naming the field when missing or malformed."""
+def bundle_spec(manifest: dict[str, Any], root: Path) -> ModelDescription:
+    """The manifest's ModelDescription; BundleError naming the field when missing or malformed."""
     where = f"{root / 'manifest.json'}: perception"
     if not isinstance(manifest.get("perception"), dict):
         raise BundleError(
@@ -23,7 +24,7 @@ def bundle_spec(manifest: dict[str, Any], root: Path) -> PerceptionSpec:
     from vinet_lightning.errors import ConfigError
 
     try:
-        return PerceptionSpec.from_dict(manifest["perception"], where)
+        return ModelDescription.from_dict(manifest["perception"], where)
     except ConfigError as exc:
         raise BundleError(str(exc)) from None
 

@@ -9,12 +9,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from vinet_lightning.artifacts.model import ModelDescription
 from vinet_lightning.control.controller import TerrainController
 from vinet_lightning.control.scheduler import SchedulerSettings
 from vinet_lightning.deploy.bundle import Bundle, BundleError, load_bundle
 from vinet_lightning.errors import UserError
 from vinet_lightning.perception.backends import warn_once
-from vinet_lightning.perception.spec import PerceptionSpec
 from vinet_lightning.preprocess.settings import PrepConfig, prep_config_from_resolved
 from vinet_lightning.runtime.perception import bundle_spec
 
@@ -34,7 +34,7 @@ class RobotBundle:
     control_hz: float
     imu_channels: int
     notes: list[str]
-    spec: PerceptionSpec  # the manifest's ``perception``: what the model expects
+    spec: ModelDescription  # the manifest's ``perception``: what the model expects
 
     @property
     def manifest(self) -> dict[str, Any]:

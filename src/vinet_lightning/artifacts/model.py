@@ -1,12 +1,14 @@
-"""PerceptionSpec: what a trained VINet expects, typed, in one place.
+"""ModelDescription: what a trained VINet is and expects, typed, in one place.
 
-Built once at ``fit`` (:func:`spec_of` from the network and the datamodule's saved state) and
-stored identically in the checkpoint (``vinet.spec``), the registered model version
+Built once at ``fit`` (:func:`describe_model` from the network and the datamodule's saved state)
+and stored once, identically, in the checkpoint (``vinet.spec``), the registered model version
 (``spec.json``) and the robot bundle's manifest (``perception``); read back everywhere with
-:meth:`PerceptionSpec.from_dict` (errors name the field). The IMU window D, the channels (their
-order and units), the patch size, the rate, the filter and the pairing are the preprocessing's:
-the network's copies are checked against it when the spec is built, so a model, a checkpoint and
-a bundle cannot disagree about them.
+:meth:`ModelDescription.from_dict` (errors name the field; the older ``vinet_perception_spec/1``
+is migrated on read, an unknown format refused). The IMU window D, the channels (their order and
+units), the patch size, the rate, the filter and the pairing are the preprocessing's: the
+network's copies are checked against it when the description is built, so a model, a checkpoint
+and a bundle cannot disagree about them. What is not the model's (which checkpoint, which run,
+which data) is :class:`~vinet_lightning.artifacts.origin.ModelOrigin`, beside it.
 """
 
 from __future__ import annotations
@@ -21,16 +23,23 @@ from vinet_lightning.errors import ConfigError, UserError
 
 __all__ = [
     "IMU_CHANNELS",
-    "SPEC_FORMAT",
+    "MODEL_FORMAT",
+    "MODEL_FORMATS_READ",
+    "Calibration",
     "Channel",
-    "PerceptionSpec",
+    "ModelDescription",
+    "describe_model",
     "imu_channels_of",
-    "require_spec",
-    "spec_of",
+    "require_description",
     "synthetic_preprocessing",
 ]
 
-SPEC_FORMAT = "vinet_perception_spec/1"
+MODEL_FORMAT = "vinet_model/2"
+#: the first format (no calibration): checkpoints, registry versions and bundles written before
+#: ``vinet_model/2`` carry it; read as an uncalibrated model
+_SPEC_FORMAT_1 = "vinet_perception_spec/1"
+#: every format this code reads, newest first
+MODEL_FORMATS_READ = (MODEL_FORMAT, _SPEC_FORMAT_1)
 
 
 @dataclass(frozen=True)
@@ -73,7 +82,26 @@ def imu_channels_of(prep: dict[str, Any], count: int) -> tuple[Channel, ...]:
 
 
 @dataclass(frozen=True)
-class PerceptionSpec:
+class Calibration:
+    """How the model's class probabilities are calibrated: ``softmax(logits / temperature)``.
+
+    The default is an uncalibrated model (temperature 1.0, ``method`` ``none``); a fitted
+    temperature names its method (e.g. ``temperature_scaling``) and the data it was fitted on.
+    """
+
+    temperature: float = 1.0
+    method: str = "none"
+    fitted_on: str = ""
+
+    def __post_init__(self) -> None:
+        if not float(self.temperature) > 0:  # also refuses NaN
+            raise ConfigError(
+                f"temperature: {self.temperature!r}, must be > 0 (1.0 = uncalibrated)"
+            )
+
+
+@dataclass(frozen=True)
+class ModelDescription:
     """The contract between a trained VINet and whoever feeds it (pyfunc, nav, the robot).
 
     Fields:
@@ -87,7 +115,8 @@ class PerceptionSpec:
         label_map: semantic terrain -> navigation class (unknown terrains included).
         imu_mean, imu_std: train-split normalisation of each channel (applied inside the model).
         code_digest: digest of the code that made the training samples.
-        format: the spec's schema version.
+        calibration: temperature scaling of the probabilities (default: uncalibrated).
+        format: the description's schema version (:data:`MODEL_FORMAT`).
     """
 
     net: dict[str, Any]
@@ -100,11 +129,12 @@ class PerceptionSpec:
     catalog: dict[str, Any] = field(default_factory=dict)
     label_map: dict[str, str] = field(default_factory=dict)
     code_digest: str = ""
-    format: str = SPEC_FORMAT
+    calibration: Calibration = field(default_factory=Calibration)
+    format: str = MODEL_FORMAT
 
     def __post_init__(self) -> None:
-        if self.format != SPEC_FORMAT:
-            raise ConfigError(f"format: {self.format!r}, this code reads {SPEC_FORMAT!r}")
+        if self.format != MODEL_FORMAT:
+            raise ConfigError(_format_error(self.format))
         for key in ("window", "imu_rate_hz", "patch", "pairing", "imu_filter"):
             if key not in self.preprocessing:
                 raise ConfigError(f"preprocessing: missing {key!r}")
@@ -169,6 +199,24 @@ class PerceptionSpec:
         """``both``, ``image`` or ``imu``."""
         return str(self.net.get("modality", "both"))
 
+    # -- navigation ------------------------------------------------------------------------
+    def navigation_class(self, cls: str) -> str:
+        """The controller that class ``cls`` selects: itself when it is a known terrain (a
+        navigation class), else its navigation label (a ``cls11`` model's unknown terrains)."""
+        if cls in self.catalog.get("known", ()):
+            return cls
+        return self.label_map.get(cls, cls)
+
+    @property
+    def controllers_needed(self) -> list[str]:
+        """Navigation classes the model can select, in class order, each once."""
+        out: list[str] = []
+        for c in self.class_names:
+            nav = self.navigation_class(c)
+            if nav not in out:
+                out.append(nav)
+        return out
+
     def input_layout(self) -> dict[str, Any]:
         """The model's inputs as the bundle manifest describes them."""
         chans = ", ".join(f"{c.name} ({c.unit})" for c in self.channels)
@@ -214,17 +262,35 @@ class PerceptionSpec:
         return json.loads(json.dumps(dataclasses.asdict(self)))
 
     @classmethod
-    def from_dict(cls, data: Any, where: str) -> PerceptionSpec:
-        """The spec of :meth:`to_dict` data; ConfigError naming ``where`` and the field."""
+    def from_dict(cls, data: Any, where: str) -> ModelDescription:
+        """The description of :meth:`to_dict` data, of this format or an older one (migrated:
+        ``vinet_perception_spec/1`` gets the default calibration); ConfigError naming ``where``
+        and the field, or the format found and the formats this code reads."""
+        if isinstance(data, dict):
+            found = data.get("format", MODEL_FORMAT)
+            if found == _SPEC_FORMAT_1:
+                data = {**data, "format": MODEL_FORMAT}
+                data.setdefault("calibration", {})
+            elif found != MODEL_FORMAT:
+                raise ConfigError(f"{where}: {_format_error(found)}")
         return from_dict(cls, data, where)
 
 
-def require_spec(spec: PerceptionSpec | None, where: str) -> PerceptionSpec:
+def _format_error(found: Any) -> str:
+    return (
+        f"format: {found!r} is not a model description format this code reads "
+        f"({', '.join(MODEL_FORMATS_READ)}); a newer vinet_lightning wrote it: upgrade, or "
+        "re-export the model with this version"
+    )
+
+
+def require_description(spec: ModelDescription | None, where: str) -> ModelDescription:
     """``spec``, or the one error for a checkpoint without one (the same words in deploy, the
     registry's pyfunc model and nav): what it lacks and how to get a usable checkpoint."""
     if spec is None:
         raise UserError(
-            f"{where}: no PerceptionSpec, and no preprocessing settings to derive one (a "
+            f"{where}: no PerceptionSpec (model description), and no preprocessing settings to "
+            "derive one (a "
             "checkpoint from before they were saved). A checkpoint with its datamodule's `prep` "
             "gets its spec on load, and `python -m vinet_lightning.lit.checkpoint upgrade OLD "
             "NEW` writes it in once; this one has none to re-export: retrain it with "
@@ -246,10 +312,10 @@ def synthetic_preprocessing(net: dict[str, Any], dm: dict[str, Any]) -> dict[str
     }
 
 
-def spec_of(
+def describe_model(
     net: dict[str, Any], section: dict[str, Any], dm: dict[str, Any], where: str
-) -> PerceptionSpec:
-    """The spec of a training: the network's settings ``net``, the checkpoint's VINet section
+) -> ModelDescription:
+    """The description of a training: the network's settings ``net``, the checkpoint's VINet section
     (class names, terrains, catalog) and the datamodule's saved state ``dm`` (resolved
     preprocessing, normalisation, channels, label map). A datamodule without preprocessing
     (synthetic tensors) gets :func:`synthetic_preprocessing`. ConfigError naming ``where`` when
@@ -262,7 +328,7 @@ def spec_of(
         else:
             prep = synthetic_preprocessing(net, dm)
             chans = tuple(Channel(f"ch{i}", "synthetic", "synthetic") for i in range(channels))
-        return PerceptionSpec(
+        return ModelDescription(
             net={**net, "pretrained": "off"},
             preprocessing=prep,
             channels=chans,
