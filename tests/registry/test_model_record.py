@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+from pathlib import Path
 
 import pytest
 
@@ -54,7 +55,7 @@ def _old_card(model: ModelDescription) -> dict:
         "mlflow_run_id": "run1",
         "net": model.net,
         "checkpoint_sha256": "ab" * 32,
-        "prep": model.preprocessing,
+        "prep": None if model.synthetic else model.preprocessing,  # as the datamodule saved it
         "terrain_names": list(model.terrain_names),
         "controllers": CONTROLLERS,
     }
@@ -102,3 +103,36 @@ def test_an_unknown_version_format_is_refused_naming_it(tmp_path):
     arts = _write(tmp_path / "w", rec.version_json(), spec)
     with pytest.raises(UserError, match=r"spec\.json: format: 'vinet_model/9'"):
         read_version_record(arts)
+
+
+def test_registry_show_reads_a_version_registered_before(trained, capsys):
+    """A version whose files are the older ones (vinet.json a vinet_model_card/1, no spec.json),
+    in a real sqlite store: `registry show` and fetch_version read it, migrated."""
+    from urllib.parse import unquote, urlparse
+
+    from vinet_lightning.registry.__main__ import main
+    from vinet_lightning.registry.versions import fetch_version
+
+    args = ["--tracking-uri", trained.uri]
+    main([*args, "register", "--ckpt", str(trained.ckpt), "--name", "t_old_files"])
+    client = trained.client()
+    uri = client.get_model_version_download_uri("t_old_files", "1")
+    arts = Path(unquote(urlparse(uri).path)) / "artifacts"
+    rec = read_version_record(arts)
+    card = _old_card(rec.model)
+    card.update(
+        checkpoint_sha256=rec.origin.checkpoint_sha256,
+        mlflow_run_id=rec.origin.mlflow_run_id,
+        fingerprint=rec.origin.data_fingerprint,
+        label_table=rec.origin.label_table,
+        controllers=None,
+    )
+    (arts / "vinet.json").write_text(json.dumps(card))
+    (arts / "spec.json").unlink()
+    capsys.readouterr()
+    main([*args, "show", "t_old_files/1"])
+    out = capsys.readouterr().out
+    assert f"classes     {', '.join(rec.model.class_names)}" in out
+    assert f"imu norm    {rec.model.imu_channels} channels" in out
+    got = fetch_version("t_old_files/1", tracking_uri=trained.uri)
+    assert got.record.model == rec.model and got.record.origin == rec.origin

@@ -125,8 +125,8 @@ def version_record(store: Store, mv) -> ModelRecord:
         _download(store, base + "vinet.json", tmp)
         try:
             _download(store, base + "spec.json", tmp)
-        except UserError:  # a version from before spec.json: its card alone describes it
-            pass
+        except (UserError, FileNotFoundError):  # a version from before spec.json: its card
+            pass  # alone describes it (read_version_record migrates it)
         return read_version_record(tmp)
 
 
