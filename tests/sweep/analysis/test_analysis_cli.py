@@ -47,7 +47,8 @@ def _subparsers():
 
 def test_every_analysis_keeps_its_script_flags():
     _, subs = _subparsers()
-    assert set(subs) == set(ANALYSES) == set(FLAGS)
+    # borealtc (sweep/analysis/borealtc.py) is tested by tests/sweep/test_borealtc_*.py
+    assert set(subs) == set(ANALYSES) == {*FLAGS, "borealtc"}
     for name, flags in FLAGS.items():
         have = {o for a in subs[name]._actions for o in a.option_strings} - {"-h", "--help"}
         assert have == flags, name

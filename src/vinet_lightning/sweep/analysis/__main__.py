@@ -10,6 +10,7 @@ from types import ModuleType
 from vinet_lightning.cli import user_errors_exit
 from vinet_lightning.sweep.analysis import (
     baselines,
+    borealtc,
     coupling_gain,
     diagnosis,
     frozen,
@@ -35,6 +36,7 @@ ANALYSES: dict[str, tuple[ModuleType, str]] = {
     "pairing-skew": (pairing_skew, "a checkpoint on nearest against same_time samples"),
     "imu-bands": (imu_bands, "can the 30 Hz IMU tell the simulated terrains apart"),
     "baselines": (baselines, "VINet against IMU-only, image-only and SVM-PCA"),
+    "borealtc": (borealtc, "BorealTC fold results: tables, confusions, the nested protocol"),
 }
 #: the analyses that pass the arguments they do not know on (to the training CLI)
 PASS_ON = {"baselines"}
