@@ -14,7 +14,6 @@ bench/results/bundle_size.json with provenance. Sizes are in MB = 10^6 bytes.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
@@ -48,6 +47,7 @@ def main() -> int:
     if bool(args.bundle) == bool(args.ckpt):
         ap.error("give --bundle DIR or --ckpt FILE (with --controllers)")
 
+    from vinet_lightning.artifacts.bundle import load_bundle
     from vinet_lightning.provenance import write_result
 
     build = None
@@ -73,7 +73,7 @@ def main() -> int:
         build = {"command": "python -m vinet_lightning.deploy " + " ".join(argv)}
     else:
         root = Path(args.bundle)
-    man = json.loads((root / "manifest.json").read_text("utf-8"))
+    man = load_bundle(root).manifest  # checked, typed (an older schema migrated)
     files = {
         p.relative_to(root).as_posix(): p.stat().st_size
         for p in sorted(root.rglob("*"))
@@ -99,9 +99,10 @@ def main() -> int:
         print(f"{tarball.name:<{w}} {tar_bytes / 1e6:>9.3f} MB")
     out = {
         "bundle": str(root),
-        "formats": sorted(man.get("formats", {})),
-        "parity_samples": (man.get("parity") or {}).get("samples"),
-        "nmpc_compiled": bool(man.get("nmpc_compiled")),
+        "schema": man.schema,
+        "formats": sorted(man.formats),
+        "parity_samples": man.parity.get("samples"),
+        "nmpc_compiled": man.nmpc_compiled is not None,
         "files_bytes": files,
         "parts_bytes": parts,
         "total_bytes": total,

@@ -94,7 +94,6 @@ def main() -> int:
     from vinet_lightning.perception.backends import FORMAT_OF
     from vinet_lightning.provenance import write_result
     from vinet_lightning.runtime.latency import Latency
-    from vinet_lightning.runtime.perception import bundle_spec
     from vinet_lightning.runtime.replay import replay
     from vinet_lightning.runtime.robot_bundle import open_bundle
     from vinet_lightning.runtime.settings import load_runtime_settings
@@ -102,7 +101,7 @@ def main() -> int:
     torch.set_num_threads(args.threads)
     rb = open_bundle(args.bundle)
     settings = dataclasses.replace(load_runtime_settings(), threads=args.threads)
-    spec = bundle_spec(rb.manifest, rb.bundle.root)
+    spec = rb.spec
     results: dict[str, dict] = {}
     with tempfile.TemporaryDirectory() as td:
         wanted = [FORMAT_OF.get(b, "pt2") for b in args.backends if b != "eager"]
@@ -117,7 +116,7 @@ def main() -> int:
                 f"{time.perf_counter() - t0:.0f} s"
             )
         else:
-            files = {k: rb.bundle.path(v) for k, v in rb.manifest["formats"].items()}
+            files = {k: rb.bundle.path(v) for k, v in rb.manifest.formats.items()}
             if args.aoti == "compile" and "pt2" in files:
                 from vinet_lightning.deploy import export as ex
 

@@ -62,5 +62,5 @@ def test_controller_bundle_round_trip(tmp_path):
     assert ra.status == rb.status == "ok"
     np.testing.assert_allclose(a, b, atol=1e-9)
     assert a[0] > 0 and a[1] > 0  # forward: both tracks push
-    with pytest.raises(UserError, match="not a controller bundle"):
+    with pytest.raises(UserError, match="not a controller directory"):
         TerrainController.load(tmp_path)

@@ -3,21 +3,23 @@
 from __future__ import annotations
 
 import json
+import os
 import shutil
 
 import numpy as np
 import pytest
 import torch
 
+from vinet_lightning.artifacts.bundle import MANIFEST, BundleError, load_bundle
+from vinet_lightning.artifacts.manifest import SCHEMA, BundleManifest
 from vinet_lightning.deploy.__main__ import main
-from vinet_lightning.deploy.bundle import MANIFEST, SCHEMA, BundleError, load_bundle
 from vinet_lightning.deploy.verify import verify_bundle
 
 
 def _reseal(root, **changes) -> None:
     """Edit manifest fields and make the checksums anew (a second build would)."""
-    from vinet_lightning.deploy.bundle import hash_tree
-    from vinet_lightning.deploy.integrity import write_manifest, write_sums
+    from vinet_lightning.artifacts.bundle import hash_tree
+    from vinet_lightning.artifacts.integrity import write_manifest, write_sums
 
     man = {**json.loads((root / MANIFEST).read_text()), **changes}
     man["files"] = hash_tree(root)
@@ -26,34 +28,39 @@ def _reseal(root, **changes) -> None:
 
 
 def test_bundle_holds_every_format_and_setting(bundle):
-    m = json.loads((bundle / MANIFEST).read_text())
-    assert m["schema"] == SCHEMA and m["class_names"] == [
-        "black_carpet",
-        "concrete",
-        "grass",
-        "soil",
-        "mulch",
-    ]
-    assert set(m["formats"]) == {"torchscript"}  # the default: the user's format only
+    raw = json.loads((bundle / MANIFEST).read_text())
+    assert raw["schema"] == SCHEMA == "vinet_bundle/2"
+    # the description once: none of vinet_bundle/1's copies of its values
+    assert not {"class_names", "catalog", "topics", "rates", "normalization", "inputs"} & set(raw)
+    m = load_bundle(bundle).manifest
+    assert BundleManifest.from_dict(raw, "manifest") == m and m.to_dict() == raw  # round trip
+    assert m.class_names == ["black_carpet", "concrete", "grass", "soil", "mulch"]
+    assert set(m.formats) == {"torchscript"}  # the default: the user's format only
+    d = m.description
     # asphalt (unknown) is navigated by one of the model's controllers (the run's label table)
-    assert m["catalog"]["name"] == "paper" and m["label_map"]["asphalt"] in m["class_names"]
-    assert set(m["controllers"]) == set(m["class_names"])
-    assert m["rates"]["imu_hz"] == 30.0 and m["preprocessing"]["window"] == 60
-    assert m["topics"]["imu"] == "/imu/data" and m["scheduler"]["fallback"] == "black_carpet"
-    assert {"python", "torch", "casadi", "numpy"} <= set(m["producer"]) and m["min_torch"]
-    for fmt in m["formats"]:
-        assert max(m["parity"][fmt]["max_abs_diff"], m["parity"][fmt]["batch1"]) <= 1e-5, fmt
-    # the fewest samples that check batch 8 and batch 1; uint8 patches as the robot gets them
-    assert m["parity"]["inputs"].startswith("8 validation samples")
+    assert d.catalog["name"] == "paper" and d.label_map["asphalt"] in m.class_names
+    assert set(m.controllers) == set(m.class_names) and m.control_hz == 20.0
+    assert d.imu_rate_hz == 30.0 and d.window == 60
+    assert d.preprocessing["topics"]["imu"] == "/imu/data"
+    assert m.scheduler["fallback"] == "black_carpet"
+    assert {"python", "torch", "casadi", "numpy"} <= set(m.producer) and m.min_torch
+    for fmt in m.formats:
+        assert max(m.parity[fmt]["max_abs_diff"], m.parity[fmt]["batch1"]) <= 1e-5, fmt
+    # the fewest samples that check batch 8 and batch 1, from the run's logs through the
+    # preprocessing; uint8 patches as the robot gets them
+    assert m.parity["inputs"].startswith("8 samples of 6 log(s) of ")
     with np.load(bundle / "perception/parity.npz") as z:
         assert z["image"].dtype == np.uint8 and len(z["image"]) == 8
-    for t, figs in m["controller_checks"].items():
+        assert z["image"].reshape(8, -1).max(1).min() > 0  # real patches, not zeros
+    for t, figs in m.controller_checks.items():
         assert "gp_export" not in figs and figs["gp_max_abs_diff"] <= 1e-6, t
         assert figs["nmpc_u_max_abs_diff"] <= 1e-6, t
         assert max(figs["compiled_u_max_abs_diff"], figs["compiled_plan_max_abs_diff"]) <= 1e-6
-    assert m["nmpc_compiled"]["library"] == "nmpc/nmpc_compiled.so"
-    assert len(m["nmpc_compiled"]["source_sha256"]) == 64  # the C source itself is not shipped
-    assert set(m["nmpc_compiled"]["controllers"]) == set(m["controllers"])
+    c = m.nmpc_compiled
+    assert c is not None and c.library == "nmpc/nmpc_compiled.so"
+    assert len(c.source_sha256) == 64  # the C source itself is not shipped
+    assert set(c.controllers) == set(m.controllers)
+    m = raw
     assert (bundle.parent / "best.tar.gz").is_file()
     # every file but the manifest is listed with its sha256; no pickle file
     listed = set(m["files"])
@@ -110,18 +117,16 @@ def test_the_check_needs_the_compiled_nmpc_itself_to_answer(bundle, tmp_path, mo
     runtime's fallback) does not pass for it."""
     import dataclasses
 
-    from vinet_lightning.config import from_dict
-    from vinet_lightning.control.nmpc import NMPCSettings
+    from vinet_lightning.artifacts.controllers import ControllerRecord
     from vinet_lightning.control.nmpc_compiled import compile_solver, load_compiled
-    from vinet_lightning.deploy.build import controller_checks
+    from vinet_lightning.deploy.controllers import controller_checks
 
-    m = json.loads((bundle / MANIFEST).read_text())
-    d = bundle / m["controllers"][m["nmpc_compiled"]["controllers"][0]]
+    m = load_bundle(bundle).manifest
+    d = bundle / m.controllers[m.nmpc_compiled.controllers[0]]
     figs = controller_checks(d, d / "check.npz", load_compiled(bundle / "nmpc/nmpc_compiled.so"))
     assert max(figs["compiled_u_max_abs_diff"], figs["compiled_plan_max_abs_diff"]) <= 1e-6
     monkeypatch.setenv("VINET_NMPC_CACHE", str(tmp_path / "cache"))
-    s = from_dict(NMPCSettings, json.loads((d / "nmpc.json").read_text()), "nmpc.json")
-    s = dataclasses.replace(s, max_iter=1)
+    s = dataclasses.replace(ControllerRecord.read(d).nmpc, max_iter=1)
     one = load_compiled(compile_solver(s, tmp_path).library)
     with pytest.raises(BundleError, match="did not converge on the stored problem"):
         controller_checks(d, d / "check.npz", one)
@@ -167,6 +172,7 @@ def test_missing_file_unknown_schema_and_pickles_are_refused(bundle, tmp_path, c
     assert info.value.code == 2
     err = capsys.readouterr().err
     assert "unknown schema 'vinet_bundle/99'" in err and "Traceback" not in err
+    assert "reads 'vinet_bundle/2', 'vinet_bundle/1'" in err
 
 
 def test_a_newer_torch_requirement_is_said_plainly(bundle, tmp_path):
@@ -221,34 +227,68 @@ def test_no_controllers_or_a_missing_class_stops_the_build_leaving_nothing(
     assert leftovers == [], leftovers  # no finished-looking bundle, no temporary folder
 
 
-def test_build_from_the_registry_champion(trained, tmp_path, monkeypatch, capsys):
-    """register -> promote -> deploy --model vinet@champion; a version without controllers is
-    refused by the build."""
+def test_build_from_the_registry_champion_imports_no_datamodule(trained, tmp_path, monkeypatch):
+    """register -> promote -> deploy --model vinet@champion, in a fresh process: the parity
+    samples come from the run's logs through the preprocessing, not from its datamodule
+    (``vinet_lightning.data`` is never imported); a version without controllers is refused."""
+    import subprocess
+    import sys
+
     from vinet_lightning.registry.__main__ import main as registry
 
     root, ckpt, ctl = trained
     monkeypatch.setenv("MLFLOW_TRACKING_URI", f"sqlite:///{root / 'registry' / 'mlflow.db'}")
     monkeypatch.chdir(root)  # the run's config names its logs relative to here
     registry(["register", "--ckpt", str(ckpt), "--name", "bare"])
-    with pytest.raises(SystemExit):
-        main(["--model", "bare/1", "--out", str(tmp_path / "dist"), "--formats", "torchscript"])
-    assert "has no controllers" in capsys.readouterr().err
     registry(["register", "--ckpt", str(ckpt), "--controllers", str(ctl)])
     registry(["promote", "vinet", "latest", "--alias", "champion", "--force"])
-    assert (
-        main(
-            [
-                "--model",
-                "vinet@champion",
-                "--out",
-                str(tmp_path / "dist"),
-                "--formats",
-                "torchscript",
-            ]
-        )
-        == 0
+    probe = (
+        "import json, sys\n"
+        "from vinet_lightning.deploy.__main__ import main\n"
+        "try:\n"
+        "    rc = main(sys.argv[1:])\n"
+        "except SystemExit as e:\n"
+        "    rc = e.code\n"
+        "data = sorted(m for m in sys.modules if m.split('.')[:2] == ['vinet_lightning', 'data'])\n"
+        "print(json.dumps({'rc': rc, 'data': data}))\n"
     )
-    m = json.loads((tmp_path / "dist" / "vinet-v1" / MANIFEST).read_text())
-    assert m["model"]["name"] == "vinet" and m["model"]["version"] == "1"
-    assert "champion" in m["model"]["aliases"] and m["model"]["run_id"]
+
+    def deploy(*args: str) -> tuple[dict, str]:
+        out = subprocess.run(
+            [sys.executable, "-c", probe, *args, "--out", str(tmp_path / "dist")],
+            capture_output=True,
+            text=True,
+            cwd=root,
+            env={**os.environ, "OMP_NUM_THREADS": "1"},
+            timeout=600,
+        )
+        return json.loads(out.stdout.strip().splitlines()[-1]), out.stderr
+
+    got, err = deploy("--model", "bare/1")
+    assert got["rc"] == 2 and "has no controllers" in err
+    got, err = deploy("--model", "vinet@champion")
+    assert got == {"rc": 0, "data": []}, err
+    b = load_bundle(tmp_path / "dist" / "vinet-v1")
+    m = b.manifest.model
+    assert m.name == "vinet" and m.version == "1" and "champion" in m.aliases and m.run_id
+    assert b.manifest.parity["inputs"].startswith("8 samples of 6 log(s) of ")
     assert verify_bundle(tmp_path / "dist" / "vinet-v1", say=lambda _: None)
+
+
+def test_deploy_imports_no_module_by_name():
+    """No ``importlib`` in deploy: every module it uses is an import anyone can see."""
+    import ast
+    from pathlib import Path
+
+    import vinet_lightning.deploy as pkg
+
+    for path in sorted(Path(pkg.__file__).parent.glob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text("utf-8"))):
+            names = (
+                [a.name for a in node.names]
+                if isinstance(node, ast.Import)
+                else [node.module or ""]
+                if isinstance(node, ast.ImportFrom)
+                else []
+            )
+            assert not [n for n in names if n.split(".")[0] == "importlib"], path.name

@@ -15,9 +15,9 @@ from pathlib import Path
 
 import pytest
 
+from vinet_lightning.artifacts.bundle import MANIFEST, SIGNATURE, SUMS, BundleError, hash_tree
+from vinet_lightning.artifacts.integrity import write_manifest, write_sums
 from vinet_lightning.deploy.__main__ import main
-from vinet_lightning.deploy.bundle import MANIFEST, SIGNATURE, SUMS, BundleError, hash_tree
-from vinet_lightning.deploy.integrity import write_manifest, write_sums
 from vinet_lightning.runtime.robot_bundle import open_bundle
 
 
@@ -128,7 +128,7 @@ def test_signatures(bundle, tmp_path, capsys):
     root = _copy(bundle, tmp_path)
     # unsigned bundle, signature required
     assert "no SHA256SUMS.sig" in _refused(root, capsys, "--key", str(keys / "a.key.pub"))
-    from vinet_lightning.deploy.signing import sign_bundle
+    from vinet_lightning.artifacts.signing import sign_bundle
 
     sign_bundle(root, keys / "a.key")
     assert main(["verify", str(root), "--key", str(keys / "a.key.pub")]) == 0

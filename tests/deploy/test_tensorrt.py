@@ -10,7 +10,8 @@ import pytest
 import torch
 
 from vinet_lightning.deploy import export as ex
-from vinet_lightning.deploy.build import BuildOptions, _export_tensorrt, check_tensorrt
+from vinet_lightning.deploy.options import BuildOptions
+from vinet_lightning.deploy.perception_export import check_tensorrt, export_tensorrt
 from vinet_lightning.errors import UserError
 
 needs_trt = pytest.mark.skipif(
@@ -79,7 +80,7 @@ def test_fp16_engine_matches_eager(tmp_path):
     ex.export_onnx(model, image, imu, tmp_path / "model.onnx")
     np.savez(tmp_path / "parity.npz", image=image.numpy(), imu=imu.numpy(), probabilities=ref)
     exported = {"formats": {"onnx": "perception/model.onnx"}, "parity": {}}
-    _export_tensorrt(tmp_path, exported, BuildOptions(formats=("onnx", "tensorrt")), print)
+    export_tensorrt(tmp_path, exported, BuildOptions(formats=("onnx", "tensorrt")), print)
     assert exported["formats"]["tensorrt"] == "perception/model.engine"
     par = exported["parity"]["tensorrt"]
     assert par["dtype"] == "float16" and max(par["max_abs_diff"], par["batch1"]) <= 1e-2

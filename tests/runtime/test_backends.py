@@ -66,7 +66,7 @@ def test_every_backend_matches_eager_on_the_same_raw_inputs(exported, backend):
 def test_a_backend_the_bundle_lacks_says_how_to_build_it(robot_bundle):
     from vinet_lightning.runtime.perception import bundle_perception
 
-    assert set(robot_bundle.manifest["formats"]) == {"torchscript"}  # the default build
+    assert set(robot_bundle.manifest.formats) == {"torchscript"}  # the default build
     for backend, fmt in (("onnxruntime", "onnx"), ("pt2", "pt2")):
         with pytest.raises(UserError) as info:
             bundle_perception(robot_bundle, backend)

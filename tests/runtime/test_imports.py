@@ -35,3 +35,22 @@ def test_runtime_modules_import_no_training_stack():
     # torch is imported when a backend that needs it loads a model, not at import time
     assert {"numpy", "scipy", "yaml"} <= mods
     assert not mods & set(TRAINING), sorted(mods & set(TRAINING))
+
+
+def test_the_runtime_opens_a_bundle_without_deploy_or_training_code(bundle):
+    """A bundle is read from the artifacts floor (manifest, layout, integrity, signing): opening
+    one imports neither deploy nor the registry, lit, data or sweep."""
+    code = (
+        "import sys, json\n"
+        "from vinet_lightning.runtime.robot_bundle import open_bundle\n"
+        "rb = open_bundle(sys.argv[1])\n"
+        "above = ('deploy', 'registry', 'lit', 'data', 'sweep')\n"
+        "print(json.dumps([rb.class_names, sorted(m for m in sys.modules\n"
+        "    if m.split('.')[0] == 'vinet_lightning' and m.split('.')[1:2] in [[a] for a in above])]))\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code, str(bundle)], capture_output=True, text=True, check=True
+    )
+    classes, above = json.loads(out.stdout.strip().splitlines()[-1])
+    assert classes == ["black_carpet", "concrete", "grass", "soil", "mulch"]
+    assert above == []

@@ -57,19 +57,14 @@ def test_replayed_samples_are_bit_identical_to_process_log(robot_bundle, log, se
 def test_the_spec_travels_identically_and_the_skew_is_noted(robot_bundle, ckpt_spec):
     """One spec: the checkpoint's is the manifest's; the manifest's inputs are derived from it;
     a `nearest`-trained model's bundle notes that the robot pairs `same_time`."""
-    from vinet_lightning.runtime.perception import bundle_spec
-
     man = robot_bundle.manifest
-    assert bundle_spec(man, robot_bundle.bundle.root) == ckpt_spec
-    assert man["inputs"] == ckpt_spec.input_layout()
-    assert man["inputs"]["imu"]["shape"] == [-1, ckpt_spec.window, ckpt_spec.imu_channels]
+    assert man.description == robot_bundle.spec == ckpt_spec
+    layout = man.description.input_layout()
+    assert layout["imu"]["shape"] == [-1, ckpt_spec.window, ckpt_spec.imu_channels]
     assert ckpt_spec.pairing == "nearest"  # what cls5 trains with
-    assert man["pairing"] == {
-        "trained": "nearest",
-        "run_time": "same_time",
-        "note": ckpt_spec.skew_note(),
-    }
-    assert any("pairing: nearest" in n for n in man["notes"])
+    assert man.pairing_note == ckpt_spec.skew_note("same_time") is not None
+    assert any("pairing: nearest" in n for n in man.notes)
+    assert any("pairing: nearest" in n for n in robot_bundle.notes)
 
 
 def test_the_bundles_backend_matches_eager(robot_bundle):
@@ -77,13 +72,12 @@ def test_the_bundles_backend_matches_eager(robot_bundle):
     on the bundle's format (TorchScript, the default build) give the eager model's probabilities
     (stored at build) to 1e-5; the other backends: tests/runtime/test_backends.py."""
     from vinet_lightning.perception import Perception
-    from vinet_lightning.runtime.perception import bundle_spec
 
     backend = "torchscript"
     man = robot_bundle.manifest
     ref = np.load(robot_bundle.bundle.path("perception/parity.npz"))
-    formats = {k: robot_bundle.bundle.path(v) for k, v in man["formats"].items()}
-    per = Perception.from_files(bundle_spec(man, robot_bundle.bundle.root), formats, backend)
+    formats = {k: robot_bundle.bundle.path(v) for k, v in man.formats.items()}
+    per = Perception.from_files(man.description, formats, backend)
     got = per.predict(ref["image"], ref["imu"])
     assert got.shape == ref["probabilities"].shape
     np.testing.assert_allclose(got, ref["probabilities"], atol=1e-5, rtol=0)

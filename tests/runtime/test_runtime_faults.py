@@ -109,14 +109,14 @@ def _nan_after(model_path, tmp_path, n_good: int):
 
 
 def test_nan_from_the_model_is_a_missing_prediction(robot_bundle, log, settings, tmp_path):
-    from vinet_lightning.runtime.perception import Perception, bundle_spec
+    from vinet_lightning.runtime.perception import Perception
 
     good = replay(robot_bundle, log, settings, say=None)
     switched = good.loop.scheduler.history
     assert switched, "the real model switches away from the fallback on this log"
     t_switch = switched[0][0]
     n_good = sum(1 for s in good.steps if s.prediction and s.t <= t_switch + 0.5)
-    spec = bundle_spec(robot_bundle.manifest, robot_bundle.bundle.root)
+    spec = robot_bundle.manifest.description
     nan_model = _nan_after(robot_bundle.model_path, tmp_path, n_good + 3)
     per = Perception.from_files(spec, {"torchscript": nan_model})
     res = replay(robot_bundle, log, settings, say=None, perception=per)
@@ -179,7 +179,7 @@ def test_damaged_bundle_is_refused_naming_the_file(bundle, log, tmp_path, capsys
 
 
 def test_foreign_schema_and_unlisted_files_are_refused(bundle, log, tmp_path, capsys):
-    from vinet_lightning.deploy.integrity import write_manifest, write_sums
+    from vinet_lightning.artifacts.integrity import write_manifest, write_sums
 
     b = _copy(bundle, tmp_path)
     man = json.loads((b / "manifest.json").read_text())

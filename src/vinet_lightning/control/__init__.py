@@ -6,8 +6,9 @@ package stays cheap.
 
 from __future__ import annotations
 
+from vinet_lightning.artifacts.nmpc_settings import NMPCSettings
 from vinet_lightning.control.gp import GaussianProcess
-from vinet_lightning.control.nmpc import NMPC, NMPCSettings
+from vinet_lightning.control.nmpc import NMPC
 from vinet_lightning.control.reference import Reference, make_reference
 from vinet_lightning.control.scheduler import Scheduler, SchedulerSettings
 from vinet_lightning.control.terrain_gp import TerrainGP

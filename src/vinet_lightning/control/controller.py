@@ -2,40 +2,18 @@
 
 from __future__ import annotations
 
-import dataclasses
-import json
 import os
 from pathlib import Path
 
 import numpy as np
 
+from vinet_lightning.artifacts.controllers import ControllerRecord
+from vinet_lightning.artifacts.nmpc_settings import NMPCSettings
 from vinet_lightning.atomic import atomic_path
-from vinet_lightning.config import from_dict
-from vinet_lightning.control.nmpc import NMPC, NMPCSettings, StepResult
+from vinet_lightning.control.nmpc import NMPC, StepResult
 from vinet_lightning.control.terrain_gp import TerrainGP
-from vinet_lightning.errors import UserError
-from vinet_lightning.hashing import sha256_file
 
-__all__ = ["TerrainController", "sha256_file", "verify_files"]
-
-_FORMAT = "vinet_controller/1"
-
-
-def verify_files(directory: str | os.PathLike[str], manifest: dict) -> None:
-    """Check every file the manifest lists exists and matches its sha256 (when recorded);
-    one UserError naming the file and what is wrong."""
-    directory = Path(directory)
-    sums = manifest.get("sha256") or {}
-    for name in manifest.get("files", []):
-        path = directory / name
-        if not path.is_file():
-            raise UserError(f"{path}: missing from the controller bundle; refit with nav fit")
-        want = sums.get(name)
-        if want and sha256_file(path) != want:
-            raise UserError(
-                f"{path}: sha256 differs from manifest.json (the file was changed or damaged "
-                "after `nav fit`); refit or restore the bundle"
-            )
+__all__ = ["TerrainController"]
 
 
 class TerrainController:
@@ -77,42 +55,23 @@ class TerrainController:
         with atomic_path(directory) as tmp:
             tmp.mkdir(parents=True)
             self.gp.save(tmp)
-            files = ["gp.json", "gp.npz", "gp_casadi.casadi", "nmpc.json", "nmpc.casadi"]
+            files = ["gp.json", "gp.npz", "gp_casadi.casadi", "nmpc.casadi"]
             casadi_gp_function(self.gp).save(str(tmp / "gp_casadi.casadi"))
             gp_figs = None
             if torchscript:
                 gp_figs = export_torchscript(self.gp, tmp / "gp.pt", gp_variance, gp_rank)
                 files.append("gp.pt")
-            (tmp / "nmpc.json").write_text(
-                json.dumps(dataclasses.asdict(self.nmpc.settings), indent=2) + "\n", "utf-8"
-            )
+            files.append("nmpc.json")
             self.nmpc.save(tmp / "nmpc.casadi")
-            manifest = {
-                "format": _FORMAT,
-                "terrain": self.terrain,
-                "files": sorted(files),
-                "sha256": {f: sha256_file(tmp / f) for f in sorted(files)},
-            }
-            if gp_figs is not None:
-                manifest["gp_export"] = gp_figs
-            (tmp / "manifest.json").write_text(json.dumps(manifest, indent=2) + "\n", "utf-8")
+            ControllerRecord(
+                self.terrain, self.nmpc.settings, tuple(files), gp_export=gp_figs
+            ).write(tmp)
         return directory
 
     @classmethod
     def load(cls, directory: str | os.PathLike[str]) -> TerrainController:
         """Read a bundle written by :meth:`save` (solver from its saved Function: no rebuild)."""
         directory = Path(directory)
-        man = directory / "manifest.json"
-        if not man.is_file():
-            raise UserError(f"{directory}: not a controller bundle (no manifest.json); run nav fit")
-        meta = json.loads(man.read_text("utf-8"))
-        if meta.get("format") != _FORMAT:
-            raise UserError(f"{man}: format {meta.get('format')!r}, expected {_FORMAT!r}")
-        verify_files(directory, meta)
-        settings = from_dict(
-            NMPCSettings,
-            json.loads((directory / "nmpc.json").read_text("utf-8")),
-            str(directory / "nmpc.json"),
-        )
-        nmpc = NMPC.load(directory / "nmpc.casadi", settings, name=meta["terrain"])
-        return cls(meta["terrain"], TerrainGP.load(directory), nmpc)
+        rec = ControllerRecord.read(directory)  # format, files and their sha256, NMPC settings
+        nmpc = NMPC.load(directory / "nmpc.casadi", rec.nmpc, name=rec.terrain)
+        return cls(rec.terrain, TerrainGP.load(directory), nmpc)

@@ -5,9 +5,9 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+from vinet_lightning.artifacts.nmpc_settings import NMPCSettings
 from vinet_lightning.config import conf_path, from_dict, load_yaml
 from vinet_lightning.control.gp import GPSettings
-from vinet_lightning.control.nmpc import NMPCSettings
 from vinet_lightning.control.reference import ReferenceSpec
 from vinet_lightning.control.scheduler import SchedulerSettings
 from vinet_lightning.errors import ConfigError

@@ -3,7 +3,7 @@
 Builds the robot bundle for the Jetson Orin from the model picked in the registry: the perception
 model on raw inputs (uint8 patches + IMU windows in physical units) in TorchScript (and, on
 ``--formats``, ONNX, torch.export .pt2, a TensorRT engine where there is a GPU), each checked
-against eager PyTorch on real validation samples at batch 8 and 1; the controller of every
+against eager PyTorch on real samples of the run's logs at batch 8 and 1; the controller of every
 navigation class as the robot reads it (GP safe-format parameters, NMPC ``Function.save`` +
 settings; the solver compiled to a shared library), each checked; a manifest with every setting
 the robot needs; SHA256SUMS over the canonical manifest and every file, optionally signed
@@ -13,199 +13,20 @@ tarball in a fresh temporary folder); ``keygen`` makes a signing key.
 
 from __future__ import annotations
 
-import argparse
 import sys
 
 from vinet_lightning.cli import user_errors_exit
+from vinet_lightning.deploy.arguments import build_parser, with_default_command
+from vinet_lightning.deploy.commands import run
 
 __all__ = ["main"]
-
-EPILOG = """examples:
-  python -m vinet_lightning.deploy --model vinet@champion                 # -> dist/vinet-vN/
-  python -m vinet_lightning.deploy --model vinet@champion --formats torchscript onnx pt2
-  python -m vinet_lightning.deploy --version 3 --name vinet --half --device cuda
-  python -m vinet_lightning.deploy --ckpt runs/cls5/checkpoints/best.ckpt \\
-      --controllers out/controllers --data out/sim_default --config config_fit.yaml
-  python -m vinet_lightning.deploy verify dist/vinet-v1                   # on the robot
-  python -m vinet_lightning.deploy keygen keys/deploy.key                 # + keys/deploy.key.pub
-  python -m vinet_lightning.deploy --model vinet@champion --sign keys/deploy.key
-  python -m vinet_lightning.deploy verify dist/vinet-v1.tar.gz --key keys/deploy.key.pub
-"""
-
-
-def _parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(
-        prog="python -m vinet_lightning.deploy",
-        description=__doc__,
-        epilog=EPILOG,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
-    sub = ap.add_subparsers(dest="cmd", metavar="{build,verify,keygen}")
-    b = sub.add_parser(
-        "build",
-        help="build the robot bundle (the default command)",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
-    )
-    src = b.add_argument_group("which model")
-    src.add_argument("--model", help="registered version: NAME@ALIAS (vinet@champion) or NAME/N")
-    src.add_argument("--version", help="version number of --name")
-    src.add_argument("--name", default="vinet", help="registered model name (with --version)")
-    src.add_argument("--ckpt", help="a checkpoint file instead of a registered version")
-    src.add_argument(
-        "--controllers", help="controller folder (nav fit --out); default: the version's own"
-    )
-    src.add_argument(
-        "--tracking-uri",
-        help="MLflow store (default $MLFLOW_TRACKING_URI, else sqlite:///registry/mlflow.db)",
-    )
-    b.add_argument("--out", default="dist", help="where the bundle folder and .tar.gz go")
-    b.add_argument("--device", default="cpu", help="cpu or cuda: where the exported model runs")
-    b.add_argument("--half", action="store_true", help="fp16 weights (parity is reported)")
-    b.add_argument(
-        "--formats",
-        nargs="+",
-        default=["torchscript"],
-        choices=["torchscript", "pt2", "onnx", "tensorrt"],
-        help="formats to build (TorchScript always, the runtime's default backend; "
-        "onnx for --backend onnxruntime, pt2 for --backend pt2; tensorrt: an FP16 "
-        "engine from the ONNX, only where CUDA and the tensorrt package are present, "
-        "else an error)",
-    )
-    b.add_argument(
-        "--aoti",
-        action="store_true",
-        help="with --formats ... pt2: also compile an "
-        "AOTInductor package (model.aoti.pt2; needs g++; machine code for this CPU and "
-        "torch, so build it on the robot; the runtime's pt2 backend prefers it where "
-        "it loads; 12 min for Lite0 on the 2-core build host)",
-    )
-    b.add_argument(
-        "--data",
-        nargs="+",
-        help="logs for the parity samples (default: the training run's data.init_args.sources)",
-    )
-    b.add_argument(
-        "--config",
-        help="the run's resolved config (config_fit.yaml) if the registry/run does not have it",
-    )
-    b.add_argument(
-        "--samples",
-        type=int,
-        default=8,
-        help="validation samples for parity (8: batch 8 and its first at batch 1)",
-    )
-    b.add_argument(
-        "--fallback",
-        help="the scheduler's conservative controller (default "
-        "conf/control/scheduler.yaml's when the model has it)",
-    )
-    b.add_argument("--force", action="store_true", help="replace an existing bundle")
-    b.add_argument(
-        "--sign",
-        metavar="KEY",
-        help="Ed25519 private key (deploy keygen): sign SHA256SUMS into SHA256SUMS.sig",
-    )
-    ctl = b.add_argument_group("controllers")
-    ctl.add_argument(
-        "--gp-torchscript",
-        action="store_true",
-        help="also ship each GP as TorchScript (gp.pt) for a libtorch consumer; the "
-        "runtime reads gp.json + gp.npz",
-    )
-    ctl.add_argument(
-        "--gp-variance",
-        default="none",
-        choices=["none", "float32", "lowrank"],
-        help="with --gp-torchscript: what gp.pt holds besides the float32 mean: "
-        "nothing (the controller uses the mean), the exact variance in float32 (n x n per side), or a "
-        "low-rank one (--gp-rank); its tolerance goes into the manifest",
-    )
-    ctl.add_argument("--gp-rank", type=int, default=128, help="rank of --gp-variance lowrank")
-    ctl.add_argument(
-        "--no-compile-nmpc",
-        dest="compile_nmpc",
-        action="store_false",
-        help="ship only the portable NMPC (Function.save), no compiled solver",
-    )
-    ctl.add_argument(
-        "--cc",
-        help="the target's C compiler for the NMPC solver (default $CC, "
-        "else cc); e.g. aarch64-linux-gnu-gcc for the Orin",
-    )
-    v = sub.add_parser(
-        "verify",
-        help="check a bundle: checksums, signature, schema, pickle, "
-        "torch, parity of every format and controller",
-    )
-    v.add_argument("bundle", help="bundle folder or .tar.gz (unpacked into a fresh temp folder)")
-    v.add_argument(
-        "--key",
-        metavar="PUB",
-        help="require a valid signature by this Ed25519 public key (deploy keygen's KEY.pub)",
-    )
-    v.add_argument(
-        "--allow-unchecked",
-        nargs="+",
-        default=[],
-        metavar="FORMAT",
-        help="accept these formats although they cannot be run here (e.g. tensorrt "
-        "on a machine without a GPU); otherwise such a format fails",
-    )
-    k = sub.add_parser("keygen", help="write an Ed25519 signing key pair (KEY, KEY.pub)")
-    k.add_argument("key", help="private key file to write (mode 0600); KEY.pub beside it")
-    k.add_argument("--force", action="store_true", help="replace existing key files")
-    return ap
 
 
 @user_errors_exit
 def main(argv: list[str] | None = None) -> int:
     """Entry point; ``build`` is implied when the first argument is an option."""
-    argv = list(sys.argv[1:] if argv is None else argv)
-    if not argv or (argv[0].startswith("-") and argv[0] not in ("-h", "--help")):
-        argv = ["build", *argv]
-    args = _parser().parse_args(argv)
-    if args.cmd == "verify":
-        from vinet_lightning.deploy.verify import verify_bundle
-
-        verify_bundle(args.bundle, public_key=args.key, allow_unchecked=args.allow_unchecked)
-        return 0
-    if args.cmd == "keygen":
-        from vinet_lightning.deploy.signing import check_private_key, generate_keypair
-
-        priv, pub = generate_keypair(args.key, force=args.force)
-        print(
-            f"wrote {priv} (private, keep it off the robot) and {pub} (key "
-            f"{check_private_key(priv)})"
-        )
-        return 0
-    from vinet_lightning.deploy.build import BuildOptions, build_bundle
-
-    opt = BuildOptions(
-        model=args.model,
-        version=args.version,
-        name=args.name,
-        ckpt=args.ckpt,
-        controllers=args.controllers,
-        out=args.out,
-        device=args.device,
-        half=args.half,
-        formats=tuple(args.formats),
-        data=args.data,
-        config=args.config,
-        samples=args.samples,
-        fallback=args.fallback,
-        tracking_uri=args.tracking_uri,
-        force=args.force,
-        sign=args.sign,
-        gp_torchscript=args.gp_torchscript,
-        gp_variance=args.gp_variance,
-        gp_rank=args.gp_rank,
-        aoti=args.aoti,
-        compile_nmpc=args.compile_nmpc,
-        cc=args.cc,
-    )
-    build_bundle(opt)
-    return 0
+    argv = with_default_command(list(sys.argv[1:] if argv is None else argv))
+    return run(build_parser(__doc__).parse_args(argv))
 
 
 if __name__ == "__main__":

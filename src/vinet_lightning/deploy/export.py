@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from vinet_lightning.deploy.bundle import BundleError
+from vinet_lightning.artifacts.bundle import BundleError
 
 __all__ = [
     "AOTI_NOTE",

@@ -10,8 +10,14 @@ from collections.abc import Callable, Iterable
 from pathlib import Path
 
 import numpy as np
+import torch
 
-from vinet_lightning.deploy.bundle import BundleError, load_bundle, version_tuple
+from vinet_lightning.artifacts.bundle import Bundle, BundleError, load_bundle, version_tuple
+from vinet_lightning.control.nmpc_compiled import host_target, load_compiled
+from vinet_lightning.deploy import export as ex
+from vinet_lightning.deploy.controllers import controller_checks
+from vinet_lightning.deploy.perception_export import FP32_TOL
+from vinet_lightning.errors import UserError
 
 __all__ = ["verify_bundle"]
 
@@ -32,35 +38,27 @@ def verify_bundle(
         b.close()
 
 
-def _verify(b, say, allow_unchecked: set[str]) -> dict:
-    import torch
-
-    from vinet_lightning.deploy import export as ex
-    from vinet_lightning.deploy.build import FP32_TOL, controller_checks
-
+def _verify(b: Bundle, say, allow_unchecked: set[str]) -> dict:
     m = b.manifest
     signed = f", signed by {b.signed_by}" if b.signed_by else ""
-    say(f"{b.root}: schema {m['schema']}, {len(m['files'])} files, SHA256SUMS all match{signed}")
-    need = m.get("min_torch", "0")
+    say(f"{b.root}: schema {m.schema}, {len(m.files)} files, SHA256SUMS all match{signed}")
+    need = m.min_torch
     if version_tuple(torch.__version__) < version_tuple(need):
         raise BundleError(
             f"{b.root}: needs torch >= {need} (manifest min_torch), this machine has "
             f"{torch.__version__}; install a newer torch (JetPack: NVIDIA's wheel for your "
             "JetPack) or rebuild the bundle with the robot's torch"
         )
-    unknown = sorted(set(allow_unchecked) - set(m["formats"]))
+    unknown = sorted(set(allow_unchecked) - set(m.formats))
     if unknown:
         raise BundleError(
             f"--allow-unchecked {', '.join(unknown)}: not a format of this bundle "
-            f"({', '.join(m['formats'])})"
+            f"({', '.join(m.formats)})"
         )
     with np.load(b.path("perception/parity.npz"), allow_pickle=False) as z:
         image, imu, want = z["image"], z["imu"], z["probabilities"]
-    half = m.get("dtype") == "float16"
-    tol = 1e-2 if half else FP32_TOL
-    device = (
-        "cuda" if m.get("device", "cpu").startswith("cuda") and torch.cuda.is_available() else "cpu"
-    )
+    tol = 1e-2 if m.dtype == "float16" else FP32_TOL
+    device = "cuda" if m.device.startswith("cuda") and torch.cuda.is_available() else "cpu"
     runners = {
         "torchscript": lambda p, i, u: ex.run_torchscript(p, i, u, device),
         "pt2": lambda p, i, u: ex.run_pt2(p, i, u, device),
@@ -69,7 +67,7 @@ def _verify(b, say, allow_unchecked: set[str]) -> dict:
         "tensorrt": ex.run_tensorrt,
     }
     out: dict = {"formats": {}, "controllers": {}, "unchecked": []}
-    for fmt, rel in m["formats"].items():
+    for fmt, rel in m.formats.items():
         run = runners.get(fmt)
         got = None if run is None else run(b.path(rel), image, imu)
         if got is None:
@@ -86,7 +84,7 @@ def _verify(b, say, allow_unchecked: set[str]) -> dict:
             out["unchecked"].append(fmt)
             say(f"  {fmt:<12} NOT checked ({why}; allowed by --allow-unchecked)")
             continue
-        par = (m.get("parity") or {}).get(fmt)  # e.g. TensorRT fp16 records its own tolerance
+        par = m.parity.get(fmt)  # e.g. TensorRT fp16 records its own tolerance
         fmt_tol = float(par.get("tolerance", tol)) if isinstance(par, dict) else tol
         d = ex.max_abs_diff(got, want)
         d1 = ex.max_abs_diff(run(b.path(rel), image[:1], imu[:1]), want[:1])
@@ -116,23 +114,20 @@ def _verify(b, say, allow_unchecked: set[str]) -> dict:
     return out
 
 
-def _compiled_solver(b, say):
+def _compiled_solver(b: Bundle, say):
     """The bundle's compiled NMPC loaded here, or None (none shipped / built for another
     machine, said). A library for this machine that does not load is an error."""
-    from vinet_lightning.control.nmpc_compiled import host_target, load_compiled
-    from vinet_lightning.errors import UserError
-
-    entry = b.manifest.get("nmpc_compiled")
-    if not entry:
+    entry = b.manifest.nmpc_compiled
+    if entry is None:
         say("  NMPC         portable solver only (no compiled solver in the bundle)")
         return None
-    if not str(entry.get("target", "")).startswith(host_target()):
+    if not entry.target.startswith(host_target()):
         say(
-            f"  NMPC         compiled for {entry.get('target')}, this machine is {host_target()}: "
+            f"  NMPC         compiled for {entry.target}, this machine is {host_target()}: "
             "not checked here"
         )
         return None
     try:
-        return load_compiled(b.path(entry["library"]))
+        return load_compiled(b.path(entry.library))
     except UserError as exc:
         raise BundleError(str(exc)) from None

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
@@ -9,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from vinet_lightning.artifacts.controllers import INDEX, ControllersRecord, CostMatrix
 from vinet_lightning.control.controller import TerrainController
 from vinet_lightning.control.gp import GPSettings
 from vinet_lightning.control.settings import load_gp_settings, load_nmpc_settings
@@ -24,11 +26,9 @@ __all__ = [
     "log_terrain",
     "pairs_from_log",
     "pairs_from_streams",
+    "write_cost",
     "write_tracking",
 ]
-
-INDEX = "controllers.json"  # the bundle folder's index: catalog and terrains, in class order
-INDEX_FORMAT = "vinet_controllers/1"
 
 
 def _pair(t_pwm: np.ndarray, pwm: np.ndarray, t_odom: np.ndarray, vw: np.ndarray, lag_s: float):
@@ -221,24 +221,20 @@ def fit_controllers(
 
 def _write_index(out: Path, cat: TerrainCatalog, refitted: Sequence[str] = ()) -> None:
     """``controllers.json``: the catalog and every bundle present, in the catalog's class order;
-    the tracking measurements of bundles kept as they were (not of those ``refitted`` now)."""
-    import json
-
-    from vinet_lightning.atomic import atomic_write_text
-
+    the tracking measurements of bundles kept as they were (not of those ``refitted`` now); a
+    cost matrix only while none of its controllers was refitted."""
     present = [t for t in cat.known if (out / t / "manifest.json").is_file()]
-    index = {"format": INDEX_FORMAT, "catalog": cat.to_dict(), "terrains": present}
-    old = out / INDEX
     keep = [t for t in present if t not in set(refitted)]
-    if old.is_file():
-        try:
-            prev = json.loads(old.read_text("utf-8"))
-        except ValueError:
-            prev = {}
-        for key in ("tracking_rmse", "tracking_measured"):
-            if isinstance(prev, dict) and isinstance(prev.get(key), dict):
-                index[key] = {k: v for k, v in prev[key].items() if k in keep}
-    atomic_write_text(old, json.dumps(index, indent=2) + "\n")
+    try:
+        prev = ControllersRecord.read(out)
+    except UserError:  # a damaged record is replaced by the one written now
+        prev = None
+    rmse = {k: v for k, v in prev.tracking_rmse.items() if k in keep} if prev else {}
+    how = {k: v for k, v in prev.tracking_measured.items() if k in keep} if prev else {}
+    cost = (
+        prev.cost if prev and prev.cost and not set(refitted) & set(prev.cost.controllers) else None
+    )
+    ControllersRecord(cat.to_dict(), tuple(present), rmse, how, cost).write(out)
 
 
 def write_tracking(
@@ -249,43 +245,43 @@ def write_tracking(
     """Record each controller's measured tracking RMSE on its own terrain (metres) in
     ``controllers.json`` (``tracking_rmse``, what a registry policy's ``tracking_rmse_max_m``
     checks) with how it was measured (``tracking_measured``: source, references, seeds, ...)."""
-    import json
-
-    from vinet_lightning.atomic import atomic_write_text
-
     path = Path(bundles) / INDEX
-    if not path.is_file():
+    rec = ControllersRecord.read(bundles)
+    if rec is None:
         raise UserError(f"{path}: no controllers.json; run `python -m vinet_lightning.nav fit`")
-    doc = json.loads(path.read_text("utf-8"))
-    stray = sorted(set(rmse) - set(doc.get("terrains", [])))
+    stray = sorted(set(rmse) - set(rec.terrains))
     if stray:
         raise UserError(f"{path}: no bundle for {', '.join(stray)}; cannot record its tracking")
     bad = [t for t, v in rmse.items() if not np.isfinite(v)]
     if bad:
         raise UserError(f"tracking RMSE of {', '.join(bad)} is not finite (no samples tracked?)")
-    doc.setdefault("tracking_rmse", {}).update({t: round(float(v), 6) for t, v in rmse.items()})
-    doc.setdefault("tracking_measured", {}).update({t: dict(m) for t, m in measured.items()})
-    atomic_write_text(path, json.dumps(doc, indent=2) + "\n")
-    return path
+    rec = dataclasses.replace(
+        rec,
+        tracking_rmse={**rec.tracking_rmse, **{t: round(float(v), 6) for t, v in rmse.items()}},
+        tracking_measured={**rec.tracking_measured, **{t: dict(m) for t, m in measured.items()}},
+    )
+    return rec.write(bundles)
+
+
+def write_cost(bundles: str | os.PathLike[str], cost: CostMatrix) -> Path:
+    """Record the cost matrix ``C[terrain][controller]`` (each controller's RMSE and regret on
+    each terrain) in ``controllers.json``; its controllers must be the folder's."""
+    path = Path(bundles) / INDEX
+    rec = ControllersRecord.read(bundles)
+    if rec is None:
+        raise UserError(f"{path}: no controllers.json; run `python -m vinet_lightning.nav fit`")
+    stray = sorted(set(cost.controllers) - set(rec.terrains))
+    if stray:
+        raise UserError(f"{path}: cost: no controller {', '.join(stray)} in this folder")
+    return dataclasses.replace(rec, cost=cost).write(bundles)
 
 
 def bundle_catalog(bundles: str | os.PathLike[str]) -> TerrainCatalog | None:
     """The catalog a bundle folder was fitted for (its controllers.json), or None (older folder)."""
-    import json
-
-    path = Path(bundles) / INDEX
-    if not path.is_file():
+    rec = ControllersRecord.read(bundles)
+    if rec is None:
         return None
-    try:
-        doc = json.loads(path.read_text("utf-8"))
-    except ValueError as exc:
-        raise UserError(f"{path}: not valid JSON ({exc}); refit with nav fit --force") from None
-    if not isinstance(doc, dict) or doc.get("format") != INDEX_FORMAT:
-        raise UserError(
-            f"{path}: format {doc.get('format') if isinstance(doc, dict) else doc!r}"
-            f", expected {INDEX_FORMAT!r}"
-        )
-    return TerrainCatalog.from_dict(doc.get("catalog"), f"{path}: catalog")
+    return TerrainCatalog.from_dict(rec.catalog, f"{Path(bundles) / INDEX}: catalog")
 
 
 def load_controllers(

@@ -112,9 +112,9 @@ def run_command(args: argparse.Namespace) -> int:
         require_signature=args.require_signature,
         compiled_nmpc=settings.nmpc_solver == "compiled",
     )
-    m = rb.manifest["model"]
+    m = rb.manifest.model
     print(
-        f"bundle {rb.bundle.root}: model {m.get('name')} v{m.get('version')} classes "
+        f"bundle {rb.bundle.root}: model {m.name} v{m.version} classes "
         f"{', '.join(rb.class_names)}; controllers {', '.join(rb.controllers)} at "
         f"{rb.control_hz:g} Hz; fallback {rb.scheduler.fallback}"
     )

@@ -7,16 +7,17 @@ import os
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
+from vinet_lightning.artifacts.bundle import Bundle, BundleError, load_bundle
+from vinet_lightning.artifacts.manifest import RUN_TIME_PAIRING, BundleManifest, CompiledNMPC
 from vinet_lightning.artifacts.model import ModelDescription
 from vinet_lightning.control.controller import TerrainController
+from vinet_lightning.control.nmpc_compiled import host_target, load_compiled
 from vinet_lightning.control.scheduler import SchedulerSettings
-from vinet_lightning.deploy.bundle import Bundle, BundleError, load_bundle
 from vinet_lightning.errors import UserError
 from vinet_lightning.perception.backends import warn_once
+from vinet_lightning.preprocess.code_digest import code_digest
 from vinet_lightning.preprocess.settings import PrepConfig, prep_config_from_resolved
-from vinet_lightning.runtime.perception import bundle_spec
 
 __all__ = ["RobotBundle", "open_bundle"]
 
@@ -34,10 +35,10 @@ class RobotBundle:
     control_hz: float
     imu_channels: int
     notes: list[str]
-    spec: ModelDescription  # the manifest's ``perception``: what the model expects
+    spec: ModelDescription  # the manifest's ``description``: what the model expects
 
     @property
-    def manifest(self) -> dict[str, Any]:
+    def manifest(self) -> BundleManifest:
         """The bundle's manifest."""
         return self.bundle.manifest
 
@@ -49,16 +50,7 @@ class RobotBundle:
     @property
     def model_path(self) -> Path:
         """The TorchScript perception model."""
-        return self.bundle.path(self.manifest["formats"]["torchscript"])
-
-
-def _need(man: dict, key: str, where: Path) -> Any:
-    if key not in man or man[key] is None:
-        raise BundleError(
-            f"{where / 'manifest.json'}: no `{key}`; rebuild the bundle with "
-            "`python -m vinet_lightning.deploy`"
-        )
-    return man[key]
+        return self.bundle.path(self.manifest.formats["torchscript"])
 
 
 def open_bundle(
@@ -72,11 +64,12 @@ def open_bundle(
     ``compiled_nmpc``: solve with the bundle's compiled NMPC where it loads (runtime setting
     ``nmpc_solver: compiled``, the default); False: the portable solver only. BundleError/UserError
     when unusable."""
-    b = load_bundle(path, public_key=require_signature)
+    b = load_bundle(path, public_key=require_signature)  # the typed manifest, migrated
     man, root = b.manifest, b.root
+    where = f"{root / 'manifest.json'}"
+    spec = man.description  # the one contract: channels, window, pairing, code digest
     notes: list[str] = []
-    prep_d = dict(_need(man, "preprocessing", root))
-    prep = prep_config_from_resolved(prep_d, f"{root / 'manifest.json'}: preprocessing")
+    prep = prep_config_from_resolved(spec.preprocessing, f"{where}: description.preprocessing")
     if prep.imu_filter != "causal":
         notes.append(
             f"the model was trained on zero-phase filtered IMU ({prep.imu_filter}); the robot can "
@@ -85,29 +78,28 @@ def open_bundle(
         )
         warnings.warn(notes[-1], stacklevel=2)
         prep = dataclasses.replace(prep, imu_filter="causal")
-    prep = dataclasses.replace(prep, pairing=dataclasses.replace(prep.pairing, mode="same_time"))
-    from vinet_lightning.preprocess.code_digest import code_digest
-
-    spec = bundle_spec(man, root)  # the one contract: channels, window, pairing, code digest
-    skew = spec.skew_note("same_time")
+    prep = dataclasses.replace(
+        prep, pairing=dataclasses.replace(prep.pairing, mode=RUN_TIME_PAIRING)
+    )
+    skew = man.pairing_note
     if skew:  # the robot computes only same_time: said at start (notes) and warned once
         notes.append(skew)
         warn_once(f"{root}: {skew}")
     code_note = spec.code_note(code_digest())
     if code_note:
         notes.append(code_note)
-    if ((man.get("model") or {}).get("net") or {}).get("modality") == "imu":
+    if spec.modality == "imu":
         notes.append(
             "an IMU-only model: the loop still predicts at camera frames (a frame "
             "triggers each prediction), so the robot needs its camera running"
         )
-    classes = list(_need(man, "class_names", root))
-    nav = dict(_need(man, "navigation", root))
-    dirs = dict(_need(man, "controllers", root))
-    missing = sorted({nav[c] for c in classes} - set(dirs))
+    classes = man.class_names
+    nav = dict(man.navigation)
+    dirs = dict(man.controllers)
+    missing = sorted({nav.get(c, c) for c in classes} - set(dirs))
     if missing:
         raise BundleError(
-            f"{root / 'manifest.json'}: navigation names controllers "
+            f"{where}: navigation names controllers "
             f"{', '.join(missing)} that the bundle does not hold"
         )
     try:
@@ -115,52 +107,50 @@ def open_bundle(
     except UserError as exc:
         raise BundleError(f"{root}: {exc}") from None
     if compiled_nmpc:
-        _use_compiled_nmpc(man.get("nmpc_compiled"), root, controllers, notes)
-    elif man.get("nmpc_compiled"):
+        _use_compiled_nmpc(man.nmpc_compiled, root, controllers, notes)
+    elif man.nmpc_compiled is not None:
         notes.append(
             "NMPC: the portable solver (runtime setting nmpc_solver: portable); the bundle's "
             "compiled one is not used"
         )
-    sched = dict(man.get("scheduler") or {})
+    sched = dict(man.scheduler)
     fields = {f.name for f in dataclasses.fields(SchedulerSettings)}
     scheduler = SchedulerSettings(**{k: v for k, v in sched.items() if k in fields})
     if scheduler.fallback not in controllers:
         raise BundleError(
-            f"{root / 'manifest.json'}: scheduler.fallback {scheduler.fallback!r} "
+            f"{where}: scheduler.fallback {scheduler.fallback!r} "
             f"is not one of its controllers {', '.join(controllers)}"
         )
-    rates = man.get("rates") or {}
-    ts = next(iter(controllers.values())).nmpc.settings.ts
-    control_hz = float(rates.get("control_hz") or 1.0 / ts)
+    control_hz = float(man.control_hz)
     return RobotBundle(
         b, prep, classes, nav, controllers, scheduler, control_hz, spec.imu_channels, notes, spec
     )
 
 
-def _use_compiled_nmpc(entry: dict | None, root: Path, controllers: dict, notes: list[str]) -> None:
+def _use_compiled_nmpc(
+    entry: CompiledNMPC | None, root: Path, controllers: dict, notes: list[str]
+) -> None:
     """Switch the controllers to the bundle's compiled NMPC where it loads on this machine;
     otherwise they keep the portable solver, with a note saying why."""
     if not entry:
         return
-    from vinet_lightning.control.nmpc_compiled import host_target, load_compiled
-
-    if not str(entry.get("target", "")).startswith(host_target()):
+    if not entry.target.startswith(host_target()):
         notes.append(
-            f"the compiled NMPC is for {entry.get('target')}, this machine is "
+            f"the compiled NMPC is for {entry.target}, this machine is "
             f"{host_target()}: using the portable solver"
         )
         return
     try:
-        solver = load_compiled(root / entry["library"])
+        solver = load_compiled(root / entry.library)
     except UserError as exc:
         notes.append(f"{exc}; using the portable solver")
         return
-    structure = list(entry.get("structure") or [])
-    for t in entry.get("controllers") or []:
+    structure = list(entry.structure)
+    for t in entry.controllers:
         nmpc = controllers[t].nmpc
         if list(nmpc.settings.structure_key()) == structure:
             nmpc.use_compiled(solver)
     notes.append(
-        f"NMPC: the compiled solver ({entry.get('qpsol')}, {entry.get('target')}); a step it "
+        f"NMPC: the compiled solver ({entry.qpsol}, {entry.target}); a step it "
         "does not converge on is solved by the portable one (event count nmpc_compiled_fallback)"
     )

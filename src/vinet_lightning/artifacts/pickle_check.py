@@ -15,7 +15,7 @@ import pickletools
 import zipfile
 from pathlib import Path
 
-from vinet_lightning.deploy.integrity import BundleError
+from vinet_lightning.artifacts.integrity import BundleError
 
 __all__ = ["ALLOWED_GLOBALS", "PickleRefused", "check_no_pickle", "pickle_globals"]
 

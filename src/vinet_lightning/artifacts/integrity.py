@@ -4,7 +4,7 @@
 ``sha256sum -c SHA256SUMS`` works on the robot without Python. ``manifest.json`` is written in
 one canonical form (sorted keys, fixed indentation), so editing any field, even to an equivalent
 spelling, changes its hash; the checksum file names every file, so a removed or an added one is
-caught as well. ``SHA256SUMS.sig`` (optional, :mod:`~vinet_lightning.deploy.signing`) signs the
+caught as well. ``SHA256SUMS.sig`` (optional, :mod:`~vinet_lightning.artifacts.signing`) signs the
 checksum file, and through it everything else.
 """
 

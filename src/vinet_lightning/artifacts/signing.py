@@ -14,7 +14,7 @@ import json
 import os
 from pathlib import Path
 
-from vinet_lightning.deploy.integrity import SIGNATURE, SUMS, IntegrityError
+from vinet_lightning.artifacts.integrity import SIGNATURE, SUMS, IntegrityError
 from vinet_lightning.errors import UserError
 
 __all__ = ["check_private_key", "generate_keypair", "key_id", "sign_bundle", "verify_signature"]

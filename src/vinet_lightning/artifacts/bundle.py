@@ -1,10 +1,12 @@
-"""The robot bundle's format: one directory (and a tar.gz of it) described by ``manifest.json``.
+"""The robot bundle's layout: one directory (and a tar.gz of it) described by ``manifest.json``.
 
-Layout (``SCHEMA`` = ``vinet_bundle/1``)::
+Layout (:data:`~vinet_lightning.artifacts.manifest.SCHEMA` = ``vinet_bundle/2``)::
 
-    manifest.json                 schema, model, catalog, classes, label map, topics, rates,
-                                  preprocessing, normalisation, scheduler, producer versions,
-                                  min_torch, formats, parity figures, sha256 of every other file
+    manifest.json                 schema, the version it was built from, the model description
+                                  (classes, channels, window, rates, pairing, normalisation,
+                                  catalog, label map), navigation, scheduler, control rate,
+                                  producer versions, min_torch, formats, parity figures, sha256
+                                  of every other file (:mod:`.manifest`)
     perception/model.ts           TorchScript: (uint8 (B,3,P,P), float32 (B,D,C)) -> probabilities
     perception/model.onnx         ONNX of the same (``--formats ... onnx``)
     perception/model.pt2          torch.export of the same (``--formats ... pt2``)
@@ -25,12 +27,14 @@ Integrity (:mod:`.integrity`): any changed byte or manifest field, a removed or 
 refused naming the file; a signature is checked when a public key is given (:mod:`.signing`).
 No pickle anywhere (:mod:`.pickle_check`): every array file is ``.npz`` read with
 ``allow_pickle=False``; every pickle stream of every zip is walked with ``pickletools`` and only
-TorchScript's own globals pass. This module needs only the standard library and numpy, so the robot's runtime
-reads bundles without the training stack.
+TorchScript's own globals pass. This module needs only the standard library and the base
+modules (no torch, numpy or casadi), so the robot's runtime reads bundles without the training
+stack and without deploy.
 """
 
 from __future__ import annotations
 
+import json
 import os
 import tarfile
 import tempfile
@@ -38,26 +42,24 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from vinet_lightning.deploy.integrity import MANIFEST, SIGNATURE, SUMS, BundleError, check_tree
-from vinet_lightning.deploy.pickle_check import check_no_pickle
+from vinet_lightning.artifacts.integrity import MANIFEST, SIGNATURE, SUMS, BundleError, check_tree
+from vinet_lightning.artifacts.manifest import BundleManifest
+from vinet_lightning.artifacts.pickle_check import check_no_pickle
+from vinet_lightning.artifacts.signing import verify_signature
+from vinet_lightning.atomic import atomic_path
 from vinet_lightning.hashing import sha256_file
 
 __all__ = [
     "MANIFEST",
-    "SCHEMA",
     "SIGNATURE",
     "SUMS",
     "Bundle",
     "BundleError",
-    "check_no_pickle",
     "hash_tree",
     "load_bundle",
     "make_tarball",
-    "sha256_file",
     "version_tuple",
 ]
-
-SCHEMA = "vinet_bundle/1"
 
 
 def hash_tree(root: Path) -> dict[str, str]:
@@ -87,7 +89,7 @@ class Bundle:
     """A bundle whose hashes, schema and safety were checked (see :func:`load_bundle`)."""
 
     root: Path
-    manifest: dict[str, Any]
+    manifest: BundleManifest
     signed_by: str | None = None  # the key id whose signature was checked
     # the temporary folder a tarball was unpacked into (removed with this object, or close())
     _unpacked: Any = field(default=None, repr=False, compare=False)
@@ -99,12 +101,12 @@ class Bundle:
     @property
     def class_names(self) -> list[str]:
         """The perception model's classes, in output order."""
-        return list(self.manifest["class_names"])
+        return self.manifest.class_names
 
     @property
     def controllers(self) -> dict[str, Path]:
         """Navigation class -> its controller directory."""
-        return {t: self.root / d for t, d in self.manifest["controllers"].items()}
+        return {t: self.root / d for t, d in self.manifest.controllers.items()}
 
     def close(self) -> None:
         """Remove the temporary folder of an unpacked tarball (nothing for a folder)."""
@@ -135,8 +137,6 @@ def load_bundle(
 
 
 def _load(root: Path, check_hashes: bool, public_key, unpacked) -> Bundle:
-    import json
-
     man = root / MANIFEST
     if not man.is_file():
         raise BundleError(
@@ -144,27 +144,17 @@ def _load(root: Path, check_hashes: bool, public_key, unpacked) -> Bundle:
             "`python -m vinet_lightning.deploy --model NAME@ALIAS`"
         )
     if check_hashes:
-        manifest = check_tree(root, on_extra=check_no_pickle)
+        doc = check_tree(root, on_extra=check_no_pickle)
     else:
         try:
-            manifest = json.loads(man.read_text("utf-8"))
+            doc = json.loads(man.read_text("utf-8"))
         except ValueError as exc:
             raise BundleError(f"{man}: not valid JSON ({exc})") from None
     signed_by = None
     if public_key is not None:
-        from vinet_lightning.deploy.signing import verify_signature
-
         signed_by = verify_signature(root, public_key)
-    schema = manifest.get("schema") if isinstance(manifest, dict) else None
-    if schema != SCHEMA:
-        raise BundleError(
-            f"{man}: unknown schema {schema!r}; this vinet_lightning reads {SCHEMA!r} (build the "
-            "bundle with the same version, or update vinet_lightning on the robot)"
-        )
-    files = manifest.get("files")
-    if not isinstance(files, dict) or not files:
-        raise BundleError(f"{man}: no `files` with their sha256")
-    for rel in files:
+    manifest = BundleManifest.from_dict(doc, str(man))
+    for rel in manifest.files:
         check_no_pickle(root / rel, f"{root}: {rel}")
     return Bundle(root, manifest, signed_by, unpacked)
 
@@ -206,8 +196,6 @@ def _unpack(tarball: Path) -> tuple[tempfile.TemporaryDirectory, Path]:
 
 def make_tarball(root: Path, out: Path) -> Path:
     """``out`` (.tar.gz) holding ``root`` as its one top folder; written atomically."""
-    from vinet_lightning.atomic import atomic_path
-
     with atomic_path(out) as tmp:
         with tarfile.open(tmp, "w:gz") as tf:
             tf.add(root, arcname=root.name)
