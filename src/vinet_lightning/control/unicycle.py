@@ -4,12 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["euler_step", "euler_step_casadi", "rollout", "wrap_angle"]
-
-
-def wrap_angle(a: np.ndarray | float) -> np.ndarray | float:
-    """Wrap angles to [-π, π)."""
-    return (np.asarray(a) + np.pi) % (2.0 * np.pi) - np.pi
+__all__ = ["euler_step", "euler_step_casadi", "rollout"]
 
 
 def euler_step(x: np.ndarray, u: np.ndarray, ts: float) -> np.ndarray:

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["fast_decoder", "table", "vectorisable"]
+__all__ = ["fast_decoder", "table"]
 
 _I_HDR = struct.Struct("<iII")  # stamp.sec, stamp.nanosec, frame_id length
 
@@ -126,11 +126,6 @@ _TABLE = {
     "vinet_msgs/msg/TrackPwm": (1, 2, "<f4"),
     "geometry_msgs/msg/Twist": (0, 6, "<f8"),
 }
-
-
-def vectorisable(schema_name: str) -> bool:
-    """Whether :func:`table` can decode this type's messages in one numpy pass."""
-    return schema_name in _TABLE
 
 
 def table(schema_name: str, payloads: list[bytes]) -> tuple[np.ndarray, np.ndarray] | None:

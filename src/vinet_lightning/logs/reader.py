@@ -23,7 +23,9 @@ import numpy as np
 import yaml
 
 from vinet_lightning.errors import LogError
+from vinet_lightning.logs.fastcdr import fast_decoder
 from vinet_lightning.logs.recovery import GoodChunk, McapScan, describe_loss
+from vinet_lightning.msgs import MSGDEFS
 
 __all__ = ["LogData", "LogWarning", "find_logs", "log_files", "read_log", "typestore"]
 
@@ -337,7 +339,6 @@ def _mcap_decoder(factory: Any, file: Path, ch: Any, schema: Any) -> Any:
         ) from None
     if dec is None:
         raise LogError(f"{file}: topic {ch.topic}: no decoder for {schema.name!r}")
-    from vinet_lightning.logs.fastcdr import fast_decoder
 
     return fast_decoder(schema.name, dec)
 
@@ -345,8 +346,6 @@ def _mcap_decoder(factory: Any, file: Path, ch: Any, schema: Any) -> Any:
 def typestore() -> Any:
     """ROS 2 Humble types plus this project's messages (for bags without definitions)."""
     from rosbags.typesys import Stores, get_types_from_msg, get_typestore
-
-    from vinet_lightning.msgs import MSGDEFS
 
     store = get_typestore(Stores.ROS2_HUMBLE)
     extra: dict = {}

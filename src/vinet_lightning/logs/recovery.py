@@ -12,6 +12,7 @@ checks.
 
 from __future__ import annotations
 
+import bisect
 import io
 import struct
 import zlib
@@ -396,8 +397,6 @@ class McapScan:
     # -- losses -------------------------------------------------------------------------------
 
     def _next_known(self, pos: int) -> int | None:
-        import bisect
-
         i = bisect.bisect_right(self._known, pos)
         return self._known[i] if i < len(self._known) else None
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
 from collections.abc import Sequence
@@ -12,7 +13,9 @@ from typing import Any
 import numpy as np
 
 from vinet_lightning.errors import LogError
+from vinet_lightning.logs.fastcdr import table
 from vinet_lightning.logs.reader import LogData, read_log
+from vinet_lightning.logs.semantic import semantic_labels
 from vinet_lightning.logs.topics import STREAM_TYPES, TopicMap, load_topic_map
 
 __all__ = [
@@ -67,7 +70,6 @@ class Streams:
 
     def semantic(self, sidecar=None):
         """The log's semantic labels (``labels.semantic_labels``: sidecar, topic, metadata)."""
-        from vinet_lightning.logs.semantic import semantic_labels
 
         return semantic_labels(self.path, self.t0, self.terrain, self.metadata, sidecar)
 
@@ -101,8 +103,6 @@ def load_streams(
 
 def _resolve(topics: TopicMap | str | dict[str, str] | None) -> TopicMap:
     if isinstance(topics, dict):
-        import dataclasses
-
         return dataclasses.replace(load_topic_map("default"), **topics)
     return load_topic_map(topics)
 
@@ -167,7 +167,6 @@ def extract_streams(log: LogData, tmap: TopicMap, *, require: Sequence[str] = ()
 
 def _bulk(log: LogData, topic: str, stream: str, tmap: TopicMap, header: bool) -> np.ndarray | None:
     """The rows of a stream decoded in one numpy pass (fixed-layout types), else None."""
-    from vinet_lightning.logs.fastcdr import table
 
     raw = log.raw.get(topic)
     if not raw or stream not in ("odom", "imu", "pwm", "cmd_vel"):

@@ -21,7 +21,6 @@ __all__ = [
     "Camera",
     "StaticTf",
     "arc_point",
-    "lookahead_point",
     "patch_ground_points",
     "patch_homography",
     "patches_in_view",
@@ -102,25 +101,6 @@ class Camera:
         with np.errstate(divide="ignore", invalid="ignore"):
             uvw = pc @ self.k.T
             return uvw[:, :2] / uvw[:, 2:3], z
-
-
-def lookahead_point(
-    x: np.ndarray,
-    y: np.ndarray,
-    yaw: np.ndarray,
-    v: np.ndarray,
-    w: np.ndarray,
-    horizon_s: float,
-    min_m: float,
-    max_m: float,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Where a unicycle at (x, y, yaw) with speed v, turn rate w arrives along its arc.
-
-    The arc length is ``v * horizon_s`` clamped to [min_m, max_m] (so fast driving does not push
-    the patch beyond the camera's view); returns the point and the heading there.
-    """
-    s = np.clip(np.abs(v) * horizon_s, min_m, max_m)
-    return arc_point(x, y, yaw, v, w, s)
 
 
 def arc_point(

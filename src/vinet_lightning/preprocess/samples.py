@@ -8,6 +8,7 @@ dropped under a named reason and counted; nothing is padded or guessed.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import struct
 from collections import Counter
@@ -241,7 +242,6 @@ def run_time_sample(
     frame's time; IMU window ending at it, PWM held). Streams are :class:`Streams` arrays
     (``odom`` (N, 6), ``imu`` (N, 7) in the sensor frame, ``pwm`` (N, 3)); ``r_bi`` rotates the
     IMU to base_link when ``cfg.rotate_imu_to_base``. Terrain labels are not needed."""
-    import dataclasses
 
     if cfg.pairing.mode != "same_time":
         cfg = dataclasses.replace(cfg, pairing=dataclasses.replace(cfg.pairing, mode="same_time"))
@@ -274,7 +274,6 @@ def frame_pose(
     at the frame's time, the fit-in-view candidates): ((x, y, heading) of the patch centre in
     base_link, its homography), or the drop reason. ``odom`` (N, 6) rows t, x, y, yaw, v, w
     around the frame's time (a recent tail is enough: only v, ω at ``t_frame`` matter)."""
-    import dataclasses
 
     if cfg.pairing.mode != "same_time":
         cfg = dataclasses.replace(cfg, pairing=dataclasses.replace(cfg.pairing, mode="same_time"))

@@ -24,7 +24,7 @@ pass its http:// URL. In Python: mlflow.pyfunc.load_model("models:/vinet@champio
 {"image": uint8 (B, 3, 128, 128), "imu": float32 (B, 60, C)}) -> class and prob_<class> columns."""
 
 
-def _parser() -> argparse.ArgumentParser:
+def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
         prog="python -m vinet_lightning.registry",
         description="Registered VINet models: a version = checkpoint + config + terrain catalog "
@@ -97,7 +97,7 @@ def _parser() -> argparse.ArgumentParser:
 @user_errors_exit
 def main(argv: list[str] | None = None) -> int:
     """Entry point (see ``--help``)."""
-    args = _parser().parse_args(argv)
+    args = build_parser().parse_args(argv)
     os.environ.setdefault("MLFLOW_ENABLE_ARTIFACTS_PROGRESS_BAR", "false")
     # after parsing: the commands import MLflow (seconds; --help needs none of it)
     from vinet_lightning.registry.commands import run_command

@@ -19,6 +19,7 @@ from vinet_lightning.atomic import atomic_write_text, check_overwrite
 from vinet_lightning.config import conf_dir
 from vinet_lightning.errors import ConfigError
 from vinet_lightning.sim.material import load_prior, material_fields, sample_material
+from vinet_lightning.terrains import TerrainCatalog
 
 __all__ = ["sample_catalog", "write_catalog"]
 
@@ -71,7 +72,6 @@ def write_catalog(
 ) -> tuple[Path, Path]:
     """Write ``<conf>/terrains/<name>.yaml`` and ``<conf>/sim/sampled/<name>.yaml`` (both checked
     before either is written); returns their paths."""
-    from vinet_lightning.terrains import TerrainCatalog
 
     catalog, sim = sample_catalog(seed, known, unknown, name)
     root = Path(conf) if conf is not None else conf_dir()

@@ -5,14 +5,20 @@ from __future__ import annotations
 import multiprocessing
 import os
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
+
+import numpy as np
 
 from vinet_lightning.atomic import atomic_path, atomic_write_json, check_overwrite
 from vinet_lightning.config import conf_path, from_dict, load_yaml
 from vinet_lightning.errors import ConfigError
+from vinet_lightning.sim.material import jitter_visual, load_prior, material_visual, mixed_material
+from vinet_lightning.sim.recorder import SIM_VERSION, make_driver, record
+from vinet_lightning.sim.robot import load_robot
 from vinet_lightning.sim.terrain import check_terrain_name, load_terrains
 from vinet_lightning.sim.world import FIELD_PREFIX, load_world
+from vinet_lightning.terrains import load_catalog
 
 __all__ = ["DatasetProfile", "LogGroup", "LogSpec", "load_profile", "plan_logs", "record_dataset"]
 
@@ -128,8 +134,6 @@ def load_profile(name_or_path: str, **overrides) -> DatasetProfile:
     prof = from_dict(DatasetProfile, data, str(path))
     cat = load_terrains()
     if prof.catalog is not None:
-        from vinet_lightning.terrains import load_catalog
-
         tc = load_catalog(prof.catalog)
         missing = [n for n in tc.terrains if n not in cat]
         if missing:
@@ -160,8 +164,6 @@ def load_profile(name_or_path: str, **overrides) -> DatasetProfile:
 def _group_terrains(prof: DatasetProfile, g: LogGroup) -> list[str]:
     names = list(g.terrains)
     if g.terrains_from:
-        from vinet_lightning.terrains import load_catalog
-
         tc = load_catalog(prof.catalog)
         role = tc.classified if g.terrains_from == "classified" else getattr(tc, g.terrains_from)
         names += [t for t in role if t not in names]
@@ -183,16 +185,6 @@ def _pool(prof: DatasetProfile) -> tuple[str, ...]:
 def log_terrains(spec: LogSpec) -> dict:
     """The simulator's terrains as this log sees them: the catalogue, with the looks of the
     profile's terrains set by its coupling and (``per_log``) varied for this log's seed."""
-    from dataclasses import replace
-
-    import numpy as np
-
-    from vinet_lightning.sim.material import (
-        jitter_visual,
-        load_prior,
-        material_visual,
-        mixed_material,
-    )
 
     base = load_terrains()
     if not spec.restyled:
@@ -224,7 +216,6 @@ def log_terrains(spec: LogSpec) -> dict:
 
 def plan_logs(prof: DatasetProfile) -> list[LogSpec]:
     """Every log of the profile with its path, world and seed (deterministic order)."""
-    from vinet_lightning.sim.recorder import make_driver  # noqa: F401  (validates names below)
 
     specs, i = [], 0
     pool = _pool(prof)
@@ -259,7 +250,6 @@ def _record_one(spec: LogSpec, root: str) -> dict:
     import cv2
 
     cv2.setNumThreads(1)  # parallelism comes from the worker processes
-    from vinet_lightning.sim.recorder import record
 
     world = load_world(spec.world, terrains=log_terrains(spec)) if spec.restyled else spec.world
     res = record(
@@ -297,13 +287,10 @@ def record_dataset(
     when complete) and write ``out/dataset.json``; returns its content."""
     from tqdm import tqdm
 
-    from vinet_lightning.sim.recorder import SIM_VERSION, make_driver
-
     prof = profile if isinstance(profile, DatasetProfile) else load_profile(profile)
     out = Path(out)
     check_overwrite(out, force)
     specs = plan_logs(prof)
-    from vinet_lightning.sim.robot import load_robot
 
     robot = load_robot()
     for s in specs:  # bad driver names fail before any work

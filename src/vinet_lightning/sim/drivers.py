@@ -13,6 +13,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from vinet_lightning.errors import ConfigError
 from vinet_lightning.sim.robot import Robot
 
 __all__ = [
@@ -253,7 +254,6 @@ class PurePursuitDriver:
 def reference_path(kind: str, start=(0.0, 0.0, 0.0), size: float = 2.0, step: float = 0.02):
     """A built-in reference path (N x 2) starting at ``start`` (x, y, yaw): ``line``, ``circle``,
     ``figure8`` or ``sine``, scaled by ``size`` metres."""
-    from vinet_lightning.errors import ConfigError
 
     n = 2000
     u = np.linspace(0.0, 1.0, n)

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from vinet_lightning.sim.imu import ImuNoise, ImuStream, imu_times, make_profiles
 from vinet_lightning.sim.sensors import (
     HISTORY_FIELDS,
     START_NS,
@@ -89,8 +90,6 @@ class LiveSensors:
     """The sensor messages of the run so far (see module docstring); arrays, times as stamps."""
 
     def __init__(self, sim, n_steps: int, history: list, rows: list) -> None:
-        from vinet_lightning.sim.imu import ImuNoise, imu_times
-
         self.sim, self.robot, self.world = sim, sim.robot, sim.world
         self._hist, self._rows = history, rows
         rates = self.robot.rates
@@ -134,7 +133,6 @@ class LiveSensors:
 
     def ready_s(self) -> float:
         """Time up to which every stream is final (the newest final IMU sample); -1 before any."""
-        from vinet_lightning.sim.imu import imu_times
 
         if not self._hist:
             return -1.0
@@ -153,7 +151,6 @@ class LiveSensors:
     def imu(self, until_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """IMU up to ``until_s`` (<= ready_s()): stamps (N,) int64 ns, accel (N, 3), gyro (N, 3)
         in imu_link, equal to the recorded /imu/data."""
-        from vinet_lightning.sim.imu import ImuStream, make_profiles
 
         if self._imu is None:
             self._profiles = make_profiles(self.world, self.robot, self._rngs["profile"])

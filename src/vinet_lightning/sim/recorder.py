@@ -5,6 +5,7 @@ The messages are built by :mod:`vinet_lightning.sim.sensors` (shared with the li
 
 from __future__ import annotations
 
+import inspect
 import math
 import os
 from collections.abc import Callable
@@ -17,7 +18,7 @@ from vinet_lightning import __version__
 from vinet_lightning.atomic import atomic_path, check_overwrite
 from vinet_lightning.config import conf_path, from_dict, load_yaml
 from vinet_lightning.errors import ConfigError, UserError
-from vinet_lightning.msgs import ros_header
+from vinet_lightning.msgs import MSGDEFS, ros_header
 from vinet_lightning.sim.drivers import (
     Driver,
     ExcitationDriver,
@@ -26,6 +27,7 @@ from vinet_lightning.sim.drivers import (
     ZeroDriver,
     reference_path,
 )
+from vinet_lightning.sim.imu import make_profiles, simulate_imu
 from vinet_lightning.sim.robot import Robot
 from vinet_lightning.sim.sensors import (
     HISTORY_FIELDS,
@@ -88,7 +90,6 @@ class RecorderSettings:
         """The chunk size handed to the MCAP writer (the library's default when unset)."""
         if self.chunk_size is not None:
             return self.chunk_size
-        import inspect
 
         from mcap.writer import Writer
 
@@ -153,8 +154,6 @@ def record(
     from mcap.writer import CompressionType
     from mcap_ros2.writer import Writer
 
-    from vinet_lightning.msgs import MSGDEFS
-
     out = Path(out)
     check_overwrite(out, force)
     chunk_size = (settings or load_recorder_settings()).writer_chunk_size()
@@ -189,8 +188,6 @@ def record(
     events.append((START_NS, 0, "tf_static", 0))
     imu_data = None
     if imu:
-        from vinet_lightning.sim.imu import make_profiles, simulate_imu
-
         profiles = make_profiles(world, robot, sim.rngs["profile"])
         imu_data = simulate_imu(hist, world, robot, profiles, sim.rngs["imu"])
         events += [(ns(t), 3, "imu", i) for i, t in enumerate(imu_data.t)]

@@ -1,128 +1,27 @@
-"""`python -m vinet_lightning.sweep run|status|table SPEC`: Optuna studies over the training CLI.
-
-SPEC is a name in sweeps/ (``smoke``, ``ablation_cls5``) or a path to a spec YAML. The study is
-named after it (``--study`` to choose), lives in ``--storage`` (default
-``sqlite:///registry/optuna.db``; ``postgresql://user:pw@host/db`` for many machines: run the
-same ``run`` command on each) and logs every trial as an MLflow child run
-(``$MLFLOW_TRACKING_URI``, default ``sqlite:///registry/mlflow.db``).
-"""
+"""``python -m vinet_lightning.sweep run|status|table SPEC``: parse (:mod:`~.sweep.arguments`,
+whose docstring is the help), then run one command (:mod:`~.sweep.commands`)."""
 
 from __future__ import annotations
 
-import argparse
 import os
 import sys
 
 os.environ.setdefault("JSONARGPARSE_DEPRECATION_WARNINGS", "off")
 
 from vinet_lightning.cli import user_errors_exit
+from vinet_lightning.sweep.arguments import build_parser
 
 __all__ = ["main"]
-
-EPILOG = """examples:
-  python -m vinet_lightning.sweep run smoke                       # 4 tiny trainings, a table
-  python -m vinet_lightning.sweep run ablation_cls5 --profile cpu_smoke --workers 2
-  python -m vinet_lightning.sweep status ablation_cls5 --profile cpu_smoke
-  python -m vinet_lightning.sweep table ablation_cls5 --profile cpu_smoke
-  # many machines: one PostgreSQL for the study, one MLflow server; on every machine:
-  MLFLOW_TRACKING_URI=http://mlflow-host:5000 python -m vinet_lightning.sweep run \\
-      cls5_comparison --storage postgresql://sweep:secret@db-host/optuna --no-table
-"""
-
-
-def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
-        prog="python -m vinet_lightning.sweep",
-        description=__doc__.split("\n\n")[0],
-        epilog=EPILOG,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
-    sub = p.add_subparsers(dest="command", required=True)
-
-    def common(sp: argparse.ArgumentParser) -> None:
-        sp.add_argument(
-            "spec", help="a spec in sweeps/ (smoke, cls5_comparison, ...) or a YAML path"
-        )
-        sp.add_argument(
-            "--storage",
-            default=os.environ.get("OPTUNA_STORAGE"),
-            help="Optuna RDB URL (default $OPTUNA_STORAGE or sqlite:///registry/optuna.db)",
-        )
-        sp.add_argument("--study", help="study name (default: the spec's file stem)")
-        sp.add_argument(
-            "--profile",
-            help="conf/profile/<name>.yaml after the spec's base configs (default: the spec's; "
-            "another profile names the study <spec>-<profile>); 'none' for no profile",
-        )
-
-    r = sub.add_parser("run", help="run trials until the study is done (join it from any machine)")
-    common(r)
-    r.add_argument("--workers", type=int, default=1, help="parallel trainings on this machine")
-    r.add_argument(
-        "--results", default="sweeps/results", help="tables and plots go to RESULTS/<study>/"
-    )
-    r.add_argument(
-        "--runs", default="runs/sweeps", help="trial folders (checkpoints, logs): RUNS/<study>/"
-    )
-    r.add_argument("--no-table", action="store_true", help="do not render the table at the end")
-    r.add_argument("--no-progress", action="store_true", help="no progress bar")
-    r.add_argument("--check", action="store_true", help="only validate the spec and the storage")
-    s = sub.add_parser("status", help="trials per state, failures with their reasons, running ones")
-    common(s)
-    t = sub.add_parser("table", help="render the table and plots of the study now")
-    common(t)
-    t.add_argument(
-        "--results", default="sweeps/results", help="RESULTS/<study>/ (default sweeps/results)"
-    )
-    return p
 
 
 @user_errors_exit
 def main(argv: list[str] | None = None) -> int:
-    """Entry point."""
-    args = _parser().parse_args(argv)
-    import warnings
+    """Entry point; user mistakes print ``error: ...`` and exit 2."""
+    args = build_parser().parse_args(argv)
+    # after parsing: the commands import Optuna and the training CLI's parser; --help needs neither
+    from vinet_lightning.sweep.commands import run_command
 
-    import optuna
-
-    # heartbeats and fail_stale_trials are "experimental" in Optuna 5: the warning is noise here
-    warnings.filterwarnings("ignore", category=optuna.exceptions.ExperimentalWarning)
-    optuna.logging.set_verbosity(optuna.logging.WARNING)
-    from vinet_lightning.sweep import driver
-
-    if args.command == "run" and args.check:
-        from vinet_lightning.sweep.spec import load_spec
-        from vinet_lightning.sweep.storage import open_storage
-        from vinet_lightning.sweep.validate import validate_spec
-
-        spec = load_spec(args.spec)
-        n = validate_spec(spec, driver._profile(spec, args.profile))
-        open_storage(args.storage)
-        print(f"{spec.path}: ok ({spec.n_trials} trials, {n} distinct command lines parsed)")
-        return 0
-    if args.command == "run":
-        out = driver.run_sweep(
-            args.spec,
-            storage=args.storage,
-            workers=args.workers,
-            study=args.study,
-            profile=args.profile,
-            results_dir=args.results,
-            runs_dir=args.runs,
-            table=not args.no_table,
-            progress=not args.no_progress,
-        )
-        states = ", ".join(f"{n} {k.lower()}" for k, n in sorted(out["states"].items()))
-        print(f"study {out['study']}: {states}; {out['wall_s']:.1f} s here")
-        for f in out["files"]:
-            print(f"  {f}")
-        return 0
-    if args.command == "status":
-        print(driver.status(args.spec, args.storage, args.study, args.profile))
-        return 0
-    for f in driver.table(args.spec, args.storage, args.study, args.profile, args.results):
-        print(f)
-    return 0
+    return run_command(args)
 
 
 if __name__ == "__main__":

@@ -3,9 +3,3 @@
 ``python -m vinet_lightning.data import FORMAT SRC OUT``; formats: ``borealtc``
 (:mod:`.borealtc`).
 """
-
-from __future__ import annotations
-
-FORMATS = ("borealtc",)
-
-__all__ = ["FORMATS"]

@@ -37,6 +37,7 @@ import numpy as np
 
 from vinet_lightning.atomic import atomic_path
 from vinet_lightning.errors import UserError
+from vinet_lightning.msgs import MSGDEFS, odometry, ros_header
 
 __all__ = [
     "IMU_COLUMNS",
@@ -200,8 +201,6 @@ def write_run(
     """Write one run (or the part of it in ``t_range`` = [start, end) s) as an MCAP log."""
     from mcap.writer import CompressionType
     from mcap_ros2.writer import Writer
-
-    from vinet_lightning.msgs import MSGDEFS, odometry, ros_header
 
     odom = _wheel_odometry(pro["time"], pro["velL"], pro["velR"], track_m)
     ti, tp = imu["time"], pro["time"]
