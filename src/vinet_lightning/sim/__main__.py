@@ -15,8 +15,8 @@ __all__ = ["main"]
 def main(argv: list[str] | None = None) -> int:
     """Entry point; user mistakes print ``error: ...`` and exit 2."""
     args = build_parser().parse_args(argv)
-    # after parsing: the commands import numpy, the renderer and the recorder (about a second
-    # more than --help needs; bench/results/cli_startup_after.json)
+    # after parsing: the commands add tqdm, the catalog sampler and the log summaries to what the
+    # package itself imports (bench/results/cli_startup_house_after.json, probe sim.commands)
     from vinet_lightning.sim.commands import run_command
 
     run_command(args)
