@@ -10,18 +10,17 @@ sweeps/borealtc_nested_inner.yaml, sweeps/borealtc_nested.yaml, sweeps/borealtc_
 
 from __future__ import annotations
 
-import argparse
 import sys
 import tempfile
 import time
 from pathlib import Path
 
+import _common as bc
 from vinet_lightning.data.cache import build_cache
 from vinet_lightning.logs.importers.borealtc import import_borealtc
 from vinet_lightning.preprocess.settings import load_prep_config
-from vinet_lightning.provenance import write_result
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = bc.ROOT
 PREP = ROOT / "conf" / "data" / "borealtc.yaml"  # the published protocol's preprocessing
 MOVED = {  # the script's former subcommands -> where they are now
     "run": "python -m vinet_lightning.sweep run borealtc (the fixed grid) or borealtc_svm",
@@ -49,11 +48,10 @@ def time_import(src: Path, workers: int) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap = bc.parser(__doc__, bc.RESULTS / "borealtc_import.json")
     ap.add_argument("cmd", nargs="?", default="import", choices=["import", *MOVED])
     ap.add_argument("--src", type=Path, default=ROOT.parent / "shared" / "data" / "borealtc")
     ap.add_argument("--workers", type=int, default=2, help="cache-building processes")
-    ap.add_argument("--out", type=Path, default=ROOT / "bench" / "results" / "borealtc_import.json")
     args, rest = ap.parse_known_args(argv)
     if args.cmd in MOVED:
         print(f"bench_borealtc.py {args.cmd}: moved; use {MOVED[args.cmd]}", file=sys.stderr)
@@ -66,7 +64,7 @@ def main(argv: list[str] | None = None) -> int:
     out = time_import(args.src, args.workers)
     for k, v in out.items():
         print(f"{k:>22}: {v}")
-    write_result(args.out, out, args=args, data=args.src)
+    bc.write(args.out, out, args=args, data=args.src)
     return 0
 
 

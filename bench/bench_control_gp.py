@@ -12,42 +12,27 @@ bench/results/bench_control_gp.json (with provenance).
 
 from __future__ import annotations
 
-import argparse
-import os
 import sys
 import time
 import warnings
-from pathlib import Path
 
 import numpy as np
 
-RESULTS = Path(__file__).resolve().parent / "results" / "bench_control_gp.json"
+import _common as bc
 
-
-def _best(fn, repeats: int, inner: int) -> float:
-    """Best-of-``repeats`` mean seconds per call over ``inner`` calls."""
-    best = float("inf")
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        for _ in range(inner):
-            fn()
-        best = min(best, (time.perf_counter() - t0) / inner)
-    return best
+WHATS = (  # ours (numpy, torchscript) against scikit-learn: what each computes
+    ("mean_1", "mean_1"),
+    ("mean_var_1", "mean_std_1"),
+    ("mean_1000", "mean_1000"),
+    ("mean_var_1000", "mean_std_1000"),
+)
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
+    ap = bc.parser(__doc__, bc.RESULTS / "bench_control_gp.json")
     ap.add_argument("--terrain", default="mulch")
     ap.add_argument("--duration", type=float, default=80.0, help="excitation seconds (20 pairs/s)")
-    ap.add_argument(
-        "--n",
-        type=int,
-        default=600,
-        help="pairs both fits use (ours optimises the likelihood on all of them)",
-    )
-    ap.add_argument("--out", default=str(RESULTS))
+    ap.add_argument("--n", type=int, default=600, help="pairs both fits use (all: ours optimises)")
     args = ap.parse_args(argv)
 
     import torch
@@ -59,10 +44,9 @@ def main(argv: list[str] | None = None) -> int:
     from vinet_lightning.control.settings import load_gp_settings
     from vinet_lightning.control.terrain_gp import TerrainGP
     from vinet_lightning.nav.fit import excitation_pairs
-    from vinet_lightning.provenance import write_result
 
     torch.set_num_threads(1)
-    load0 = [round(x, 2) for x in os.getloadavg()]
+    load0 = bc.loadavg()
     u, pwm = excitation_pairs(args.terrain, args.duration, seed=0)
     rng = np.random.default_rng(0)
     idx = rng.choice(len(u), min(args.n, len(u)), replace=False)
@@ -81,9 +65,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        t0 = time.perf_counter()
-        sk.fit(x, y - y.mean())
-        fit_sk = time.perf_counter() - t0
+        fit_sk = bc.best_of(lambda: sk.fit(x, y - y.mean()), 1)
 
     # per query: the controller's use (mean, batch 1), and with the variance; then batch 1000
     q1 = u[:1]
@@ -100,29 +82,25 @@ def main(argv: list[str] | None = None) -> int:
     r, i = 5, 200
     with torch.inference_mode():
         figs = {
-            "numpy_mean_1": _best(lambda: ours.predict(q1, return_var=False), r, i),
-            "numpy_mean_var_1": _best(lambda: ours.predict(q1), r, i),
-            "torchscript_mean_1": _best(lambda: mod_mean(t1), r, i) / 2,  # two GPs per call
-            "torchscript_mean_var_1": _best(lambda: mod(t1), r, i) / 2,
-            "sklearn_mean_1": _best(lambda: sk.predict(q1), r, i),
-            "sklearn_mean_std_1": _best(lambda: sk.predict(q1, return_std=True), r, i),
-            "numpy_mean_1000": _best(lambda: ours.predict(qb, return_var=False), r, 5) / 1000,
-            "torchscript_mean_1000": _best(lambda: mod_mean(tb), r, 5) / 2000,
-            "sklearn_mean_1000": _best(lambda: sk.predict(qb), r, 5) / 1000,
-            "numpy_mean_var_1000": _best(lambda: ours.predict(qb), r, 3) / 1000,
-            "torchscript_mean_var_1000": _best(lambda: mod(tb), r, 3) / 2000,
-            "sklearn_mean_std_1000": _best(lambda: sk.predict(qb, return_std=True), r, 3) / 1000,
+            "numpy_mean_1": bc.best_of(lambda: ours.predict(q1, return_var=False), r, i),
+            "numpy_mean_var_1": bc.best_of(lambda: ours.predict(q1), r, i),
+            "torchscript_mean_1": bc.best_of(lambda: mod_mean(t1), r, i) / 2,  # two GPs per call
+            "torchscript_mean_var_1": bc.best_of(lambda: mod(t1), r, i) / 2,
+            "sklearn_mean_1": bc.best_of(lambda: sk.predict(q1), r, i),
+            "sklearn_mean_std_1": bc.best_of(lambda: sk.predict(q1, return_std=True), r, i),
+            "numpy_mean_1000": bc.best_of(lambda: ours.predict(qb, return_var=False), r, 5) / 1000,
+            "torchscript_mean_1000": bc.best_of(lambda: mod_mean(tb), r, 5) / 2000,
+            "sklearn_mean_1000": bc.best_of(lambda: sk.predict(qb), r, 5) / 1000,
+            "numpy_mean_var_1000": bc.best_of(lambda: ours.predict(qb), r, 3) / 1000,
+            "torchscript_mean_var_1000": bc.best_of(lambda: mod(tb), r, 3) / 2000,
+            "sklearn_mean_std_1000": bc.best_of(lambda: sk.predict(qb, return_std=True), r, 3)
+            / 1000,
         }
     us = {k: round(v * 1e6, 3) for k, v in figs.items()}
     ratios = {
         f"sklearn/{impl}_{what}": round(figs[f"sklearn_{sk_what}"] / figs[f"{impl}_{what}"], 2)
         for impl in ("numpy", "torchscript")
-        for what, sk_what in (
-            ("mean_1", "mean_1"),
-            ("mean_var_1", "mean_std_1"),
-            ("mean_1000", "mean_1000"),
-            ("mean_var_1000", "mean_std_1000"),
-        )
+        for what, sk_what in WHATS
     }
     out = {
         "terrain": args.terrain,
@@ -145,7 +123,7 @@ def main(argv: list[str] | None = None) -> int:
         "per_query_us": us,
         "ratios": ratios,
         "loadavg_before": load0,
-        "loadavg_after": [round(x, 2) for x in os.getloadavg()],
+        "loadavg_after": bc.loadavg(),
     }
     print(
         f"GP ({args.terrain}, left PWM), {len(x)} pairs, {gs.restarts} restarts: fit ours "
@@ -153,29 +131,14 @@ def main(argv: list[str] | None = None) -> int:
         f"{out['log_marginal_likelihood']['ours']}, sklearn "
         f"{out['log_marginal_likelihood']['sklearn']}"
     )
-    print(
-        f"{'per query (µs)':<22}{'numpy':>10}{'torchscript':>13}{'sklearn':>10}"
-        f"{'skl/numpy':>11}{'skl/ts':>9}"
-    )
-    for what, skw in (
-        ("mean_1", "mean_1"),
-        ("mean_var_1", "mean_std_1"),
-        ("mean_1000", "mean_1000"),
-        ("mean_var_1000", "mean_std_1000"),
-    ):
+    print(f"{'per query (µs)':<22}{'numpy':>10}{'torchscript':>13}{'sklearn':>10}")
+    for what, skw in WHATS:
         print(
             f"{what:<22}{us['numpy_' + what]:>10.2f}{us['torchscript_' + what]:>13.2f}"
-            f"{us['sklearn_' + skw]:>10.2f}{ratios['sklearn/numpy_' + what]:>11.2f}"
-            f"{ratios['sklearn/torchscript_' + what]:>9.2f}"
+            f"{us['sklearn_' + skw]:>10.2f}"
         )
-    print(
-        f"max |mean| difference: torchscript vs numpy "
-        f"{out['max_abs_mean_diff']['torchscript_vs_numpy']:.2e}, sklearn vs numpy "
-        f"{out['max_abs_mean_diff']['sklearn_vs_numpy']:.2e}; load {load0} -> "
-        f"{out['loadavg_after']}"
-    )
-    write_result(args.out, out, args=args, seed=0, data=f"excitation {args.terrain}")
-    print(f"wrote {args.out}")
+    print(f"max |mean| difference {out['max_abs_mean_diff']}; load {load0} -> {bc.loadavg()}")
+    bc.write(args.out, out, args=args, seed=0, data=f"excitation {args.terrain}")
     return 0
 
 

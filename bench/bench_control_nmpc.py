@@ -17,28 +17,21 @@ machine's load average is recorded with the figures (other processes slow every 
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import os
 import platform
 import sys
+import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 
-RESULTS = Path(__file__).resolve().parent / "results" / "bench_control_nmpc.json"
+import _common as bc
 
 
-def _stats(times_s: list[float]) -> dict:
-    a = 1e3 * np.asarray(times_s)
-    return {
-        "steps": len(a),
-        "median_ms": round(float(np.median(a)), 4),
-        "p99_ms": round(float(np.percentile(a, 99)), 4),
-        "max_ms": round(float(a.max()), 4),
-        "mean_ms": round(float(a.mean()), 4),
-    }
+def _stats(times_s) -> dict:
+    return bc.ms(times_s, ("steps", "median", "p99", "max", "mean"))
 
 
 class Recorder:
@@ -84,13 +77,10 @@ def replay(problems, settings, name: str, compiled=None) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
+    ap = bc.parser(__doc__, bc.RESULTS / "bench_control_nmpc.json")
     ap.add_argument("--controllers", default="out/controllers", help="bundles from `nav fit`")
     ap.add_argument("--terrain", default="mulch", help="controller and field terrain")
     ap.add_argument("--references", nargs="+", default=["circle", "figure_eight", "lane_change"])
-    ap.add_argument("--out", default=str(RESULTS))
     ap.add_argument("--no-compiled", action="store_true", help="skip the compiled solver")
     ap.add_argument(
         "--skip",
@@ -107,16 +97,13 @@ def main(argv: list[str] | None = None) -> int:
     from vinet_lightning.errors import UserError
     from vinet_lightning.nav.driver import TrackingDriver
     from vinet_lightning.nav.fit import load_controllers
-    from vinet_lightning.provenance import write_result
     from vinet_lightning.sim import rollout
 
-    load0 = list(os.getloadavg())
+    load0 = bc.loadavg()
     try:
         ctls = load_controllers(args.controllers, [args.terrain])
         source = args.controllers
     except UserError:  # no `nav fit` output yet (e.g. `make bench` on a fresh checkout)
-        import tempfile
-
         from vinet_lightning.control.gp import GPSettings
         from vinet_lightning.nav.fit import fit_controllers
 
@@ -152,7 +139,7 @@ def main(argv: list[str] | None = None) -> int:
         "ts": base.ts,
         "machine": platform.processor() or platform.machine(),
         "cpus": os.cpu_count(),
-        "loadavg_before": [round(x, 2) for x in load0],
+        "loadavg_before": load0,
     }
     results = {"sqpmethod+qpoases (closed loop)": _stats(sqp_times)}
     variants = {
@@ -167,8 +154,6 @@ def main(argv: list[str] | None = None) -> int:
     out["skipped"] = list(args.skip)
     compiled = None
     if not args.no_compiled:
-        import tempfile
-
         from vinet_lightning.control.nmpc_compiled import compile_solver, load_compiled
 
         t0 = time.perf_counter()
@@ -216,41 +201,19 @@ def main(argv: list[str] | None = None) -> int:
         r["ratio_median_vs_qpoases"] = round(r["median_ms"] / q["median_ms"], 2)
         r["ratio_p99_vs_qpoases"] = round(r["p99_ms"] / q["p99_ms"], 2)
     out["results"] = results
-    out["loadavg_after"] = [round(x, 2) for x in os.getloadavg()]
+    out["loadavg_after"] = bc.loadavg()
     out["aim"] = {"compiled median_ms": 0.1, "compiled p99_ms": 0.5, "compiled max_dplan": 1e-6}
     print(
         f"NMPC per-step solve time, N={base.horizon}, T_s={base.ts} s, {args.terrain}, "
         f"{len(rec.problems)} steps (load {out['loadavg_before']} -> {out['loadavg_after']})"
     )
-    print(
-        f"{'solver':<34}{'median ms':>10}{'p99 ms':>9}{'max ms':>9}{'ratio med':>11}"
-        f"{'ratio p99':>11}{'max|Δu|':>10}{'cpu med':>9}{'cpu p99':>9}"
-    )
     for label, r in results.items():
-        print(
-            f"{label:<34}{r['median_ms']:>10.3f}{r['p99_ms']:>9.3f}{r['max_ms']:>9.2f}"
-            f"{r.get('ratio_median_vs_qpoases', 1.0):>11.2f}"
-            f"{r.get('ratio_p99_vs_qpoases', 1.0):>11.2f}"
-            f"{r.get('max_du_vs_qpoases', 0.0):>10.4f}"
-            f"{r.get('cpu_median_ms', float('nan')):>9.3f}"
-            f"{r.get('cpu_p99_ms', float('nan')):>9.3f}"
-        )
-        if "compiled_fallback" in r:
-            own = r.get("converged_itself", {})
-            print(
-                f"  compiled: {r['compiled_convexified']} of {r['steps']} steps took the "
-                f"convexified solver, {r['compiled_fallback']} fell back to the portable "
-                f"solver; max |plan - qpoases plan| {r['max_dplan_vs_qpoases']}; on "
-                f"the {own.get('steps', 0)} it converged on: median {own.get('median_ms')} ms, "
-                f"p99 {own.get('p99_ms')} ms (cpu {own.get('cpu_median_ms')} / "
-                f"{own.get('cpu_p99_ms')} ms)"
-            )
+        bc.show(label, r)
     print(
         "wall = perf_counter around the solver call (what the loop sees; inflated by other "
         "processes on a shared CPU); cpu = thread CPU time of the whole step() call"
     )
-    write_result(args.out, out, args=args, seed=0, data=source)
-    print(f"wrote {args.out}")
+    bc.write(args.out, out, args=args, seed=0, data=source)
     return 0
 
 

@@ -11,11 +11,11 @@ Prints the figures and writes bench/results/data_loading.json.
 
 from __future__ import annotations
 
-import argparse
 import os
 import sys
 import time
-from pathlib import Path
+
+import _common as bc
 
 
 def _rate(dm, workers: int, min_samples: int) -> dict:
@@ -41,14 +41,11 @@ def _rate(dm, workers: int, min_samples: int) -> dict:
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
+    ap = bc.parser(__doc__, "bench/results/data_loading.json")
     ap.add_argument("dataset", nargs="?", default="out/sim_default")
     ap.add_argument("--batch-size", type=int, default=128)
     ap.add_argument("--min-samples", type=int, default=40_000, help="samples timed per setting")
     ap.add_argument("--workers", type=int, nargs="+", default=[0, 2])
-    ap.add_argument("--out", default="bench/results/data_loading.json")
     args = ap.parse_args()
 
     import torch
@@ -68,21 +65,15 @@ def main() -> int:
         "load_avg_1min": os.getloadavg()[0],
         "runs": runs,
         "aim_samples_per_s": 20_000,
-        "command": " ".join([Path(sys.argv[0]).as_posix(), *sys.argv[1:]]),
+        "command": bc.command(),
     }
     print(
         f"{args.dataset}: {n_train} training samples, batch {args.batch_size}, "
         f"load avg {res['load_avg_1min']:.1f} on {res['cpu_count']} cores"
     )
     for r in runs:
-        print(
-            f"  {r['workers']} workers: {r['samples_per_s']:10.0f} samples/s "
-            f"({r['samples']} in {r['seconds']:.2f} s)"
-        )
-    from vinet_lightning.provenance import write_result
-
-    write_result(args.out, res, args=args, seed=0, data=dm.cache)
-    print(f"wrote {args.out}")
+        bc.show(f"  {r['workers']} workers", r)
+    bc.write(args.out, res, args=args, seed=0, data=dm.cache)
     return 0
 
 

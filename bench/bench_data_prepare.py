@@ -13,7 +13,6 @@ Prints the figures and writes bench/results/data_prepare.json.
 
 from __future__ import annotations
 
-import argparse
 import os
 import platform
 import sys
@@ -21,7 +20,8 @@ import tempfile
 import time
 import warnings
 from concurrent.futures import ProcessPoolExecutor
-from pathlib import Path
+
+import _common as bc
 
 
 def _jpegs(log: str) -> list[bytes]:
@@ -46,23 +46,12 @@ def _decode_all(blobs: list[bytes]) -> int:
     return len(blobs)
 
 
-def _cpu() -> float:
-    """User + sys CPU seconds of this process and its reaped children."""
-    import resource
-
-    a, b = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
-    return a.ru_utime + a.ru_stime + b.ru_utime + b.ru_stime
-
-
 def main() -> int:
-    ap = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
+    ap = bc.parser(__doc__, "bench/results/data_prepare.json")
     ap.add_argument("dataset", nargs="?", default="out/sim_default")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--logs", type=int, default=0, help="use only the first N camera logs (0: all)")
     ap.add_argument("--rounds", type=int, default=2, help="alternating rounds; best of each kept")
-    ap.add_argument("--out", default="bench/results/data_prepare.json")
     args = ap.parse_args()
 
     import multiprocessing as mp
@@ -78,26 +67,25 @@ def main() -> int:
         cam_logs = cam_logs[: args.logs]
     frames = sum(len(per_log[lg]) for lg in cam_logs)
     if not frames:
-        print(f"error: no camera frames in {args.dataset}", file=sys.stderr)
-        return 2
+        return bc.error(f"no camera frames in {args.dataset}")
     ctx = mp.get_context("fork")
     # the machine may be shared: alternate the two measurements and keep the best of each
     t_dec, t_prep, t_rerun, c_dec, c_prep = [], [], [], [], []
     for _ in range(args.rounds):
-        c = _cpu()
+        c = bc.cpu_s()
         t = time.perf_counter()
         with ProcessPoolExecutor(args.workers, mp_context=ctx) as ex:  # reaped: CPU counted
             n = sum(ex.map(_decode_all, [per_log[lg] for lg in cam_logs]))
         t_dec.append(time.perf_counter() - t)
-        c_dec.append(_cpu() - c)
+        c_dec.append(bc.cpu_s() - c)
         assert n == frames
         with tempfile.TemporaryDirectory() as tmp:
             cfg = load_prep_config(cache_dir=tmp, workers=args.workers)
-            c = _cpu()
+            c = bc.cpu_s()
             t = time.perf_counter()
             cs = build_cache(cam_logs, cfg, progress=False)
             t_prep.append(time.perf_counter() - t)
-            c_prep.append(_cpu() - c)
+            c_prep.append(bc.cpu_s() - c)
             t = time.perf_counter()
             again = build_cache(cam_logs, cfg, progress=False)
             t_rerun.append(time.perf_counter() - t)
@@ -126,28 +114,10 @@ def main() -> int:
         "decode_cpu_ms_per_frame": round(c_dec / frames * 1e3, 3),
         "ratio_cpu_decode_to_prepare": round(c_dec / c_prep, 3),
         "python": platform.python_version(),
-        "command": " ".join([Path(sys.argv[0]).as_posix(), *sys.argv[1:]]),
+        "command": bc.command(),
     }
-    print(
-        f"{frames} frames from {len(cam_logs)} logs, {args.workers} workers "
-        f"(load avg {res['load_avg_1min']:.1f} on {res['cpu_count']} cores)"
-    )
-    print(f"JPEG decode floor : {res['decode_frames_per_s']:8.1f} frames/s ({t_dec:.2f} s)")
-    print(
-        f"prepare           : {res['prepare_frames_per_s']:8.1f} frames/s ({t_prep:.2f} s, "
-        f"{samples} samples)"
-    )
-    print(f"ratio             : {res['ratio_prepare_to_decode']:.2f}  (aim >= 0.7)")
-    print(
-        f"CPU time          : decode {res['decode_cpu_ms_per_frame']:.3f} ms/frame, prepare "
-        f"{res['prepare_cpu_ms_per_frame']:.3f} ms/frame, ratio "
-        f"{res['ratio_cpu_decode_to_prepare']:.2f}"
-    )
-    print(f"unchanged rerun   : {t_rerun:.2f} s")
-    from vinet_lightning.provenance import write_result
-
-    write_result(args.out, res, args=args, data=[str(lg) for lg in cam_logs])
-    print(f"wrote {args.out}")
+    bc.show("prepare", res)
+    bc.write(args.out, res, args=args, data=[str(lg) for lg in cam_logs])
     return 0
 
 

@@ -16,11 +16,12 @@ Writes bench/results/dataset_size.json (provenance: commit, time, arguments, the
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 from collections import defaultdict
 from pathlib import Path
+
+import _common as bc
 
 
 def planned(profile: str) -> dict:
@@ -99,18 +100,14 @@ def recorded(root: Path) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
+    ap = bc.parser(__doc__, "bench/results/dataset_size.json")
     ap.add_argument("--dataset", nargs="*", default=[], help="recorded dataset folders")
     ap.add_argument("--profile", nargs="*", default=[], help="profiles to plan (not recorded)")
-    ap.add_argument("--out", default="bench/results/dataset_size.json")
     args = ap.parse_args(argv)
     if not args.dataset and not args.profile:
         ap.error("give --dataset DIR and/or --profile NAME")
 
     from vinet_lightning.errors import UserError
-    from vinet_lightning.provenance import write_result
 
     res: dict = {"recorded": {}, "planned": {}}
     try:
@@ -119,8 +116,7 @@ def main(argv: list[str] | None = None) -> int:
         for p in args.profile:
             res["planned"][p] = planned(p)
     except UserError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+        return bc.error(str(exc))
     for group in ("recorded", "planned"):
         for name, r in res[group].items():
             kinds = ", ".join(
@@ -132,8 +128,7 @@ def main(argv: list[str] | None = None) -> int:
                 f"{r['frames']} camera frames ({kinds}){extra}"
             )
     data = [Path(d) / "dataset.json" for d in args.dataset] or None
-    write_result(args.out, res, args=args, data=data)
-    print(f"wrote {args.out}")
+    bc.write(args.out, res, args=args, data=data)
     return 0
 
 

@@ -14,16 +14,16 @@ on an otherwise idle machine: the figure is only meaningful alone.
 
 from __future__ import annotations
 
-import argparse
 import datetime as dt
-import os
 import re
 import subprocess
 import sys
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+import _common as bc
+
+ROOT = bc.ROOT
 AIM_S = 600.0
 _STEP = re.compile(r"== (\d+)/10 (.*)")
 _FIGURES = {
@@ -78,17 +78,12 @@ def _from_log(path: Path) -> tuple[list[tuple[float, str]], float, float]:
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
+    ap = bc.parser(__doc__, "bench/results/demo_time.json")
     ap.add_argument("--demo", default="out/demo_bench", help="the DEMO folder (overwritten)")
     ap.add_argument("--from-log", type=Path, help="summarise a stamped log instead of running")
-    ap.add_argument("--out", default="bench/results/demo_time.json")
     args = ap.parse_args()
 
-    from vinet_lightning.provenance import write_result
-
-    load_before = [round(x, 2) for x in os.getloadavg()]
+    load_before = bc.loadavg()
     if args.from_log:
         lines, t0, t1 = _from_log(args.from_log)
         how = f"summarised from {args.from_log} (a `make demo` run with stamped lines)"
@@ -111,7 +106,7 @@ def main() -> int:
     result.update(
         how=how,
         loadavg_before=load_before,
-        loadavg_after=[round(x, 2) for x in os.getloadavg()],
+        loadavg_after=bc.loadavg(),
     )
     for s in result["steps"]:
         print(f"  {s['step']:>2}/10 {s['seconds']:7.1f} s  {s['name']}")
@@ -119,8 +114,7 @@ def main() -> int:
         f"total {result['total_s']:.1f} s (aim {AIM_S:.0f} s: "
         f"{'met' if result['aim_met'] else 'not met'}); figures {result['figures']}"
     )
-    path = write_result(args.out, result, args=vars(args))
-    print(f"wrote {path}")
+    bc.write(args.out, result, args=vars(args))
     return 0
 
 

@@ -17,10 +17,11 @@ Writes bench/results/gp_export.json (provenance: commit, time, load, arguments, 
 
 from __future__ import annotations
 
-import argparse
 import sys
 import tempfile
 from pathlib import Path
+
+import _common as bc
 
 # (label, gp_export variance, rank): the deploy CLI's --gp-variance names, lowrank at two ranks
 OPTIONS = (
@@ -81,40 +82,30 @@ def _print(res: dict) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
+    ap = bc.parser(__doc__, "bench/results/gp_export.json")
     ap.add_argument("--controllers", required=True, help="a nav fit folder")
     ap.add_argument("--terrains", nargs="+", required=True, help="some of its controllers")
     ap.add_argument("--ranks", type=int, nargs="+", default=[128, 64], help="lowrank ranks")
-    ap.add_argument("--out", default="bench/results/gp_export.json")
     args = ap.parse_args(argv)
 
     from vinet_lightning.errors import UserError
-    from vinet_lightning.provenance import write_result
 
     root = Path(args.controllers)
     dirs = [root / t for t in args.terrains]
     for d in dirs:
         if not d.is_dir():
             have = sorted(p.name for p in root.glob("*") if p.is_dir())
-            print(
-                f"error: {d}: no such controller (--terrains); {root} holds "
-                f"{', '.join(have) or 'no controllers'}",
-                file=sys.stderr,
-            )
-            return 2
+            holds = ", ".join(have) or "no controllers"
+            return bc.error(f"{d}: no such controller (--terrains); {root} holds {holds}")
     results = []
     for d in dirs:
         try:
             results.append(export_figures(d, tuple(args.ranks)))
         except UserError as exc:
-            print(f"error: {exc}", file=sys.stderr)
-            return 2
+            return bc.error(str(exc))
         _print(results[-1])
     data = [f for d in dirs for f in (d / "gp.json", d / "gp.npz")]
-    write_result(args.out, {"controllers": results}, args=args, data=data)
-    print(f"wrote {args.out}")
+    bc.write(args.out, {"controllers": results}, args=args, data=data)
     return 0
 
 

@@ -16,20 +16,15 @@ Writes bench/results/nmpc_compile.json (provenance: commit, time, load, argument
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
-import resource
 import statistics
 import sys
 import tempfile
 import time
 from pathlib import Path
 
-
-def _children_cpu() -> float:
-    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return ru.ru_utime + ru.ru_stime
+import _common as bc
 
 
 def compile_once(settings, cc: str | None = None) -> dict:
@@ -41,10 +36,10 @@ def compile_once(settings, cc: str | None = None) -> dict:
         old = os.environ.get("VINET_NMPC_CACHE")
         os.environ["VINET_NMPC_CACHE"] = str(cache)
         try:
-            w0, p0, c0 = time.perf_counter(), time.process_time(), _children_cpu()
+            w0, p0, c0 = time.perf_counter(), time.process_time(), bc.cpu_s(own=False)
             cs = compile_solver(settings, out, cc)
             wall = time.perf_counter() - w0
-            own, child = time.process_time() - p0, _children_cpu() - c0
+            own, child = time.process_time() - p0, bc.cpu_s(own=False) - c0
         finally:
             if old is None:
                 os.environ.pop("VINET_NMPC_CACHE", None)
@@ -64,14 +59,11 @@ def compile_once(settings, cc: str | None = None) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
+    ap = bc.parser(__doc__, "bench/results/nmpc_compile.json")
     ap.add_argument("--controllers", help="a nav fit folder (else the conf/ defaults)")
     ap.add_argument("--terrain", help="with --controllers: whose nmpc.json")
     ap.add_argument("--cc", help="the C compiler (default $CC or cc)")
     ap.add_argument("--repeats", type=int, default=1)
-    ap.add_argument("--out", default="bench/results/nmpc_compile.json")
     args = ap.parse_args(argv)
     if bool(args.controllers) != bool(args.terrain):
         ap.error("give --controllers DIR with --terrain NAME, or neither (the defaults)")
@@ -81,7 +73,6 @@ def main(argv: list[str] | None = None) -> int:
     from vinet_lightning.config import from_dict
     from vinet_lightning.control.nmpc import NMPCSettings
     from vinet_lightning.errors import UserError
-    from vinet_lightning.provenance import write_result
 
     try:
         if args.controllers:
@@ -92,7 +83,7 @@ def main(argv: list[str] | None = None) -> int:
             data = path
         else:
             settings, data = NMPCSettings(), None
-        load_before = [round(x, 2) for x in os.getloadavg()]
+        load_before = bc.loadavg()
         runs = []
         for i in range(args.repeats):
             runs.append(compile_once(settings, args.cc))
@@ -103,8 +94,7 @@ def main(argv: list[str] | None = None) -> int:
                 f"{r['source_bytes'] / 1e6:.2f} MB, library {r['library_bytes'] / 1e6:.2f} MB"
             )
     except UserError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+        return bc.error(str(exc))
     res = {
         "settings": {"structure": list(settings.structure_key()), "qpsol": "daqp"},
         "runs": runs,
@@ -113,11 +103,10 @@ def main(argv: list[str] | None = None) -> int:
             for k in ("wall_s", "generate_cpu_s", "compiler_cpu_s")
         },
         "loadavg_before": load_before,
-        "loadavg_after": [round(x, 2) for x in os.getloadavg()],
+        "loadavg_after": bc.loadavg(),
         "nice": os.nice(0),
     }
-    write_result(args.out, res, args=args, data=data)
-    print(f"wrote {args.out}")
+    bc.write(args.out, res, args=args, data=data)
     return 0
 
 

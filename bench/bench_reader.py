@@ -19,7 +19,6 @@ Prints the figures and writes bench/results/bench_reader.json.
 
 from __future__ import annotations
 
-import argparse
 import importlib.util
 import io
 import platform
@@ -32,6 +31,8 @@ from collections import Counter
 from pathlib import Path
 
 import numpy as np
+
+import _common as bc
 
 
 def _record(path: Path, chunk_size: int | None) -> Path:
@@ -216,14 +217,11 @@ def _baseline_reader(rev: str):
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
+    ap = bc.parser(__doc__, "bench/results/bench_reader.json")
     ap.add_argument("--log", help="an intact multi-chunk .mcap log (default: record two)")
     ap.add_argument("--rounds", type=int, default=5)
     ap.add_argument("--seed", type=int, default=0, help="damage offsets")
     ap.add_argument("--baseline-rev", help="also the keep-rate of the reader at this git rev")
-    ap.add_argument("--out", default="bench/results/bench_reader.json")
     args = ap.parse_args()
 
     from vinet_lightning.logs.reader import read_log
@@ -252,21 +250,10 @@ def main() -> int:
         kr = keep_rate(path, readers, args.seed, tmp)
         result["logs"][name] = {"path": str(path), "bytes": size, "throughput": thr, "damage": kr}
         print(f"{name}: {size / 1e6:.1f} MB, {kr['chunks']} chunks, {kr['messages']} messages")
-        for r, v in thr.items():
-            print(
-                f"  {r:<28} {v['MB_per_s']:8.1f} MB/s {v['messages_per_s']:10.0f} msg/s "
-                f"({v['s'] * 1e3:.1f} ms)"
-            )
-        for r, v in kr["total"].items():
-            print(
-                f"  keep-rate {r:<22} {100 * v['keep_rate']:6.1f} % of untouched chunks "
-                f"({v['kept_of_untouched']}/{v['untouched']}), {100 * v['share_of_log_kept']:.1f} "
-                f"% of the log kept, {v['invented']} invented"
-            )
-    from vinet_lightning.provenance import write_result
-
+        for r, v in [*thr.items(), *kr["total"].items()]:
+            bc.show(f"  {r}", v)
     data = {n: p for n, p in logs.items() if n == "given"} or None  # recorded logs: by seed
-    print(f"wrote {write_result(args.out, result, args=args, seed=args.seed, data=data)}")
+    bc.write(args.out, result, args=args, seed=args.seed, data=data)
     return 0
 
 

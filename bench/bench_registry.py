@@ -13,7 +13,6 @@ Prints the figures; writes bench/results/bench_registry.json.
 
 from __future__ import annotations
 
-import argparse
 import os
 import statistics
 import subprocess
@@ -22,7 +21,8 @@ import tempfile
 import time
 from pathlib import Path
 
-RESULTS = Path(__file__).resolve().parent / "results" / "bench_registry.json"
+import _common as bc
+
 KNOWN = ["black_carpet", "concrete", "grass", "soil", "mulch"]
 
 
@@ -72,14 +72,11 @@ def _controllers(out: Path) -> Path:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
+    ap = bc.parser(__doc__, bc.RESULTS / "bench_registry.json")
     ap.add_argument("--ckpt", help="checkpoint to register (default: a fresh one)")
     ap.add_argument("--controllers", help="bundle of five controllers (default: fitted here)")
     ap.add_argument("--backbone", default="efficientnet_b0", help="for the fresh checkpoint")
     ap.add_argument("--repeats", type=int, default=3)
-    ap.add_argument("--out", default=str(RESULTS))
     args = ap.parse_args(argv)
     os.environ.setdefault("MLFLOW_ENABLE_ARTIFACTS_PROGRESS_BAR", "false")
 
@@ -87,9 +84,7 @@ def main(argv: list[str] | None = None) -> int:
     import numpy as np
     import torch
 
-    from vinet_lightning.provenance import write_result
     from vinet_lightning.registry.model_record import read_model_checkpoint
-    from vinet_lightning.registry.policy import default_policy_path  # noqa: F401
     from vinet_lightning.registry.register import register
     from vinet_lightning.registry.store import open_store
 
@@ -119,25 +114,9 @@ def main(argv: list[str] | None = None) -> int:
         "PYTHONWARNINGS": "ignore",
     }
     t = time.perf_counter()
-    subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "vinet_lightning.registry",
-            "--tracking-uri",
-            uri,
-            "register",
-            "--ckpt",
-            str(ckpt),
-            "--controllers",
-            str(ctl),
-            "--name",
-            "vinet",
-        ],
-        check=True,
-        env=env,
-        capture_output=True,
-    )
+    cli = ["-m", "vinet_lightning.registry", "--tracking-uri", uri, "register"]
+    cli += ["--ckpt", str(ckpt), "--controllers", str(ctl), "--name", "vinet"]
+    subprocess.run([sys.executable, *cli], check=True, env=env, capture_output=True)
     cli_s = time.perf_counter() - t
     store.client.set_registered_model_alias("vinet", "champion", "1")
 
@@ -181,23 +160,8 @@ def main(argv: list[str] | None = None) -> int:
         "store_artifacts_mb_per_version": size / 1e6 / (args.repeats + 1),
         "torch_threads": 1,
     }
-    print(
-        f"register a version with {res['controllers']} controllers: "
-        f"{res['register_s_median']:.2f} s (median of {args.repeats}, in process); "
-        f"CLI with imports {cli_s:.2f} s"
-    )
-    print(
-        f"load models:/vinet@champion: {res['load_champion_s_median']:.2f} s; first batch-8 "
-        f"predict {res['first_predict_batch8_s_median'] * 1e3:.0f} ms; "
-        f"{res['store_artifacts_mb_per_version']:.1f} MB of artifacts per version"
-    )
-    print(
-        f"model file of a version: {res['version_model_mb']:.1f} MB (weights only) from a "
-        f"{res['checkpoint_mb']:.1f} MB checkpoint ({res['version_model_over_checkpoint']:.2f}x); "
-        f"controllers {res['version_controllers_mb']:.1f} MB per version"
-    )
-    write_result(args.out, res, args=args, data=[str(ckpt)])
-    print(f"wrote {args.out}")
+    bc.show("registry", res)
+    bc.write(args.out, res, args=args, data=[str(ckpt)])
     return 0
 
 

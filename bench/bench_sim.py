@@ -12,7 +12,6 @@ CPU slow every figure down: the load average before and after is recorded with t
 
 from __future__ import annotations
 
-import argparse
 import os
 import platform
 import shutil
@@ -21,25 +20,7 @@ import tempfile
 import time
 from pathlib import Path
 
-RESULTS = Path(__file__).resolve().parent / "results" / "bench_sim.json"
-
-
-def _load() -> list[float]:
-    try:
-        return [round(x, 2) for x in os.getloadavg()]
-    except OSError:
-        return []
-
-
-def _cpu_s() -> float:
-    """User + system CPU seconds of this process and its waited-for children."""
-    import resource
-
-    own, kids = (
-        resource.getrusage(resource.RUSAGE_SELF),
-        resource.getrusage(resource.RUSAGE_CHILDREN),
-    )
-    return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
+import _common as bc
 
 
 def bench_record(
@@ -132,11 +113,11 @@ def bench_dataset(profile: str, workers: int) -> dict:
 
     tmp = Path(tempfile.mkdtemp(prefix="bench_sim_ds_"))
     try:
-        cpu0 = _cpu_s()
+        cpu0 = bc.cpu_s()
         t0 = time.perf_counter()
         manifest = record_dataset(profile, tmp / "ds", workers=workers, progress=True)
         wall = time.perf_counter() - t0
-        cpu = _cpu_s() - cpu0
+        cpu = bc.cpu_s() - cpu0
         size = sum(p.stat().st_size for p in (tmp / "ds").rglob("*.mcap"))
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
@@ -160,7 +141,7 @@ def bench_dataset(profile: str, workers: int) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap = bc.parser(__doc__, bc.RESULTS / "bench_sim.json")
     ap.add_argument("--quick", action="store_true", help="skip the full dataset")
     ap.add_argument("--profile", default="default", help="dataset profile to time")
     ap.add_argument(
@@ -168,13 +149,11 @@ def main(argv: list[str] | None = None) -> int:
     )
     ap.add_argument("--duration", type=float, default=20.0, help="simulated s per record run")
     ap.add_argument("--repeats", type=int, default=2, help="record runs per case (best counts)")
-    ap.add_argument("--out", default=str(RESULTS), help="JSON output")
     args = ap.parse_args(argv)
 
     import cv2
 
     from vinet_lightning.config import conf_path
-    from vinet_lightning.provenance import write_result
 
     cv2.setNumThreads(1)  # as in the dataset workers: one core per process
     out: dict = {
@@ -183,7 +162,7 @@ def main(argv: list[str] | None = None) -> int:
             "python": platform.python_version(),
             "platform": platform.platform(),
         },
-        "load_avg_before": _load(),
+        "load_avg_before": bc.loadavg(),
         "started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
     }
     tmp = Path(tempfile.mkdtemp(prefix="bench_sim_"))
@@ -198,35 +177,20 @@ def main(argv: list[str] | None = None) -> int:
         for world, camera, driver in cases:
             r = bench_record(tmp, world, args.duration, camera, driver, args.repeats)
             out["record"].append(r)
-            print(
-                f"record {world:12s} {driver:7s} camera {'on ' if camera else 'off'}: "
-                f"{r['sim_s_per_wall_s']:7.2f} sim s / wall s  (best of {r['wall_s']} s for "
-                f"{r['sim_s']:.0f} sim s, {r['frames']} frames, {r['mb_per_sim_min']} MB/sim min)"
-            )
-            sys.stdout.flush()
+            bc.show(f"record {world} {driver} camera {camera}", r)
         parts = bench_parts()
         out["parts"] = parts
-        print("parts: " + ", ".join(f"{k} {v}" for k, v in parts.items()))
+        bc.show("parts", parts)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     if not args.quick:
         ds = bench_dataset(args.profile, args.workers)
         out["dataset"] = ds
-        print(
-            f"dataset --profile {ds['profile']} --workers {ds['workers']}: {ds['wall_s']:.1f} s wall "
-            f"({ds['logs']} logs, {ds['sim_s']:.0f} sim s, {ds['frames']} frames, "
-            f"{ds['size_mb']} MB; {'under' if ds['under_5_min'] else 'OVER'} 5 min); "
-            f"{ds['cpu_s']:.0f} CPU s, so about {ds['uncontended_wall_s_estimate']:.0f} s wall "
-            f"with {ds['workers']} cores to itself"
-        )
-    out["load_avg_after"] = _load()
-    print(
-        f"load average before {out['load_avg_before']}, after {out['load_avg_after']} "
-        f"on {out['machine']['cpus']} CPUs"
-    )
+        bc.show("dataset", ds)
+    out["load_avg_after"] = bc.loadavg()
+    print(f"load average before {out['load_avg_before']}, after {out['load_avg_after']}")
     sim_conf = [conf_path("sim", "terrains.yaml"), conf_path("sim", "robot.yaml")]
-    write_result(args.out, out, args=args, seed=0, data=sim_conf)
-    print(f"wrote {args.out}")
+    bc.write(args.out, out, args=args, seed=0, data=sim_conf)
     return 0
 
 

@@ -23,6 +23,7 @@ average is recorded (other processes slow the trainings, not the bookkeeping).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import platform
 import statistics
@@ -34,11 +35,23 @@ from pathlib import Path
 import optuna
 import yaml
 
+import _common as bc
 from vinet_lightning.config import conf_path
-from vinet_lightning.provenance import write_result
 from vinet_lightning.sweep.driver import run_sweep
 
-RESULTS = Path(__file__).resolve().parent / "results" / "sweep.json"
+RESULTS = bc.RESULTS / "sweep.json"
+
+
+@contextlib.contextmanager
+def _in_temp(prefix: str):
+    """A fresh temporary folder as the working directory (the sweep's registry/ goes there)."""
+    cwd = os.getcwd()
+    with tempfile.TemporaryDirectory(prefix=prefix) as tmp:
+        os.chdir(tmp)
+        try:
+            yield Path(tmp)
+        finally:
+            os.chdir(cwd)
 
 
 def _spec(directory: Path, n_train: int, epochs: int, trials: int) -> Path:
@@ -84,19 +97,13 @@ def _phases(t: dict[str, float]) -> dict[str, float]:
 
 
 def overhead(args: argparse.Namespace) -> dict:
-    with tempfile.TemporaryDirectory(prefix="bench-sweep-") as tmp:
-        cwd = os.getcwd()
-        os.chdir(tmp)
-        try:
-            spec = _spec(Path(tmp), args.n_train, args.epochs, args.trials)
-            t0 = time.time()
-            out = run_sweep(str(spec), progress=False)
-            wall = time.time() - t0
-            study = optuna.load_study(
-                study_name=out["study"], storage=f"sqlite:///{Path(tmp) / 'registry/optuna.db'}"
-            )
-        finally:
-            os.chdir(cwd)
+    with _in_temp("bench-sweep-") as tmp:
+        spec = _spec(tmp, args.n_train, args.epochs, args.trials)
+        t0 = time.time()
+        out = run_sweep(str(spec), progress=False)
+        wall = time.time() - t0
+        storage = f"sqlite:///{tmp / 'registry/optuna.db'}"
+        study = optuna.load_study(study_name=out["study"], storage=storage)
     out = _summarise(study)
     out["median"]["overhead_ratio_at_reference"] = (
         out["median"]["overhead_s"] / args.reference_train_s
@@ -130,16 +137,9 @@ def _summarise(study: optuna.Study) -> dict:
 def real_study(name: str, storage: str) -> int:
     study = optuna.load_study(study_name=name, storage=storage)
     ov = _summarise(study)
-    m = ov["median"]
-    print(f"study {name}: per trial (median of {len(ov['trials'])} completed trainings):")
-    for k, v in m.items():
-        if k.endswith("_s"):
-            print(f"  {k:30s} {v:8.2f}")
-    print(f"  overhead / training                {100 * m['overhead_ratio']:.1f} %")
-    print(f"  overhead without the test pass     {100 * m['overhead_ratio_excluding_test']:.1f} %")
-    dest = RESULTS.with_name(f"sweep_{name}.json")
-    write_result(
-        dest,
+    bc.show(f"study {name}, median of {len(ov['trials'])} trials", ov["median"])
+    bc.write(
+        RESULTS.with_name(f"sweep_{name}.json"),
         {
             "study": name,
             "storage": storage,
@@ -150,24 +150,18 @@ def real_study(name: str, storage: str) -> int:
         args={"study": name, "storage": storage},
         data=storage,
     )
-    print(f"wrote {dest}")
     return 0
 
 
 def workers(n: int) -> float:
-    with tempfile.TemporaryDirectory(prefix=f"bench-sweep-w{n}-") as tmp:
-        cwd = os.getcwd()
-        os.chdir(tmp)
-        try:
-            t0 = time.time()
-            run_sweep("smoke", workers=n, progress=False, table=False)
-            return time.time() - t0
-        finally:
-            os.chdir(cwd)
+    with _in_temp(f"bench-sweep-w{n}-"):
+        t0 = time.time()
+        run_sweep("smoke", workers=n, progress=False, table=False)
+        return time.time() - t0
 
 
 def main() -> int:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p = bc.parser(__doc__)
     p.add_argument("--n-train", type=int, default=1024)
     p.add_argument("--epochs", type=int, default=2)
     p.add_argument("--trials", type=int, default=3)
@@ -186,25 +180,13 @@ def main() -> int:
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     load0 = os.getloadavg()[0]
     ov = overhead(args)
-    m = ov["median"]
-    print(
-        f"per trial (median of {len(ov['trials'])}), cpu_smoke network, {args.n_train} samples x "
-        f"{args.epochs} epochs:"
-    )
-    for k, v in m.items():
-        if k.endswith("_s"):
-            print(f"  {k:30s} {v:8.2f}")
-    print(f"  overhead / training (this run)     {100 * m['overhead_ratio']:.1f} %")
-    print(
-        f"  overhead / {args.reference_train_s:.0f} s training      "
-        f"{100 * m['overhead_ratio_at_reference']:.1f} %"
-    )
+    bc.show(f"per trial, median of {len(ov['trials'])}", ov["median"])
     result = {
         "overhead": ov,
         "settings": vars(args),
         "load_avg_start": load0,
         "cpu_count": os.cpu_count(),
-        "python": sys.version.split()[0],
+        "python": platform.python_version(),
         "platform": platform.platform(),
         "omp_num_threads": os.environ.get("OMP_NUM_THREADS"),
     }
@@ -216,8 +198,7 @@ def main() -> int:
         )
         result["smoke_wall_s"] = {"workers_1": w1, "workers_2": w2, "speedup": w1 / w2}
     result["load_avg_end"] = os.getloadavg()[0]
-    write_result(RESULTS, result, args=args, seed=0)
-    print(f"wrote {RESULTS}")
+    bc.write(RESULTS, result, args=args, seed=0)
     return 0
 
 

@@ -14,9 +14,7 @@ A failing test is recorded as such and makes the exit status 1.
 
 from __future__ import annotations
 
-import argparse
 import os
-import resource
 import subprocess
 import sys
 import tempfile
@@ -24,12 +22,9 @@ import time
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+import _common as bc
 
-
-def _children_cpu() -> float:
-    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return ru.ru_utime + ru.ru_stime
+ROOT = bc.ROOT
 
 
 def parse_junit(path: Path) -> list[dict]:
@@ -58,10 +53,10 @@ def run_tests(tests: list[str], marker: str | None) -> dict:
         if marker:
             cmd += ["-m", marker]
         cmd += ["--junitxml", str(xml), *tests]
-        load_before = [round(x, 2) for x in os.getloadavg()]
-        w0, c0 = time.perf_counter(), _children_cpu()
+        load_before = bc.loadavg()
+        w0, c0 = time.perf_counter(), bc.cpu_s(own=False)
         proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
-        wall, cpu = time.perf_counter() - w0, _children_cpu() - c0
+        wall, cpu = time.perf_counter() - w0, bc.cpu_s(own=False) - c0
         rows = parse_junit(xml) if xml.is_file() else []
     return {
         "command": " ".join(["python", *cmd[1:]]).replace(str(xml), "JUNIT.xml"),
@@ -73,25 +68,20 @@ def run_tests(tests: list[str], marker: str | None) -> dict:
         "not_passed": [r["test"] for r in rows if r["outcome"] not in ("passed", "skipped")],
         "summary": (proc.stdout.strip().splitlines() or [""])[-1],
         "loadavg_before": load_before,
-        "loadavg_after": [round(x, 2) for x in os.getloadavg()],
+        "loadavg_after": bc.loadavg(),
         "nice": os.nice(0),
     }
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
+    ap = bc.parser(__doc__)
     ap.add_argument("tests", nargs="+", help="test files or node ids (relative to the repo)")
     ap.add_argument("--marker", default="not slow", help="pytest -m (as make test; '' for all)")
     ap.add_argument("--out", required=True, help="bench/results/test_duration_<name>.json")
     args = ap.parse_args(argv)
     missing = [t for t in args.tests if not (ROOT / t.split("::")[0]).is_file()]
     if missing:
-        print(f"error: no such test file: {', '.join(missing)}", file=sys.stderr)
-        return 2
-
-    from vinet_lightning.provenance import write_result
+        return bc.error(f"no such test file: {', '.join(missing)}")
 
     res = run_tests(args.tests, args.marker or None)
     for r in res["tests"]:
@@ -101,8 +91,7 @@ def main(argv: list[str] | None = None) -> int:
         f"(load {res['loadavg_before']} -> {res['loadavg_after']})"
     )
     files = sorted({ROOT / t.split("::")[0] for t in args.tests})
-    write_result(args.out, res, args=args, data=files)
-    print(f"wrote {args.out}")
+    bc.write(args.out, res, args=args, data=files)
     return 0 if res["returncode"] == 0 else 1
 
 

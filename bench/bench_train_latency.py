@@ -11,21 +11,17 @@ load average is recorded.
 
 from __future__ import annotations
 
-import argparse
 import os
 import platform
-import statistics
 import sys
 import time
-from pathlib import Path
+import warnings
 
 import torch
 
+import _common as bc
 from vinet_lightning.models.config import VINetConfig
 from vinet_lightning.models.vinet import VINet
-from vinet_lightning.provenance import write_result
-
-RESULTS = Path(__file__).resolve().parent / "results" / "train_latency.json"
 
 
 def _time(fn, iters: int, warmup: int = 5) -> dict[str, float]:
@@ -36,12 +32,8 @@ def _time(fn, iters: int, warmup: int = 5) -> dict[str, float]:
         for _ in range(iters):
             t0 = time.perf_counter()
             fn()
-            ts.append((time.perf_counter() - t0) * 1e3)
-    ts.sort()
-    return {
-        "median_ms": round(statistics.median(ts), 3),
-        "p90_ms": round(ts[int(0.9 * (len(ts) - 1))], 3),
-    }
+            ts.append(time.perf_counter() - t0)
+    return bc.ms(ts, ("median", "p90"), 3)
 
 
 def bench(backbone: str, iters: int) -> dict:
@@ -73,22 +65,14 @@ def bench(backbone: str, iters: int) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap = bc.parser(__doc__, bc.RESULTS / "train_latency.json")
     ap.add_argument("--iters", type=int, default=50)
-    ap.add_argument(
-        "--threads",
-        type=int,
-        default=1,
-        help="torch intra-op threads (1: steadiest on a shared CPU)",
-    )
+    ap.add_argument("--threads", type=int, default=1, help="torch intra-op threads (1: steadiest)")
     ap.add_argument("--backbones", default="efficientnet_b0,mobilenetv3_small_050")
-    ap.add_argument("--out", default=str(RESULTS))
     a = ap.parse_args(argv)
-    import warnings
-
     warnings.filterwarnings("ignore")
     torch.set_num_threads(a.threads)
-    load0 = os.getloadavg()[0]
+    load0 = bc.loadavg()[:1]
     rows = []
     for name in a.backbones.split(","):
         r = bench(name, a.iters)
@@ -100,20 +84,15 @@ def main(argv: list[str] | None = None) -> int:
             f"{100 * r['backbone_share_of_eager']:.0f}% of eager; IMU branch "
             f"{r['imu_branch']['median_ms']:.2f} ms"
         )
-    write_result(
-        a.out,
-        {
-            "command": " ".join(["python", *sys.argv]),
-            "input": "batch 1: image 1x3x128x128, imu 1x60x8",
-            "torch_threads": a.threads,
-            "machine": f"{platform.machine()}, {os.cpu_count()} CPUs",
-            "loadavg_before_after": [round(load0, 2), round(os.getloadavg()[0], 2)],
-            "results": rows,
-        },
-        args=a,
-        seed=0,
-    )
-    print(f"wrote {a.out}")
+    res = {
+        "command": bc.command(),
+        "input": "batch 1: image 1x3x128x128, imu 1x60x8",
+        "torch_threads": a.threads,
+        "machine": f"{platform.machine()}, {os.cpu_count()} CPUs",
+        "loadavg_before_after": [*load0, *bc.loadavg()[:1]],
+        "results": rows,
+    }
+    bc.write(a.out, res, args=a, seed=0)
     return 0
 
 

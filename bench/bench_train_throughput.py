@@ -1,38 +1,29 @@
-"""Training throughput: the Lightning loop (VINetModule + Trainer) against a bare PyTorch loop.
-
-Same network (the ``cpu_smoke`` VINet: mobilenetv3_small_050, 128 x 128 patches, 60 x 8 IMU, d = 256),
-same loss (CE + inter CE + eq. (6) MSE), same Adam, same pre-made batches in memory (no data
-loading in either), on this CPU. Steady-state samples/s after a warm-up, the two loops alternated
-``--rounds`` times (order swapped each round); the median of each is compared (ratio =
-Lightning / bare; aim >= 0.95), per wall second and per CPU second of this process (the CPU
-figure is the one to trust on a shared machine: other processes' load barely moves it).
+"""Training throughput of the product's loop: ``Trainer.fit`` of VINetModule (the ``cpu_smoke``
+VINet: mobilenetv3_small_050, 128 x 128 patches, 60 x 8 IMU, d = 256; CE + inter CE + eq. (6)
+MSE, Adam) over pre-made batches in memory (no data loading), on this CPU. Steady-state
+samples per wall second and per CPU second of this process after a warm-up, ``--rounds`` times,
+and their medians (the CPU figure is the one to trust on a shared machine).
 
     python bench/bench_train_throughput.py [--batches 12 --batch-size 32 --rounds 3]
 
-Writes bench/results/train_throughput.json. Other processes on the CPU slow both loops alike;
-the load average is recorded.
+Writes bench/results/train_throughput.json, with the load average before and after. The former
+comparison with a hand-written PyTorch loop (``bare_*`` and ``ratio_lightning_over_bare_*``) is
+dropped: a training loop has no place in bench/ (the product's loop is the one timed).
 """
 
 from __future__ import annotations
 
-import argparse
-import json
-import os
-import platform
 import statistics
 import sys
 import time
-from pathlib import Path
+import warnings
 
 import lightning.pytorch as pl
 import torch
 
-from vinet_lightning.lit.losses import LossConfig, vinet_loss
+import _common as bc
 from vinet_lightning.lit.module import VINetModule
 from vinet_lightning.models.config import VINetConfig
-from vinet_lightning.provenance import write_result
-
-RESULTS = Path(__file__).resolve().parent / "results" / "train_throughput.json"
 
 
 def make_batches(n: int, bs: int, cfg: VINetConfig) -> list[dict[str, torch.Tensor]]:
@@ -52,27 +43,6 @@ def make_batches(n: int, bs: int, cfg: VINetConfig) -> list[dict[str, torch.Tens
     return out
 
 
-def bare_loop(cfg: VINetConfig, batches: list, warmup: int) -> tuple[float, float]:
-    """Samples per wall second and per CPU second of a hand-written loop over ``batches``
-    (after ``warmup`` batches)."""
-    torch.manual_seed(0)
-    module = VINetModule(cfg)  # same parameters/initialisation as the Lightning run
-    net, loss_cfg = module.net, LossConfig()
-    net.train()
-    opt = torch.optim.Adam([p for p in net.parameters() if p.requires_grad], lr=3e-4)
-    t0, c0, seen = 0.0, 0.0, 0
-    for i, batch in enumerate(batches):
-        if i == warmup:
-            t0, c0, seen = time.perf_counter(), time.process_time(), 0
-        opt.zero_grad(set_to_none=True)
-        out = net.forward_all(batch["image"], batch["imu"])
-        loss = vinet_loss(out, batch["label"], loss_cfg)["loss"]
-        loss.backward()
-        opt.step()
-        seen += batch["label"].shape[0]
-    return seen / (time.perf_counter() - t0), seen / (time.process_time() - c0)
-
-
 class _Timer(pl.Callback):
     def __init__(self, warmup: int) -> None:
         self.warmup, self.seen = warmup, 0
@@ -89,10 +59,9 @@ class _Timer(pl.Callback):
 
 
 def lightning_loop(cfg: VINetConfig, batches: list, warmup: int) -> tuple[float, float]:
-    """Samples per wall and per CPU second of ``Trainer.fit`` over the same batches (no
-    validation, no checkpointing; the module logs its loss terms and accuracy as in training)."""
+    """Samples per wall and per CPU second of ``Trainer.fit`` over ``batches`` (no validation,
+    no checkpointing; the module logs its loss terms and accuracy as in training)."""
     torch.manual_seed(0)
-    module = VINetModule(cfg)
     timer = _Timer(warmup)
     trainer = pl.Trainer(
         max_epochs=1,
@@ -107,39 +76,27 @@ def lightning_loop(cfg: VINetConfig, batches: list, warmup: int) -> tuple[float,
         callbacks=[timer],
     )
     loader = torch.utils.data.DataLoader(batches, batch_size=None, shuffle=False)
-    trainer.fit(module, train_dataloaders=loader)
+    trainer.fit(VINetModule(cfg), train_dataloaders=loader)
     return timer.seen / (timer.t1 - timer.t0), timer.seen / (timer.c1 - timer.c0)
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap = bc.parser(__doc__, bc.RESULTS / "train_throughput.json")
     ap.add_argument("--batches", type=int, default=12)
     ap.add_argument("--warmup", type=int, default=2)
     ap.add_argument("--batch-size", type=int, default=32)
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--backbone", default="mobilenetv3_small_050")
-    ap.add_argument("--out", default=str(RESULTS))
     a = ap.parse_args(argv)
-    import warnings
-
     warnings.filterwarnings("ignore")
     cfg = VINetConfig(backbone=a.backbone)
     batches = make_batches(a.batches, a.batch_size, cfg)
-    load0 = os.getloadavg()
-    bare, lit = [], []
+    load0, runs = bc.loadavg(), []
     for r in range(a.rounds):
-        # alternate which loop goes first, so warm caches favour neither
-        order = [("bare", bare_loop, bare), ("lightning", lightning_loop, lit)]
-        for _name, fn, acc in order if r % 2 == 0 else order[::-1]:
-            acc.append(fn(cfg, batches, a.warmup))
-        print(
-            f"round {r}: bare {bare[-1][0]:.1f} samples/s ({bare[-1][1]:.1f}/CPU s), "
-            f"lightning {lit[-1][0]:.1f} samples/s ({lit[-1][1]:.1f}/CPU s)"
-        )
-    b, l_ = statistics.median(x[0] for x in bare), statistics.median(x[0] for x in lit)
-    bc, lc = statistics.median(x[1] for x in bare), statistics.median(x[1] for x in lit)
+        runs.append(lightning_loop(cfg, batches, a.warmup))
+        print(f"round {r}: {runs[-1][0]:.1f} samples/s ({runs[-1][1]:.1f}/CPU s)")
     res = {
-        "command": " ".join(["python", *sys.argv]),
+        "command": bc.command(),
         "network": {
             "backbone": a.backbone,
             "patch": cfg.patch_size,
@@ -147,19 +104,17 @@ def main(argv: list[str] | None = None) -> int:
         },
         "batch_size": a.batch_size,
         "timed_batches_per_round": a.batches - a.warmup,
-        "bare_samples_per_s": [round(x[0], 2) for x in bare],
-        "lightning_samples_per_s": [round(x[0], 2) for x in lit],
-        "bare_samples_per_cpu_s": [round(x[1], 2) for x in bare],
-        "lightning_samples_per_cpu_s": [round(x[1], 2) for x in lit],
-        "ratio_lightning_over_bare_wall": round(l_ / b, 4),
-        "ratio_lightning_over_bare_cpu": round(lc / bc, 4),
+        "lightning_samples_per_s": [round(x[0], 2) for x in runs],
+        "lightning_samples_per_cpu_s": [round(x[1], 2) for x in runs],
+        "median_samples_per_s": round(statistics.median(x[0] for x in runs), 2),
+        "median_samples_per_cpu_s": round(statistics.median(x[1] for x in runs), 2),
         "torch_threads": torch.get_num_threads(),
-        "machine": f"{platform.machine()}, {os.cpu_count()} CPUs",
-        "loadavg_before_after": [round(x, 2) for x in (*load0[:1], *os.getloadavg()[:1])],
+        "loadavg_before_after": [*load0[:1], *bc.loadavg()[:1]],
     }
-    print(json.dumps(res, indent=1))
-    write_result(a.out, res, args=a, seed=0)
-    print(f"ratio lightning/bare = {l_ / b:.3f} wall, {lc / bc:.3f} CPU time  (wrote {a.out})")
+    print(
+        f"median {res['median_samples_per_s']} samples/s, {res['median_samples_per_cpu_s']}/CPU s"
+    )
+    bc.write(a.out, res, args=a, seed=0)
     return 0
 
 

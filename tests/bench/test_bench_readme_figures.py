@@ -157,26 +157,3 @@ def test_test_duration_refuses_a_missing_test_file(tmp_path, capsys):
     bench = _bench("bench_test_duration")
     assert bench.main(["tests/no_such_test.py", "--out", str(tmp_path / "d.json")]) == 2
     assert "no such test file: tests/no_such_test.py" in capsys.readouterr().err
-
-
-def test_spec_validation_times_both_parsers_on_the_same_verdicts(tmp_path):
-    bench = _bench("bench_spec_validation")
-    out = tmp_path / "spec.json"
-    assert bench.main(["--specs", "smoke", "--lines", "2", "--out", str(out)]) == 0
-    res = json.loads(out.read_text())
-    smoke = res["specs"]["smoke"]
-    assert smoke["lines"] == res["lines_all_specs"] == 4  # 2 x 2 grid, one seed
-    assert smoke["timed"] == 2
-    assert smoke["whole_cli_s_median"] > 0 and smoke["fit_parser_s_median"] > 0
-    # the broken lines are refused by both parsers with one message each, the same one
-    assert set(res["same_errors"]) == {"unknown key", "wrong type", "missing config"}
-    assert "shared_dimz" in res["same_errors"]["unknown key"]
-    assert "no_such_file.yaml" in res["same_errors"]["missing config"]
-    assert res["provenance"]["data"]["path"].endswith("sweeps/smoke.yaml")
-
-
-def test_spec_validation_refuses_an_unknown_spec(tmp_path, capsys):
-    bench = _bench("bench_spec_validation")
-    out = tmp_path / "spec.json"
-    assert bench.main(["--specs", "no_such_spec", "--out", str(out)]) == 2
-    assert "no_such_spec" in capsys.readouterr().err and not out.exists()

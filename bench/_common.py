@@ -1,0 +1,100 @@
+"""What the bench scripts share: the parser, the load average, CPU seconds, summaries of repeated
+timings, an error line, and writing the result file with its provenance
+(:func:`vinet_lightning.provenance.write_result`). Not a benchmark itself (no ``bench_`` prefix:
+``make bench`` does not run it); a script imports it as ``import _common as bc`` (bench/ is the
+script's directory, so on ``sys.path``)."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import resource
+import statistics
+import sys
+import time
+from collections.abc import Callable, Iterable
+from pathlib import Path
+from typing import Any
+
+from vinet_lightning.provenance import write_result
+
+ROOT = Path(__file__).resolve().parents[1]
+RESULTS = ROOT / "bench" / "results"
+
+
+def parser(doc: str | None, out: str | os.PathLike[str] | None = None) -> argparse.ArgumentParser:
+    """The script's parser, its docstring as the help; with ``out``, ``--out`` defaults to it."""
+    ap = argparse.ArgumentParser(
+        description=doc, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    if out is not None:
+        ap.add_argument("--out", default=str(out), help="the result file (JSON)")
+    return ap
+
+
+def loadavg() -> list[float]:
+    """The 1, 5 and 15 minute load averages, rounded (empty where the OS has none)."""
+    try:
+        return [round(x, 2) for x in os.getloadavg()]
+    except OSError:
+        return []
+
+
+def cpu_s(own: bool = True, children: bool = True) -> float:
+    """User + system CPU seconds of this process and/or its waited-for child processes."""
+    who = [resource.RUSAGE_SELF] * own + [resource.RUSAGE_CHILDREN] * children
+    return sum(ru.ru_utime + ru.ru_stime for ru in map(resource.getrusage, who))
+
+
+def best_of(fn: Callable[[], Any], repeats: int, inner: int = 1) -> float:
+    """The best, over ``repeats``, of the mean seconds per call of ``inner`` calls of ``fn``."""
+    best = float("inf")
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for _ in range(inner):
+            fn()
+        best = min(best, (time.perf_counter() - t0) / inner)
+    return best
+
+
+def ms(seconds: Iterable[float], keys: Iterable[str], digits: int = 4) -> dict[str, float]:
+    """``{key: milliseconds}`` of a timing list, ``keys`` among steps, median, mean, max, p90,
+    p99 (``p<q>``: the ``q``-th percentile, interpolated as numpy's default)."""
+    a = sorted(1e3 * s for s in seconds)
+
+    def pct(q: float) -> float:
+        k = (len(a) - 1) * q / 100
+        lo = int(k)
+        return a[lo] + (a[min(lo + 1, len(a) - 1)] - a[lo]) * (k - lo)
+
+    out: dict[str, float] = {}
+    for key in keys:
+        if key == "steps":
+            out[key] = len(a)
+            continue
+        v = {"median": statistics.median, "mean": statistics.fmean, "max": max}.get(key)
+        out[f"{key}_ms"] = round(v(a) if v else pct(float(key[1:])), digits)
+    return out
+
+
+def command() -> str:
+    """The command line that ran the script, as ``python bench/...``."""
+    return " ".join(["python", *sys.argv])
+
+
+def error(message: str) -> int:
+    """Print ``error: message`` on stderr; the exit status of a refused input (2)."""
+    print(f"error: {message}", file=sys.stderr)
+    return 2
+
+
+def show(label: str, figures: dict) -> None:
+    """Print one line, ``label: key value, key value, ...`` (flushed: runs are long)."""
+    print(f"{label}: " + ", ".join(f"{k} {v}" for k, v in figures.items()), flush=True)
+
+
+def write(out: str | os.PathLike[str], result: dict, **provenance: Any) -> Path:
+    """Write ``result`` with its provenance (``args``, ``seed``, ``data``) and say where."""
+    path = write_result(out, result, **provenance)
+    print(f"wrote {path}")
+    return path
