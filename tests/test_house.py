@@ -17,7 +17,7 @@ ROOT = Path(__file__).resolve().parents[1]
 PKG = ROOT / "src" / "vinet_lightning"
 # the one import-graph reader: bench/bench_house.py sizes the house (circles included) with it
 sys.path.insert(0, str(ROOT / "bench"))
-from bench_house import circles, import_graph, package_graph  # noqa: E402
+from bench_house import circles, import_graph, package_graph, size  # noqa: E402
 
 
 def _packages() -> list[str]:
@@ -70,3 +70,25 @@ def test_no_new_import_circle_among_the_modules_deferred_imports_counted():
     graph = import_graph(PKG)
     assert "vinet_lightning.data.datamodule" in graph["vinet_lightning.data"]  # in a function
     assert circles(graph) == KNOWN_MODULE_CIRCLES
+
+
+# the one lazy module __getattr__ kept (issue 29: a lazy face stays only where it saves > 0.5 s,
+# measured by bench/bench_cli_startup.py and written beside it)
+LAZY_FACES = ["src/vinet_lightning/data/__init__.py"]
+
+
+def test_no_lazy_face_but_the_measured_one_and_every_command_line_short():
+    house = size(ROOT)
+    assert house["lazy_getattr_faces"] == LAZY_FACES
+    too_long = {path: n for path, n in house["cli_lines"].items() if n > 120}
+    assert not too_long, f"a __main__.py parses and calls one function (<= 120 lines): {too_long}"
+
+
+def test_every_command_line_exposes_its_parser():
+    for main in sorted(PKG.rglob("__main__.py")):
+        if main.parent == PKG:  # the training CLI: LightningCLI's parser, lit.cli.build_parser
+            main = PKG / "lit" / "cli.py"
+        where = [main.parent / "arguments.py", main]
+        assert any(p.is_file() and "\ndef build_parser(" in p.read_text() for p in where), (
+            f"{main.relative_to(ROOT)}: expose the parser as build_parser() (in arguments.py)"
+        )
