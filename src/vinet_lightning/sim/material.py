@@ -63,7 +63,6 @@ CONTINUOUS = (
     "hue_deg",
     "brightness",
 )
-NUISANCE = ("hue_deg", "brightness")
 
 
 @dataclass(frozen=True)
