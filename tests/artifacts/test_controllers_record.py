@@ -120,12 +120,12 @@ def test_a_controller_record_round_trips_and_its_files_are_checked(tmp_path):
     with pytest.raises(UserError, match=r"manifest.json: terrain: the controller is for 'grass'"):
         ControllerRecord.read(d, "soil")
     (d / "gp.npz").write_bytes(b"changed")
-    with pytest.raises(UserError, match=r"grass/gp.npz: sha256 differs from manifest.json"):
+    with pytest.raises(UserError, match=r"grass/gp.npz: sha256 \w+… does not match its manifest"):
         ControllerRecord.read(d)
     (d / "gp.npz").unlink()
     with pytest.raises(UserError, match=r"grass/gp.npz: missing"):
         ControllerRecord.read(d)
     dataclasses.replace(written, files=("gp.json", "nmpc.casadi", "nmpc.json")).write(d)
     (d / "nmpc.json").write_text(json.dumps({"horizon": 1}))
-    with pytest.raises(UserError, match=r"grass/nmpc.json: sha256 differs"):
+    with pytest.raises(UserError, match=r"grass/nmpc.json: sha256 \w+… does not match"):
         ControllerRecord.read(d)

@@ -160,7 +160,7 @@ def test_bad_inputs_name_the_problem(rover, capsys, tmp_path):
     from vinet_lightning.control.controller import TerrainController
     from vinet_lightning.errors import UserError
 
-    with pytest.raises(UserError, match=r"gp.json: sha256 differs from manifest.json"):
+    with pytest.raises(UserError, match=r"gp.json: sha256 \w+… does not match its manifest"):
         TerrainController.load(rover / "ctl" / "sand")
 
 

@@ -124,11 +124,13 @@ class ControllerRecord:
             path = d / name
             if not path.is_file():
                 raise UserError(f"{path}: missing (listed in {man_path.name}); {_REFIT}")
-            want = sums.get(name)
-            if want and sha256_file(path) != str(want).lower():
+            want = str(sums.get(name) or "").lower()
+            have = sha256_file(path) if want else ""
+            if have != want:
                 raise UserError(
-                    f"{path}: sha256 differs from {man_path.name} (the file was changed or "
-                    "damaged after `nav fit`); refit or restore the controllers"
+                    f"{path}: sha256 {have[:16]}… does not match its manifest ({want[:16]}…); "
+                    "the file was changed or damaged after `nav fit` — refit or restore the "
+                    "controllers"
                 )
         nmpc_path = d / NMPC_FILE
         if not nmpc_path.is_file():
