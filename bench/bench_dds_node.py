@@ -1,6 +1,13 @@
-"""What the DDS node adds to the in-process loop: input arrival → PWM published, p50/p99.
+"""Does the DDS node keep its rate, and what does it add to the in-process loop?
 
-Two measurements on this CPU, on the loopback interface:
+The headline (``headline`` in the result): over ≥ 60 s of a replay at real rate, the node's
+missed ticks (``counts.ticks_missed``), step overruns (``counts.step_overrun``) and its added
+latency per command, measured by the node itself from the newest input's DDS source timestamp to
+the ``/cmd_pwm`` write (``dds.added``, p50/p99). It is written only when the machine is quiet:
+the 1-minute load average ≤ 0.5 before the start (else ``headline: null`` and the reason), and a
+run of ≥ 60 s (``--duration``; the log is published again until then).
+
+Two further measurements on this CPU, on the loopback interface:
 
 1. **the node under a replay** (end to end): the DDS node (``runtime.dds_node``, its own
    process) runs the bundle while this process publishes ``--log`` at real rate; the node
@@ -12,11 +19,10 @@ Two measurements on this CPU, on the loopback interface:
    taken between two participants of this process, and the node core's ingest of a DDS IMU
    message against the loop's own ``on_imu``; the tick's output messages built and written.
 
-The added latency of a command is the input's wire + decode + node-core ingest time plus the
-PWM's build + write time: the sum of the p99s is reported as its bound (the tick itself waits
-for the control period in both the node and the in-process loop).
+Per stage, the input's wire + decode + node-core ingest time plus the PWM's build + write time
+are also reported (their p99 sum as ``added_p99_bound_ms``: a bound, not a measurement).
 
-    python bench/bench_dds_node.py --bundle dist/vinet-v1 --log logs/run.mcap [--duration 15]
+    python bench/bench_dds_node.py --bundle dist/vinet-v1 --log logs/run.mcap [--duration 60]
 
 Prints the figures and writes bench/results/dds_node.json (with provenance).
 """
@@ -63,6 +69,7 @@ def _node_run(args, tmp: Path) -> dict:
             "--json",
             str(summary),
             "--quiet",
+            "--activate",
         ]
         + (["--topics", args.topics] if args.topics else []),
         stdout=subprocess.PIPE,
@@ -70,16 +77,21 @@ def _node_run(args, tmp: Path) -> dict:
         text=True,
         env=env,
     )
+    counts: dict[str, int] = {}
+    t_end = time.monotonic() + args.duration
     try:
-        res = publish_log(
-            args.log,
-            args.log_topics,
-            args.topics,
-            domain_id=args.domain,
-            say=print,
-            wait_s=180,
-            duration_s=args.duration,
-        )
+        while time.monotonic() < t_end:  # the log again until the run is long enough
+            res = publish_log(
+                args.log,
+                args.log_topics,
+                args.topics,
+                domain_id=args.domain,
+                say=print,
+                wait_s=180,
+                duration_s=t_end - time.monotonic(),
+            )
+            for k, v in res.counts.items():
+                counts[k] = counts.get(k, 0) + v
         time.sleep(1.0)
     finally:
         node.terminate()
@@ -87,8 +99,30 @@ def _node_run(args, tmp: Path) -> dict:
     if node.returncode != 0:
         raise SystemExit(f"node failed:\n{out}")
     s = json.loads(summary.read_text())
-    s["published"] = res.counts
+    s["published"] = counts
     return s
+
+
+def quiet_reason(load1: float, duration: float) -> str | None:
+    """Why no headline may be taken (None: it may): a busy machine or a short run."""
+    if load1 > 0.5:
+        return f"1-minute load average {load1:.2f} > 0.5 before the start: not a quiet machine"
+    if duration < 60:
+        return f"a run of {duration:g} s < 60 s"
+    return None
+
+
+def headline(node: dict) -> dict:
+    """The node's own figures: missed ticks, overruns, added latency (source stamp → write)."""
+    c, added = node["counts"], node["dds"]["added"]
+    return {
+        "ticks": node["ticks"],
+        "ticks_missed": c.get("ticks_missed", 0),
+        "step_overrun": c.get("step_overrun", 0),
+        "added_p50_ms": added.get("p50_ms"),
+        "added_p99_ms": added.get("p99_ms"),
+        "added_n": added["n"],
+    }
 
 
 def _transport(n: int) -> dict:
@@ -183,7 +217,9 @@ def main() -> int:
     ap.add_argument("--log", required=True, help="a recorded log (.mcap) of the bundle's robot")
     ap.add_argument("--topics", help="the node's topic map (default: the bundle's)")
     ap.add_argument("--log-topics", default="default", help="the log's topic map")
-    ap.add_argument("--duration", type=float, default=15.0, help="s of the log to publish")
+    ap.add_argument(
+        "--duration", type=float, default=60.0, help="s of publishing (>= 60 for a headline)"
+    )
     ap.add_argument("--domain", type=int, default=150, help="DDS domain of the run")
     ap.add_argument("--samples", type=int, default=2000, help="transport/ingest samples")
     ap.add_argument("--seed", type=int, default=0, help="(recorded; nothing is random here)")
@@ -196,6 +232,11 @@ def main() -> int:
     from vinet_lightning.runtime.robot_bundle import open_bundle
     from vinet_lightning.runtime.settings import load_runtime_settings
 
+    load1 = os.getloadavg()[0]  # before anything of ours runs
+    why_not = quiet_reason(load1, args.duration)
+    print(
+        f"1-minute load average before the start: {load1:.2f}" + (f" ({why_not})" * bool(why_not))
+    )
     rb = open_bundle(args.bundle)
     settings = load_runtime_settings()
     tmap = load_topic_map(args.topics) if args.topics else load_topic_map(rb.prep.topics)
@@ -207,6 +248,14 @@ def main() -> int:
     with tempfile.TemporaryDirectory() as tmp:
         node = _node_run(args, Path(tmp))
     d = node["dds"]
+    head = None if why_not else headline(node)
+    h = headline(node)
+    print(
+        f"node: {h['ticks']} ticks, ticks_missed {h['ticks_missed']}, step_overrun "
+        f"{h['step_overrun']}, added (newest input's source stamp → /cmd_pwm write) p50 "
+        f"{h['added_p50_ms'] or float('nan'):.3f} ms, p99 {h['added_p99_ms'] or float('nan'):.3f} ms"
+        + ("" if head else f"  [no headline: {why_not}]")
+    )
     for k in ("wire", "decode", "take", "pwm", "publish"):
         print(
             f"node {k:<8} n {d[k]['n']:>6}  p50 {d[k]['p50_ms']:7.3f} ms  p99 {d[k]['p99_ms']:7.3f} ms"
@@ -242,6 +291,10 @@ def main() -> int:
     write_result(
         args.out,
         {
+            "headline": head,
+            "headline_reason": why_not,
+            "load_average_1min_before": load1,
+            "duration_s": args.duration,
             "in_process": base,
             "node": node,
             "transport": tr,

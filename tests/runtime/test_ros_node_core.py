@@ -64,7 +64,7 @@ def test_core_in_log_order_predicts_what_replay_predicts(robot_bundle, log, sett
     core = NodeCore(robot_bundle, settings, tmap, pwm_self=False)  # the log's PWM, as replay
     plan = (msgs[0][0], "/plan", _path(ts, msgs))
     outs = _drive(core, msgs, extra=[plan])
-    got = [d for _, ms in outs for k, d in ms if k == "prediction"]
+    got = [d for _, ms in outs for k, d in ms if k == "classification"]
     ref = replay(robot_bundle, log, settings, say=None)
     want = {round(s.prediction.t, 3): s.prediction for s in ref.steps if s.prediction}
     have = {
@@ -74,8 +74,10 @@ def test_core_in_log_order_predicts_what_replay_predicts(robot_bundle, log, sett
     common = set(have) & set(want)
     assert len(common) >= 0.9 * len(want) and len(want) > 20
     for t in common:  # the same frames give the same inputs, so the same outputs
-        assert have[t]["terrain"] == want[t].terrain
-        np.testing.assert_allclose(have[t]["probabilities"], want[t].probabilities, atol=1e-6)
+        scores = [r["score"] for r in have[t]["results"]]  # class_id = str(index), in order
+        assert [r["class_id"] for r in have[t]["results"]] == [str(k) for k in range(len(scores))]
+        assert robot_bundle.class_names[int(np.argmax(scores))] == want[t].terrain
+        np.testing.assert_allclose(scores, want[t].probabilities, atol=1e-6)
     # every tick publishes a command; driving (non-zero PWM) once the inputs are in
     assert all(any(k == "cmd_pwm" for k, _ in ms) for _, ms in outs)
     assert any(o.status == "ok" and o.pwm != (0.0, 0.0) for o, _ in outs)

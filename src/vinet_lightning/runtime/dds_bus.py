@@ -4,7 +4,9 @@ What ``rmw_cyclonedds_cpp`` puts on the wire, so that a ROS 2 system on the same
 us: topic ``/x`` is ``rt/x``, types are ``pkg::msg::dds_::Name_`` (``runtime/dds_types.py``), CDR
 (XCDR1). QoS as ROS 2's defaults: sensors as ``qos_profile_sensor_data`` (best effort, keep last
 5), everything else as the default profile (reliable, keep last 10), ``/tf_static`` transient
-local. The participant binds one network interface (``lo`` by default: the robot's own ROS 2
+local. Services as rmw_cyclonedds maps them (``dds_types.dds_service_topics``): a server reads
+``rq/<service>Request`` and writes ``rr/<service>Reply``, a client the other way round, both
+with the default profile. The participant binds one network interface (``lo`` by default: the robot's own ROS 2
 graph) with unicast discovery to its peers and no multicast, unless ``CYCLONEDDS_URI`` names a
 configuration of the user's own.
 """
@@ -15,7 +17,7 @@ import os
 from typing import Any
 
 from vinet_lightning.errors import UserError
-from vinet_lightning.runtime.dds_types import dds_topic, dds_type
+from vinet_lightning.runtime.dds_types import dds_service_topics, dds_topic, dds_type
 
 __all__ = ["QOS", "DdsBus", "domain_config"]
 
@@ -86,36 +88,59 @@ class DdsBus:
         self.ws = WaitSet(self.dp)
         self.readers: dict[str, Any] = {}
         self.writers: dict[str, Any] = {}
+        self.servers: dict[str, tuple[Any, Any]] = {}  # key -> (request reader, reply writer)
+        self.clients: dict[str, tuple[Any, Any]] = {}  # key -> (request writer, reply reader)
         self._topics: dict[str, Any] = {}
         self._conds: list[Any] = []
 
-    def _topic(self, ros_topic: str, ros_type: str) -> Any:
+    def _topic(self, dds_name: str, ros_type: str) -> Any:
         from cyclonedds.topic import Topic
 
-        key = dds_topic(ros_topic)
-        if key not in self._topics:
-            self._topics[key] = Topic(self.dp, key, dds_type(ros_type))
-        return self._topics[key]
+        if dds_name not in self._topics:
+            self._topics[dds_name] = Topic(self.dp, dds_name, dds_type(ros_type))
+        return self._topics[dds_name]
 
-    def reader(self, key: str, ros_topic: str, ros_type: str, profile: str = "default") -> Any:
-        """A reader of ``ros_topic`` (``/imu/data``) of ``ros_type`` under ``key``."""
+    def _reader(self, dds_name: str, ros_type: str, profile: str) -> Any:
         from cyclonedds.core import InstanceState, ReadCondition, SampleState, ViewState
         from cyclonedds.sub import DataReader
 
-        r = DataReader(self.dp, self._topic(ros_topic, ros_type), qos=_qos(profile))
+        r = DataReader(self.dp, self._topic(dds_name, ros_type), qos=_qos(profile))
         cond = ReadCondition(r, SampleState.NotRead | ViewState.Any | InstanceState.Any)
         self.ws.attach(cond)
         self._conds.append(cond)
-        self.readers[key] = r
         return r
+
+    def _writer(self, dds_name: str, ros_type: str, profile: str) -> Any:
+        from cyclonedds.pub import DataWriter
+
+        return DataWriter(self.dp, self._topic(dds_name, ros_type), qos=_qos(profile))
+
+    def reader(self, key: str, ros_topic: str, ros_type: str, profile: str = "default") -> Any:
+        """A reader of ``ros_topic`` (``/imu/data``) of ``ros_type`` under ``key``."""
+        self.readers[key] = self._reader(dds_topic(ros_topic), ros_type, profile)
+        return self.readers[key]
 
     def writer(self, key: str, ros_topic: str, ros_type: str, profile: str = "default") -> Any:
         """A writer of ``ros_topic`` of ``ros_type`` under ``key``."""
-        from cyclonedds.pub import DataWriter
+        self.writers[key] = self._writer(dds_topic(ros_topic), ros_type, profile)
+        return self.writers[key]
 
-        w = DataWriter(self.dp, self._topic(ros_topic, ros_type), qos=_qos(profile))
-        self.writers[key] = w
-        return w
+    def server(self, key: str, ros_service: str, srv_type: str) -> None:
+        """Serve ``ros_service`` (``/vinet_terrain/change_state``) of ``srv_type``
+        (``lifecycle_msgs/srv/ChangeState``): its request reader and reply writer."""
+        rq, rr = dds_service_topics(ros_service)
+        self.servers[key] = (
+            self._reader(rq, f"{srv_type}_Request", "default"),
+            self._writer(rr, f"{srv_type}_Response", "default"),
+        )
+
+    def client(self, key: str, ros_service: str, srv_type: str) -> None:
+        """A client of ``ros_service``: its request writer and reply reader."""
+        rq, rr = dds_service_topics(ros_service)
+        self.clients[key] = (
+            self._writer(rq, f"{srv_type}_Request", "default"),
+            self._reader(rr, f"{srv_type}_Response", "default"),
+        )
 
     def wait(self, timeout_s: float) -> None:
         """Block until a reader has data or ``timeout_s`` passes."""
@@ -123,9 +148,12 @@ class DdsBus:
 
     def take(self, key: str, n: int = 64) -> list[Any]:
         """The valid samples waiting on a reader (each with ``sample_info``)."""
-        r = self.readers[key]
+        r = self.readers[key] if key in self.readers else self._service_reader(key)
         typ = r.topic.data_type
         return [s for s in r.take(N=n) if isinstance(s, typ)]
+
+    def _service_reader(self, key: str) -> Any:
+        return self.servers[key][0] if key in self.servers else self.clients[key][1]
 
     def matched(self, key: str) -> int:
         """How many remote writers (for a reader key) or readers (for a writer key) match."""
@@ -142,5 +170,7 @@ class DdsBus:
                 pass
         self.readers.clear()
         self.writers.clear()
+        self.servers.clear()
+        self.clients.clear()
         self._topics.clear()
         self.dp = self.ws = None

@@ -22,6 +22,7 @@ Faults never raise (each is an event, counted and logged):
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Protocol
@@ -39,7 +40,7 @@ from vinet_lightning.runtime.ring import Ring
 from vinet_lightning.runtime.robot_bundle import RobotBundle
 from vinet_lightning.runtime.settings import RuntimeSettings
 
-__all__ = ["MODES", "Reference", "RuntimeLoop", "Sample", "StepOutput"]
+__all__ = ["MODES", "FrameJob", "Reference", "RuntimeLoop", "Sample", "StepOutput"]
 
 #: degraded modes, mildest first
 MODES = ("normal", "hold", "fallback", "stop")
@@ -84,6 +85,15 @@ class _Frame:
     cam: Camera
 
 
+@dataclass(frozen=True)
+class FrameJob:
+    """A frame ready for perception: its IMU window and pose at its time."""
+
+    frame: _Frame
+    window: np.ndarray
+    pose: tuple
+
+
 class RuntimeLoop:
     """Feed ``on_imu``/``on_odom``/``on_pwm``/``on_frame`` as messages arrive; call ``step``."""
 
@@ -114,6 +124,8 @@ class RuntimeLoop:
         self.mode = "normal"
         self.samples: list[Sample] | None = [] if keep_samples else None
         self.on_prediction: Callable[[Prediction], None] | None = None
+        #: a perception thread (``submit(job)``, ``take()`` the newest result or None), if any
+        self.worker: Any = None
         self._pending: _Frame | None = None
         self._t_frame = -math.inf  # arrival of the newest frame
         self._t_start: float | None = None
@@ -225,7 +237,19 @@ class RuntimeLoop:
         return StepOutput(t, self.mode, self.active, self._u.copy(), pwm, status, plan, pred)
 
     def _perceive(self, t: float) -> Prediction | None:
-        """Perception on the waiting frame once odometry and IMU have passed its time."""
+        """Perception on the waiting frame once odometry and IMU have passed its time; with a
+        ``worker`` (the DDS node's perception thread) the frame is handed to it and the step
+        takes the newest prediction it has finished, never waiting for one."""
+        job = self._frame_job(t)
+        if self.worker is not None:
+            if job is not None:
+                self.worker.submit(job)
+            done = self.worker.take()
+            return None if done is None else self._finish(*done)
+        return None if job is None else self._finish(*self.run_job(job))
+
+    def _frame_job(self, t: float) -> FrameJob | None:
+        """The waiting frame with its IMU window and pose, once they exist (cheap, this thread)."""
         f = self._pending
         if f is None:
             return None
@@ -239,7 +263,7 @@ class RuntimeLoop:
             return None  # odometry has not reached the frame's time yet
         t0 = lat.start()
         win = self.imu.window(f.t)
-        t1 = lat.since("imu_window", t0)
+        lat.since("imu_window", t0)
         if isinstance(win, str) and win == "imu_pending":
             return None  # the IMU has not reached it yet
         self._pending = None
@@ -250,16 +274,30 @@ class RuntimeLoop:
         if isinstance(pose, str):
             self.events.count(f"sample_{pose}")
             return None
+        return FrameJob(f, win, pose)
+
+    def run_job(self, job: FrameJob) -> tuple:
+        """The patch and the prediction of one frame job: touches no loop state, so a thread of
+        its own may run it; (job, patch, prediction, error, patch s, perception s)."""
+        f, t0 = job.frame, time.perf_counter()
         try:
-            patch = frame_patch(f.msg, f.img_type, f.cam, pose[1], pose[0], self.cfg)
+            patch = frame_patch(f.msg, f.img_type, f.cam, job.pose[1], job.pose[0], self.cfg)
         except ValueError as exc:
-            self.events.add(f.t, "image_decode_error", str(exc))
+            return job, None, None, str(exc), time.perf_counter() - t0, 0.0
+        t1 = time.perf_counter()
+        pred = self.perception(f.t, patch, job.window)
+        return job, patch, pred, None, t1 - t0, time.perf_counter() - t1
+
+    def _finish(self, job, patch, pred, error, patch_s, perception_s) -> Prediction | None:
+        """A job's result into the loop: timings, events, the prediction callback."""
+        f = job.frame
+        self.latency.add("patch", patch_s)
+        if error is not None:
+            self.events.add(f.t, "image_decode_error", error)
             return None
-        t2 = lat.since("patch", t1)
+        self.latency.add("perception", perception_s)
         if self.samples is not None:
-            self.samples.append(Sample(f.t, patch, win))
-        pred = self.perception(f.t, patch, win)
-        lat.since("perception", t2)
+            self.samples.append(Sample(f.t, patch, job.window))
         if pred.terrain is None:
             self.events.add(f.t, "model_nan", "non-finite probabilities: no prediction")
         self.events.count("predictions")

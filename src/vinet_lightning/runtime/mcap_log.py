@@ -24,6 +24,7 @@ from typing import Any
 
 from vinet_lightning.msgs import MSGDEFS
 from vinet_lightning.runtime.messages import (
+    event_message,
     path_message,
     prediction_message,
     track_pwm_message,
@@ -98,6 +99,4 @@ class McapSink:
 
     def event(self, ev) -> None:
         """A runtime event (``runtime.events.Event``)."""
-        self._write(
-            "events", ev.t, {"data": json.dumps({"t": ev.t, "kind": ev.kind, "detail": ev.detail})}
-        )
+        self._write("events", ev.t, event_message(ev.t, ev.kind, ev.detail))

@@ -9,6 +9,7 @@ models from CameraInfo and /tf_static. Outputs are plain dicts (the CDR writer's
 
 from __future__ import annotations
 
+import json
 import math
 from typing import Any
 
@@ -20,9 +21,12 @@ from vinet_lightning.preprocess.geometry import Camera, StaticTf
 
 __all__ = [
     "camera_model",
+    "classification_message",
+    "event_message",
     "fill",
     "imu_rotation",
     "imu_sample",
+    "label_info_message",
     "odom_sample",
     "path_message",
     "path_reference_rows",
@@ -110,6 +114,32 @@ def prediction_message(pred: Any, class_names: list[str], frame_id: str = "base_
         "class_names": list(class_names),
         "probabilities": [float(p) for p in pred.probabilities],
     }
+
+
+def classification_message(pred: Any, frame_id: str = "base_link") -> dict:
+    """vision_msgs/Classification of a ``runtime.perception.Prediction``: one ObjectHypothesis
+    per class, ``class_id`` = str(index) (the class names: :func:`label_info_message`), score =
+    the model's probability; a non-finite prediction has no hypotheses."""
+    probs = [float(p) for p in pred.probabilities]
+    ok = pred.terrain is not None and all(math.isfinite(p) for p in probs)
+    return {
+        "header": ros_header(_ns(pred.t), frame_id),
+        "results": [{"class_id": str(k), "score": p} for k, p in enumerate(probs)] if ok else [],
+    }
+
+
+def label_info_message(t: float, class_names: list[str], frame_id: str = "base_link") -> dict:
+    """vision_msgs/LabelInfo: class index → name (threshold 0: every hypothesis is reported)."""
+    return {
+        "header": ros_header(_ns(t), frame_id),
+        "class_map": [{"class_id": k, "class_name": n} for k, n in enumerate(class_names)],
+        "threshold": 0.0,
+    }
+
+
+def event_message(t: float, kind: str, detail: str = "") -> dict:
+    """std_msgs/String of a runtime event (/runtime/events): JSON t, kind, detail."""
+    return {"data": json.dumps({"t": t, "kind": kind, "detail": detail})}
 
 
 def twist_message(u: Any) -> dict:

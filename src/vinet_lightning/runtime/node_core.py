@@ -22,7 +22,6 @@ run (``runtime/loop.py``), with the same fault handling, and adds what only a li
 
 from __future__ import annotations
 
-import json
 import math
 import types
 from collections import deque
@@ -38,21 +37,29 @@ from vinet_lightning.preprocess.geometry import Camera, StaticTf, quat_to_matrix
 from vinet_lightning.runtime import messages as M
 from vinet_lightning.runtime.events import Event, EventLog
 from vinet_lightning.runtime.loop import RuntimeLoop, StepOutput
+from vinet_lightning.runtime.perception_worker import PerceptionWorker
 from vinet_lightning.runtime.replay import PathReference
 from vinet_lightning.runtime.robot_bundle import RobotBundle
 from vinet_lightning.runtime.settings import RuntimeSettings
 
-__all__ = ["OUTPUTS", "NodeCore", "input_types", "message_type"]
+__all__ = ["COMMANDS", "LATCHED", "OUTPUTS", "NodeCore", "input_types", "message_type"]
 
-#: what the node publishes: key -> (ROS topic, ROS type)
+#: what the node publishes: key -> (ROS topic, ROS type); ``tick`` returns the first six, the
+#: node shell publishes LabelInfo (latched: :data:`LATCHED`) and /diagnostics
 OUTPUTS: dict[str, tuple[str, str]] = {
     "cmd_pwm": ("/cmd_pwm", "vinet_msgs/msg/TrackPwm"),
     "cmd_vel": ("/cmd_vel", "geometry_msgs/msg/Twist"),
-    "prediction": ("/terrain/prediction", "vinet_msgs/msg/TerrainPrediction"),
+    "classification": ("/terrain/classification", "vision_msgs/msg/Classification"),
     "active": ("/controller/active", "std_msgs/msg/String"),
     "plan": ("/runtime/plan", "nav_msgs/msg/Path"),
     "events": ("/runtime/events", "std_msgs/msg/String"),
+    "label_info": ("/terrain/label_info", "vision_msgs/msg/LabelInfo"),
+    "diagnostics": ("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray"),
 }
+#: outputs a late joiner still receives (transient local, depth 1)
+LATCHED = frozenset({"label_info"})
+#: the outputs that command motion (only while the node is active)
+COMMANDS = ("cmd_pwm", "cmd_vel")
 _STREAMS = ("tf_static", "camera_info", "image", "imu", "odom", "pwm", "plan")
 _IMU_KEEP = 4096  # IMU samples kept while the mounts are unknown (20 s at 200 Hz)
 _ODOM_KEEP = 256
@@ -131,13 +138,18 @@ class NodeCore:
         mount_wait_s: float = 1.0,
         perception: Any = None,
         pwm_self: bool | None = None,
+        threaded: bool = False,
     ) -> None:
         """``pwm_self``: the loop's PWM input is what the node publishes, not a topic (default:
-        when the topic map's PWM topic is the node's own /cmd_pwm); see :func:`input_types`."""
+        when the topic map's PWM topic is the node's own /cmd_pwm); see :func:`input_types`.
+        ``threaded``: perception in a thread of its own (``runtime/perception_worker.py``): a
+        tick takes the newest finished prediction and never waits for a frame."""
         self.rb, self.settings, self.tmap = rb, settings, tmap
         self.types = input_types(tmap, image_type, pwm_self=pwm_self)
         self.log = log or (lambda s: None)
         self.mount_wait_s = mount_wait_s
+        self.threaded = threaded
+        self.worker: PerceptionWorker | None = None
         self.events = EventLog()
         self.events.sinks.append(self._event)
         self.outbox: list[tuple[str, dict]] = []
@@ -312,13 +324,36 @@ class NodeCore:
                 self._odom_t if self._odom_t > -math.inf else 0.0, [0.0] * self.rb.pwm_fields
             )
         loop.on_prediction = lambda p: self.outbox.append(
-            ("prediction", M.prediction_message(p, self.rb.class_names))
+            ("classification", M.classification_message(p))
         )
+        if self.threaded:
+            self.worker = PerceptionWorker(
+                loop.run_job, on_skip=lambda: self.events.count("frames_skipped")
+            )
+            loop.worker = self.worker
+
+    def label_info(self, now: float) -> dict:
+        """vision_msgs/LabelInfo of the bundle's classes (the names of the class ids)."""
+        return M.label_info_message(now, self.rb.class_names)
+
+    @property
+    def waiting(self) -> tuple[str, ...]:
+        """Why the loop cannot run now (empty: it runs)."""
+        return self._waiting.reasons
+
+    def close(self) -> None:
+        """Stop the perception thread, if any."""
+        if self.worker is not None:
+            self.worker.close()
 
     # -- the control tick ------------------------------------------------------------------
-    def tick(self, now: float) -> tuple[StepOutput | None, list[tuple[str, dict]]]:
+    def tick(
+        self, now: float, commanding: bool = True
+    ) -> tuple[StepOutput | None, list[tuple[str, dict]]]:
         """One control period at ``now`` (the node's clock, the messages' time base): the step's
-        output (status ``waiting``: a safe stop for missing inputs) and the messages to publish."""
+        output (status ``waiting``: a safe stop for missing inputs) and the messages to publish.
+        Not ``commanding`` (a managed node not active): no step and no command, status
+        ``inactive``; the inputs are still taken in, so activating finds the loop ready."""
         why = self._mounts(now) if self.loop is None else []
         if not why and self.loop is None:
             self._build()
@@ -342,6 +377,14 @@ class NodeCore:
         self._note_waiting(now, why)
         out = None
         lat = self.loop.latency if self.loop is not None else None
+        if not commanding:
+            active = self.loop.active if self.loop is not None else self.rb.scheduler.fallback
+            out = StepOutput(now, "stop", active, np.zeros(2), (0.0, 0.0), "inactive", None, None)
+            if self.loop is not None and self.self_pwm:
+                self.loop.on_pwm(now, [0.0] * self.rb.pwm_fields)
+            msgs = [*self.outbox, ("active", {"data": out.active})]
+            self.outbox = []
+            return out, msgs
         if why:
             active = self.loop.active if self.loop is not None else self.rb.scheduler.fallback
             out = StepOutput(now, "stop", active, np.zeros(2), (0.0, 0.0), "waiting", None, None)
@@ -378,6 +421,4 @@ class NodeCore:
 
     def _event(self, ev: Event) -> None:
         self.log(f"{ev.kind} {ev.detail}".rstrip())
-        self.outbox.append(
-            ("events", {"data": json.dumps({"t": ev.t, "kind": ev.kind, "detail": ev.detail})})
-        )
+        self.outbox.append(("events", M.event_message(ev.t, ev.kind, ev.detail)))

@@ -24,7 +24,7 @@ class RuntimeSettings:
     stop_after_s: float = 3.0
     """Stale this long: safe stop until the sensors are back."""
     step_budget_s: float | None = None
-    """A control step longer than this counts as an overrun (None: the control period)."""
+    """A control step longer than this counts as an overrun (None or 0: the control period)."""
     threads: int = 1
     """torch intra-op threads for perception (ONNX Runtime's intra-op threads too)."""
     backend: str = "torchscript"
