@@ -4,13 +4,16 @@
 The node only moves messages: it subscribes to what the core asks for (the topic map's camera,
 camera info, /tf_static, IMU, odometry, PWM and plan, with the map's types and ROS 2's sensor or
 default QoS), hands each message to ``NodeCore.on_message`` and publishes what
-``NodeCore.tick`` returns at the bundle's control rate (/cmd_pwm, /cmd_vel, /terrain/prediction,
-/controller/active, /runtime/plan, /runtime/events). Everything else — mounts before the loop
-starts, the safe stop while inputs are missing or stale, faults — is the core's
-(``runtime/node_core.py``), shared with the Cyclone DDS node (``runtime/dds_node.py``, which runs
-here without ROS and is tested on loopback). rclpy cannot be installed in this environment, so
-this adapter itself has not run here; it needs the ``vinet_msgs`` package
-(``runtime/ros2/vinet_msgs``) built in the robot's workspace.
+``NodeCore.tick`` returns at the bundle's control rate (/cmd_pwm, /cmd_vel,
+/terrain/classification, /controller/active, /runtime/plan, /runtime/events), the latched
+/terrain/label_info once and /diagnostics at 1 Hz; a plain node named ``vinet_terrain`` that
+commands from the start (the managed, lifecycle node is the DDS one: docs/ros2.md). Everything
+else — mounts before the loop starts, the safe stop while inputs are missing or stale,
+faults — is the core's (``runtime/node_core.py``), shared with the Cyclone DDS node
+(``runtime/dds_node.py``, which runs here without ROS and is tested on loopback). rclpy cannot
+be installed in this environment, so this adapter itself has not run here; it needs the
+``vinet_msgs`` package (``runtime/ros2/vinet_msgs``) built in the robot's workspace, and
+``vision_msgs`` and ``diagnostic_msgs``.
 """
 
 from __future__ import annotations
@@ -20,7 +23,9 @@ import importlib
 import sys
 
 from vinet_lightning.runtime import messages as M
-from vinet_lightning.runtime.node_core import OUTPUTS, NodeCore
+from vinet_lightning.runtime.diagnostics import Diagnostics
+from vinet_lightning.runtime.node_core import LATCHED, OUTPUTS, NodeCore
+from vinet_lightning.runtime.node_params import NODE_NAME
 
 __all__ = ["main", "make_node", "ros_class"]
 
@@ -50,7 +55,7 @@ def make_node(core: NodeCore):
 
     class RuntimeNode(Node):
         def __init__(self) -> None:
-            super().__init__("vinet_runtime")
+            super().__init__(NODE_NAME)
             core.log = lambda s: self.get_logger().info(s)
             for stream, (topic, typ) in core.inputs().items():
                 qos = (
@@ -60,10 +65,22 @@ def make_node(core: NodeCore):
                 )
                 self.create_subscription(ros_class(typ), topic, self._cb(stream), qos)
             self.pubs = {
-                k: (self.create_publisher(ros_class(t), topic, 10), ros_class(t))
+                k: (
+                    self.create_publisher(ros_class(t), topic, latched if k in LATCHED else 10),
+                    ros_class(t),
+                )
                 for k, (topic, t) in OUTPUTS.items()
             }
+            self.diagnostics = Diagnostics(NODE_NAME)
+            core.events.sinks.append(self.diagnostics.on_event)
+            self._publish("label_info", core.label_info(self._now()))
             self.create_timer(1.0 / core.rb.control_hz, self._tick)
+            self.create_timer(
+                1.0,
+                lambda: self._publish(
+                    "diagnostics", self.diagnostics.report(self._now(), core, "active")
+                ),
+            )
             self.create_timer(1.0, self._check_types)
             self._reported: set[str] = set()
 
@@ -86,11 +103,25 @@ def make_node(core: NodeCore):
                         f"{topic}: published as {', '.join(have)}, the topic map says {typ}",
                     )
 
+        def _publish(self, key: str, d: dict) -> None:
+            pub, cls = self.pubs[key]
+            factory = {
+                "plan": lambda parent, name: pose_stamped(),
+                "classification": lambda parent, name: ros_class(
+                    "vision_msgs/msg/ObjectHypothesis"
+                )(),
+                "label_info": lambda parent, name: ros_class("vision_msgs/msg/VisionClass")(),
+                "diagnostics": lambda parent, name: ros_class(
+                    "diagnostic_msgs/msg/"
+                    + ("KeyValue" if name == "values" else "DiagnosticStatus")
+                )(),
+            }.get(key)
+            pub.publish(M.fill(cls(), d, factory))
+
         def _tick(self) -> None:
             _, msgs = core.tick(self._now())
             for key, d in msgs:
-                pub, cls = self.pubs[key]
-                pub.publish(M.fill(cls(), d, lambda parent, name: pose_stamped()))
+                self._publish(key, d)
 
     return RuntimeNode()
 
