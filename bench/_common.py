@@ -46,6 +46,13 @@ def cpu_s(own: bool = True, children: bool = True) -> float:
     return sum(ru.ru_utime + ru.ru_stime for ru in map(resource.getrusage, who))
 
 
+def timed(fn: Callable[..., Any], *args: Any, **kwargs: Any) -> tuple[Any, float]:
+    """``fn(*args, **kwargs)`` and the wall seconds it took."""
+    t0 = time.perf_counter()
+    value = fn(*args, **kwargs)
+    return value, time.perf_counter() - t0
+
+
 def best_of(fn: Callable[[], Any], repeats: int, inner: int = 1) -> float:
     """The best, over ``repeats``, of the mean seconds per call of ``inner`` calls of ``fn``."""
     best = float("inf")

@@ -1,18 +1,14 @@
 """NMPC solve time per step over closed-loop runs: sqpmethod (qpOASES, the default) against
 sqpmethod+qrqp, ipopt and the compiled solver (casadi-generated C of sqpmethod + DAQP, what a
-bundle ships and the runtime prefers) on exactly the same problems (same x0, references, u_prev,
-warm start).
+bundle ships) on the same problems: each step of the closed loop (simulator field_<terrain>,
+the terrain's GP) is recorded with its warm start and replayed through the other solvers.
 
     python bench/bench_control_nmpc.py                          # controllers from out/controllers
     python bench/bench_control_nmpc.py --controllers out/demo/controllers --terrain mulch
 
-The closed loop is the simulator (field_<terrain>) with the terrain's GP; each step's problem is
-recorded and replayed through the other solvers. Prints median / p99 / max per step (ms) and the
-ratios, and writes bench/results/bench_control_nmpc.json. The compiled row counts the steps its
-exact-Hessian solver did not converge on (tried again convexified) and those the library did
-not converge on at all (solved again by the portable solver, as the runtime does), and gives
-its times on the steps it converged on itself; max_dplan_vs_qpoases compares whole plans. The
-machine's load average is recorded with the figures (other processes slow every solver down).
+Median / p99 / max per step (ms, wall and thread CPU), ratios to qpOASES, max differences of u
+and of whole plans; the compiled row counts the steps it convexified and those it fell back to
+the portable solver on. Writes bench/results/bench_control_nmpc.json, with the load average.
 """
 
 from __future__ import annotations
@@ -30,8 +26,13 @@ import numpy as np
 import _common as bc
 
 
-def _stats(times_s) -> dict:
-    return bc.ms(times_s, ("steps", "median", "p99", "max", "mean"))
+def _stats(times_s, cpu_s=None) -> dict:
+    """Per-step wall figures (ms); with ``cpu_s``, the steps' CPU median and p99 too."""
+    out = bc.ms(times_s, ("steps", "median", "p99", "max", "mean"))
+    if cpu_s is not None:
+        c = bc.ms(cpu_s, ("median", "p99"))
+        out.update(cpu_median_ms=c["median_ms"], cpu_p99_ms=c["p99_ms"])
+    return out
 
 
 class Recorder:
@@ -83,11 +84,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--references", nargs="+", default=["circle", "figure_eight", "lane_change"])
     ap.add_argument("--no-compiled", action="store_true", help="skip the compiled solver")
     ap.add_argument(
-        "--skip",
-        nargs="*",
-        default=[],
-        choices=["qrqp", "ipopt"],
-        help="replays to leave out (each costs minutes of CPU; qrqp the most)",
+        "--skip", nargs="*", default=[], choices=["qrqp", "ipopt"], help="replays to leave out"
     )
     ap.add_argument("--cc", help="C compiler for the compiled solver (default $CC, else cc)")
     args = ap.parse_args(argv)
@@ -108,10 +105,10 @@ def main(argv: list[str] | None = None) -> int:
         from vinet_lightning.nav.fit import fit_controllers
 
         tmp = tempfile.mkdtemp(prefix="bench_nmpc_")
-        gs = GPSettings(restarts=0, hyperopt_points=300)
         print(
             f"no bundles in {args.controllers}: fitting {args.terrain} (40 s excitation) in {tmp}"
         )
+        gs = GPSettings(restarts=0, hyperopt_points=300)
         ctls = fit_controllers(
             tmp, [args.terrain], duration_s=40.0, gp_settings=gs, torchscript=False
         )
@@ -123,11 +120,8 @@ def main(argv: list[str] | None = None) -> int:
     for name in args.references:
         ref = make_reference(specs[name], name)
         drv = TrackingDriver(ctls, ref, fixed=args.terrain)
-        t0 = time.perf_counter()
-        rollout(
-            f"field_{args.terrain}", drv, ref.duration + 1.0, seed=0, start_pose=ref.start_pose()
-        )
-        wall = time.perf_counter() - t0
+        world, pose = f"field_{args.terrain}", ref.start_pose()
+        _, wall = bc.timed(rollout, world, drv, ref.duration + 1.0, seed=0, start_pose=pose)
         sqp_times += ctl.nmpc.solve_times  # reset() per run clears them
         print(f"{name}: {len(ctl.nmpc.solve_times)} steps, run {wall:.2f} s wall")
     base = ctl.nmpc.settings
@@ -156,33 +150,23 @@ def main(argv: list[str] | None = None) -> int:
     if not args.no_compiled:
         from vinet_lightning.control.nmpc_compiled import compile_solver, load_compiled
 
-        t0 = time.perf_counter()
-        cs = compile_solver(base, Path(tempfile.mkdtemp(prefix="bench_nmpc_cc_")), args.cc)
-        out["compiled"] = {**cs.describe(), "build_s": round(time.perf_counter() - t0, 2)}
+        cc_dir = Path(tempfile.mkdtemp(prefix="bench_nmpc_cc_"))
+        cs, build_s = bc.timed(compile_solver, base, cc_dir, args.cc)
+        out["compiled"] = {**cs.describe(), "build_s": round(build_s, 2)}
         compiled = load_compiled(cs.library)
         variants["compiled sqpmethod+daqp (replay)"] = variants["sqpmethod+qpoases (replay)"]
     runs = {}
     for label, s in variants.items():
         r = replay(rec.problems, s, label, compiled if label.startswith("compiled") else None)
-        c = _stats(r["cpu"])
-        results[label] = {
-            **_stats(r["times"]),
-            "not_ok": int(np.isnan(r["plan"]).any(axis=(1, 2)).sum()),
-            "cpu_median_ms": c["median_ms"],
-            "cpu_p99_ms": c["p99_ms"],
-        }
+        results[label] = _stats(r["times"], r["cpu"])
+        results[label]["not_ok"] = int(np.isnan(r["plan"]).any(axis=(1, 2)).sum())
         if label.startswith("compiled"):
             own = ~r["fallback"]  # the steps the compiled solver converged on itself
             results[label]["compiled_fallback"] = int(r["fallback"].sum())
             # the exact-Hessian solver did not converge; the convexified one was tried
             results[label]["compiled_convexified"] = int(r["convexified"].sum())
             if own.any():
-                co = _stats(r["cpu"][own])
-                results[label]["converged_itself"] = {
-                    **_stats(r["times"][own]),
-                    "cpu_median_ms": co["median_ms"],
-                    "cpu_p99_ms": co["p99_ms"],
-                }
+                results[label]["converged_itself"] = _stats(r["times"][own], r["cpu"][own])
         runs[label] = r
     ref = runs["sqpmethod+qpoases (replay)"]
     for label, r in runs.items():
@@ -194,10 +178,9 @@ def main(argv: list[str] | None = None) -> int:
         )
         results[label]["steps_dplan_over_1e-6"] = int((d_plan > 1e-6).sum())
     q = results["sqpmethod+qpoases (replay)"]
-    for label in results:
+    for label, r in results.items():
         if label.startswith("sqpmethod+qpoases"):
             continue
-        r = results[label]
         r["ratio_median_vs_qpoases"] = round(r["median_ms"] / q["median_ms"], 2)
         r["ratio_p99_vs_qpoases"] = round(r["p99_ms"] / q["p99_ms"], 2)
     out["results"] = results

@@ -1,13 +1,9 @@
 """How large a simulated dataset is: logs, simulated seconds and camera frames per kind.
 
-Two sources, each figure labelled with which one gave it:
-
-* ``--dataset DIR`` (a recorded ``sim dataset --out DIR``): the counts ``dataset.json`` holds for
-  every log as recorded, and the logs' bytes on disk; the profile it names is also planned (below)
-  and ``plan_matches`` says whether plan and recording agree, log by log;
-* ``--profile NAME`` (a profile of ``conf/sim/datasets/``, not recorded here): the counts its plan
-  gives, computed as the recorder computes them (``sim.dataset.plan_logs``: every log, its
-  duration; ``sim.sensors.frame_indices``: the camera frames of a run of that duration).
+``--dataset DIR`` (a ``sim dataset --out DIR``): the counts its ``dataset.json`` holds per log,
+the logs' bytes, and ``plan_matches``: whether its profile's plan agrees, log by log.
+``--profile NAME`` (not recorded here): the counts its plan gives, computed as the recorder
+computes them (``sim.dataset.plan_logs``, ``sim.sensors.frame_indices``).
 
     python bench/bench_dataset_size.py --dataset out/demo/logs --profile default
 

@@ -1,14 +1,10 @@
 """What ``gp.pt`` (the terrain GP as TorchScript) weighs and how far it is from the fitted GP,
 per variance option of ``deploy build --gp-torchscript --gp-variance none|float32|lowrank``.
 
-Reads the fitted GP of each controller named (``gp.json`` + ``gp.npz`` of a ``nav fit`` folder: the
-safe-format parameters, as ``deploy build`` does), exports it once per option into a temporary
-folder through the project's own ``export_torchscript`` (which checks it against the float64 GP
-on a 21x21 grid over the training inputs and falls back to float64 where the float32 mean is
-beyond 1e-4 PWM), and records the file size and those figures. An option ``export_torchscript``
-refuses (a low-rank variance beyond its tolerance) is recorded with its error and the float32
-figures that made it refuse. Also records each controller's files' sizes
-(``gp_casadi.casadi`` etc.). Sizes in bytes and MB = 10^6 bytes.
+Each controller's fitted GP (``gp.json`` + ``gp.npz`` of a ``nav fit`` folder) is exported per
+option through the project's ``export_torchscript`` (which checks it against the float64 GP and
+refuses a low-rank variance beyond its tolerance: recorded with its error and figures); also
+each controller's files' sizes. Bytes, and MB = 10^6 bytes.
 
     python bench/bench_gp_export.py --controllers out/demo_final/controllers --terrains m_mulch m_soil
 
@@ -69,16 +65,8 @@ def export_figures(ctl_dir: Path, ranks: tuple[int, ...] = (128, 64)) -> dict:
 def _print(res: dict) -> None:
     print(f"{res['terrain']}: {res['pairs']} training pairs")
     for r in res["options"]:
-        size = f"{r['bytes']:>10,d} B" if "bytes" in r else "   refused  "
-        var = r.get("variance_max_rel_diff")
-        f32 = r.get("float32_mean_max_abs_diff")
-        print(
-            f"  {r['option']:<12} {size}  {r['dtype']}  max|dmean| {r['mean_max_abs_diff']:.2e} PWM"
-            + (f" (float32: {f32:.2e})" if f32 is not None else "")
-            + (f"  max|dvar| {var:.2e} of sf2" if var is not None else "")
-        )
-    for name, n in res["controller_files_bytes"].items():
-        print(f"  {name:<18} {n:>10,d} B")
+        bc.show(f"  {r['option']}", {k: v for k, v in r.items() if k not in ("option", "refused")})
+    bc.show("  controller files (bytes)", res["controller_files_bytes"])
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -1,13 +1,10 @@
 """How long ``deploy build`` takes to make the compiled NMPC (``nmpc/nmpc_compiled.so``): casadi
 generating the sqpmethod + DAQP solver's C, then the C compiler building the shared library.
 
-Runs the project's own ``compile_solver`` on one controller's settings (``nmpc.json`` of a
-``nav fit`` folder) or on the defaults of ``conf/control/nmpc.yaml``, each repeat with a fresh,
-empty library cache (``$VINET_NMPC_CACHE`` pointed at a temporary folder), so the compiler always
-runs. Records per repeat the wall time, this process's CPU time (casadi's generation) and the
-compiler's CPU time (child processes), the C source's and the library's size, and checks that the
-library loads. CPU seconds are the figure to compare across machines; wall seconds are inflated by
-whatever else runs (the load average is recorded before and after).
+The project's ``compile_solver`` on one controller's ``nmpc.json`` (or the conf/ defaults), each
+repeat with an empty library cache (``$VINET_NMPC_CACHE`` in a temporary folder): wall time, CPU
+of this process (generation) and of the compiler, source and library sizes; the library must
+load. CPU seconds compare across machines; the load average is recorded.
 
     python bench/bench_nmpc_compile.py --controllers out/demo_final/controllers --terrain m_mulch
 
@@ -23,6 +20,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from unittest import mock
 
 import _common as bc
 
@@ -33,18 +31,10 @@ def compile_once(settings, cc: str | None = None) -> dict:
 
     with tempfile.TemporaryDirectory(prefix="bench-nmpc-") as td:
         cache, out = Path(td) / "cache", Path(td) / "out"
-        old = os.environ.get("VINET_NMPC_CACHE")
-        os.environ["VINET_NMPC_CACHE"] = str(cache)
-        try:
-            w0, p0, c0 = time.perf_counter(), time.process_time(), bc.cpu_s(own=False)
-            cs = compile_solver(settings, out, cc)
-            wall = time.perf_counter() - w0
+        with mock.patch.dict(os.environ, {"VINET_NMPC_CACHE": str(cache)}):
+            p0, c0 = time.process_time(), bc.cpu_s(own=False)
+            cs, wall = bc.timed(compile_solver, settings, out, cc)
             own, child = time.process_time() - p0, bc.cpu_s(own=False) - c0
-        finally:
-            if old is None:
-                os.environ.pop("VINET_NMPC_CACHE", None)
-            else:
-                os.environ["VINET_NMPC_CACHE"] = old
         CompiledNMPCSolver(cs.library)  # it loads (a fresh instance: a temporary file)
         return {
             "wall_s": round(wall, 3),

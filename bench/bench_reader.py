@@ -1,14 +1,11 @@
 """Reader throughput and damage keep-rate (issue 9).
 
-Throughput on an intact multi-chunk log: ``read_log`` (payloads kept as bytes, as ``prepare``
-uses it) against the ``mcap`` library's own indexed reader, raw (``iter_messages``) and with
-the ROS 2 decoder (``iter_decoded_messages``); MB/s of file and messages/s, best of --rounds.
-
-Keep-rate over the 10 damage cases of the issue (6 single bit flips at random offsets, a zeroed
-4 KiB block, 3 truncations at random offsets): messages kept / messages in untouched chunks,
-and messages invented (must be 0). Run on a perception log recorded with the old 4 MiB chunks
-and with the recorder's default (the mcap library's, 1 MiB), and, with --baseline-rev, also for
-the reader of that git revision (the issue measured 65.2 % on the code before it).
+Throughput on an intact multi-chunk log: ``read_log`` against the ``mcap`` library's indexed
+reader, raw and with the ROS 2 decoder; MB/s and messages/s, best of ``--rounds``. Keep-rate over
+the issue's 10 damage cases (6 bit flips, a zeroed 4 KiB block, 3 truncations, at random
+offsets): messages kept / messages in untouched chunks, and messages invented (must be 0), on
+logs recorded with 4 MiB chunks and with the recorder's default, and with ``--baseline-rev``
+also for the reader of that git revision.
 
     python bench/bench_reader.py                       # records two 16 s logs in a temp dir
     python bench/bench_reader.py --log out/x.mcap      # one given log instead
@@ -25,7 +22,6 @@ import platform
 import subprocess
 import sys
 import tempfile
-import time
 import warnings
 from collections import Counter
 from pathlib import Path
@@ -109,40 +105,33 @@ def keep_rate(path: Path, readers: dict, seed: int, tmp: Path) -> dict:
     chunks, per = _truth(data)
     everything = sum(per, Counter())
     res: dict = {"chunks": len(chunks), "messages": sum(everything.values()), "cases": []}
-    totals = {name: [0, 0, 0, 0] for name in readers}  # kept of untouched, untouched, all, invented
+    totals = {name: Counter() for name in readers}
     for name, bad, at, cut in _cases(data, seed):
         p = tmp / "damaged.mcap"
         p.write_bytes(bad)
         untouched = Counter()
         for c, msgs in zip(chunks, per):
             end = c.chunk_start_offset + c.chunk_length
-            hit = end > at if cut else c.chunk_start_offset <= at < end
-            if not hit:
+            if not (end > at if cut else c.chunk_start_offset <= at < end):  # chunk not hit
                 untouched += msgs
         row = {"case": name, "untouched": sum(untouched.values())}
         for rname, read in readers.items():
             kept = _kept(read, p)
-            good = sum((kept & untouched).values())
-            invented = sum((kept - everything).values())
             row[rname] = {
                 "kept": sum(kept.values()),
-                "kept_of_untouched": good,
-                "invented": invented,
+                "kept_of_untouched": sum((kept & untouched).values()),
+                "invented": sum((kept - everything).values()),
             }
-            t = totals[rname]
-            t[0] += good
-            t[1] += sum(untouched.values())
-            t[2] += sum(kept.values())
-            t[3] += invented
+            totals[rname].update({**row[rname], "untouched": row["untouched"]})
         res["cases"].append(row)
     res["total"] = {
         r: {
-            "kept_of_untouched": t[0],
-            "untouched": t[1],
-            "keep_rate": t[0] / t[1] if t[1] else 1.0,
-            "kept_all": t[2],
-            "share_of_log_kept": t[2] / (10 * res["messages"]),
-            "invented": t[3],
+            "kept_of_untouched": t["kept_of_untouched"],
+            "untouched": t["untouched"],
+            "keep_rate": t["kept_of_untouched"] / t["untouched"] if t["untouched"] else 1.0,
+            "kept_all": t["kept"],
+            "share_of_log_kept": t["kept"] / (10 * res["messages"]),
+            "invented": t["invented"],
         }
         for r, t in totals.items()
     }
@@ -155,47 +144,33 @@ def throughput(path: Path, rounds: int, baseline=None) -> dict:
 
     from vinet_lightning.logs.reader import read_log
 
-    size = path.stat().st_size
+    def count(read):
+        def run() -> int:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                return sum(len(v) for v in read(path).times.values())
 
-    def ours() -> int:
-        log = read_log(path)
-        return sum(len(v) for v in log.times.values())
+        return run
 
-    def mcap_raw() -> int:
-        with path.open("rb") as fh:
-            return sum(1 for _ in make_reader(fh).iter_messages(log_time_order=False))
+    def mcap(decoded: bool):
+        def run() -> int:
+            with path.open("rb") as fh:
+                r = make_reader(fh, decoder_factories=[DecoderFactory()] if decoded else ())
+                it = r.iter_decoded_messages if decoded else r.iter_messages
+                return sum(1 for _ in it(log_time_order=False))
 
-    def mcap_decoded() -> int:
-        with path.open("rb") as fh:
-            r = make_reader(fh, decoder_factories=[DecoderFactory()])
-            return sum(1 for _ in r.iter_decoded_messages(log_time_order=False))
+        return run
 
-    def before() -> int:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            log = baseline(path)
-        return sum(len(v) for v in log.times.values())
-
-    out = {}
-    runs = [
-        ("read_log", ours),
-        ("mcap_iter_messages", mcap_raw),
-        ("mcap_iter_decoded_messages", mcap_decoded),
-    ]
+    runs = {"read_log": (count(read_log), rounds)}
     if baseline is not None:
-        runs.insert(1, ("read_log_baseline", before))
-    for name, fn in runs:
-        best, n = float("inf"), 0
-        for _ in range(rounds if name != "mcap_iter_decoded_messages" else max(1, rounds // 2)):
-            t0 = time.perf_counter()
-            n = fn()
-            best = min(best, time.perf_counter() - t0)
-        out[name] = {
-            "s": best,
-            "messages": n,
-            "MB_per_s": size / best / 1e6,
-            "messages_per_s": n / best,
-        }
+        runs["read_log_baseline"] = (count(baseline), rounds)
+    runs["mcap_iter_messages"] = (mcap(False), rounds)
+    runs["mcap_iter_decoded_messages"] = (mcap(True), max(1, rounds // 2))
+    out = {}
+    for name, (fn, n_rounds) in runs.items():
+        n, best = fn(), bc.best_of(fn, n_rounds)
+        out[name] = {"s": best, "messages": n, "MB_per_s": path.stat().st_size / best / 1e6}
+        out[name]["messages_per_s"] = n / best
     return out
 
 

@@ -39,15 +39,8 @@ def _checkpoint(out: Path, backbone: str) -> Path:
 
     net = VINetConfig(num_classes=5, backbone=backbone, patch_size=128, imu_dims=8, window=60)
     model = VINetModule(net=net)
-    dm = SyntheticDataModule(
-        num_classes=5,
-        patch_size=128,
-        n_train=40,
-        n_val=4,
-        n_test=4,
-        unknown_terrains=0,
-        batch_size=4,
-    )
+    sizes = dict(n_train=40, n_val=4, n_test=4, unknown_terrains=0, batch_size=4)
+    dm = SyntheticDataModule(num_classes=5, patch_size=128, **sizes)
     trainer = fit_one_step(model, dm, out)
     cat = load_catalog("paper")
     model.class_names = list(cat.known)
@@ -102,22 +95,17 @@ def main(argv: list[str] | None = None) -> int:
 
     reg_s = []
     for k in range(args.repeats):
-        t = time.perf_counter()
-        made = register(store, ckpt=ckpt, controllers=ctl, name=f"bench_{k}")
-        reg_s.append(time.perf_counter() - t)
-        assert made.bundle is not None and len(made.bundle.terrains) == len(
-            model_of.controllers_needed
-        )
-    env = {
-        **os.environ,
-        "OMP_NUM_THREADS": os.environ.get("OMP_NUM_THREADS", "1"),
-        "PYTHONWARNINGS": "ignore",
-    }
-    t = time.perf_counter()
+        made, s = bc.timed(register, store, ckpt=ckpt, controllers=ctl, name=f"bench_{k}")
+        reg_s.append(s)
+        assert made.bundle is not None
+        assert len(made.bundle.terrains) == len(model_of.controllers_needed)
+    env = {**os.environ, "PYTHONWARNINGS": "ignore"}
+    env.setdefault("OMP_NUM_THREADS", "1")
     cli = ["-m", "vinet_lightning.registry", "--tracking-uri", uri, "register"]
     cli += ["--ckpt", str(ckpt), "--controllers", str(ctl), "--name", "vinet"]
-    subprocess.run([sys.executable, *cli], check=True, env=env, capture_output=True)
-    cli_s = time.perf_counter() - t
+    _, cli_s = bc.timed(
+        subprocess.run, [sys.executable, *cli], check=True, env=env, capture_output=True
+    )
     store.client.set_registered_model_alias("vinet", "champion", "1")
 
     mlflow.set_tracking_uri(uri)
@@ -127,9 +115,8 @@ def main(argv: list[str] | None = None) -> int:
     rng = np.random.default_rng(0)
     torch.set_num_threads(1)
     for _ in range(args.repeats):
-        t = time.perf_counter()
-        model = mlflow.pyfunc.load_model("models:/vinet@champion")
-        load_s.append(time.perf_counter() - t)
+        model, s = bc.timed(mlflow.pyfunc.load_model, "models:/vinet@champion")
+        load_s.append(s)
         if spec is None:  # the version's own ModelDescription gives the input shapes
             spec = model.unwrap_python_model().spec
             p, d, c = spec.patch_px, spec.window, spec.imu_channels
@@ -137,9 +124,7 @@ def main(argv: list[str] | None = None) -> int:
                 "image": rng.integers(0, 256, (8, 3, p, p), dtype=np.uint8),
                 "imu": rng.normal(size=(8, d, c)).astype(np.float32),
             }
-        t = time.perf_counter()
-        model.predict(batch)
-        pred_s.append(time.perf_counter() - t)
+        pred_s.append(bc.timed(model.predict, batch)[1])
     arts = [f for f in (tmp / "registry" / "artifacts").rglob("*") if f.is_file()]
     size = sum(f.stat().st_size for f in arts)
     # the model file of each version (weights only) against the checkpoint it was made from

@@ -1,17 +1,12 @@
 """The on-robot control step over a replayed log, per perception backend: p50/p99 of the whole
 step (and of the steps that ran perception), each stage's share (perception, NMPC, patch), and
-batch-1 perception alone, on this CPU at one intra-op thread (as on a shared robot CPU).
+batch-1 perception alone, at ``--threads`` intra-op threads (1: as on a shared robot CPU).
 
-The loop is the real one (``vinet_lightning.runtime``): patch, IMU window from the ring buffer,
-perception (:class:`vinet_lightning.perception.Perception` on each backend: ``torchscript``,
-``onnxruntime``, ``pt2``, and ``eager``: the in-memory raw-input model, from ``--ckpt`` or the
-``--backbone`` model), scheduler, NMPC (casadi; the bundle's compiled solver where it loads),
-GP, PWM; every backend replays the same log in one run. ``--backbone efficientnet_b0`` swaps
-the bundle's perception model for a VINet with
-that backbone (random weights: latency does not depend on their values; the bundle's spec with
-the backbone changed), exported to each backend's format here, so a test-sized bundle times the
-paper's model. ``--aoti`` also compiles an AOTInductor package for ``pt2`` (needs a C++
-compiler; minutes).
+The loop is the real one (``vinet_lightning.runtime.replay``) on each backend (``torchscript``,
+``onnxruntime``, ``pt2``, ``pt2_aoti``, and ``eager``: the raw-input model of ``--ckpt``), every
+backend on the same log. ``--backbone efficientnet_b0`` swaps the bundle's model for a
+random-weight VINet with that backbone (latency does not depend on the weights), exported here,
+so a test-sized bundle times the paper's model; ``--aoti`` also compiles an AOTInductor package.
 
     python bench/bench_runtime.py --bundle dist/vinet-v1 --log logs/run.mcap \\
         [--ckpt best.ckpt] [--backbone efficientnet_b0] \\
@@ -22,12 +17,13 @@ Prints a table per backend and writes bench/results/runtime.json (with provenanc
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import sys
 import tempfile
 import time
 from pathlib import Path
+
+import _common as bc
 
 
 def _export(spec, backbone: str, formats: list[str], out: Path, aoti: bool):
@@ -58,9 +54,7 @@ def _export(spec, backbone: str, formats: list[str], out: Path, aoti: bool):
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
+    ap = bc.parser(__doc__, "bench/results/runtime.json")
     ap.add_argument("--bundle", required=True)
     ap.add_argument("--log", required=True, help="a log of the bundle's robot")
     ap.add_argument("--backbone", help="time a perception model with this backbone instead")
@@ -84,15 +78,12 @@ def main() -> int:
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--perception-calls", type=int, default=200)
     ap.add_argument("--seed", type=int, default=0, help="weights of the --backbone model")
-    ap.add_argument("--out", default="bench/results/runtime.json")
     args = ap.parse_args()
 
-    import numpy as np
     import torch
 
     from vinet_lightning.perception import Perception
     from vinet_lightning.perception.backends import FORMAT_OF
-    from vinet_lightning.provenance import write_result
     from vinet_lightning.runtime.latency import Latency
     from vinet_lightning.runtime.replay import replay
     from vinet_lightning.runtime.robot_bundle import open_bundle
@@ -163,40 +154,15 @@ def main() -> int:
                 t0 = time.perf_counter()
                 per(s.t, s.patch, s.imu)
                 ts.append(time.perf_counter() - t0)
-            ts = np.asarray(ts) * 1e3
-            summ = lat.summary()
-            results[backend] = {
-                "stages": summ,
-                "perception_batch1_ms": {
-                    "p50": float(np.percentile(ts, 50)),
-                    "p99": float(np.percentile(ts, 99)),
-                    "max": float(ts.max()),
-                    "n": len(ts),
-                },
-                "aoti": backend == "pt2_aoti",
-            }
-            print(
-                f"\n== {backend} ({args.backbone or 'bundle model'}, {args.threads} thread(s), "
-                f"{args.log} x{args.repeats})"
-            )
+            ms = bc.ms(ts, ("median", "p99", "max"), 6)
+            alone = {"p50": ms["median_ms"], "p99": ms["p99_ms"], "max": ms["max_ms"], "n": len(ts)}
+            results[backend] = {"stages": lat.summary(), "perception_batch1_ms": alone}
+            results[backend]["aoti"] = backend == "pt2_aoti"
+            print(f"\n== {backend} ({args.backbone or 'bundle model'}, {args.log} x{args.repeats})")
             print(lat.table())
-            print(
-                f"perception batch 1 alone: p50 {np.percentile(ts, 50):.2f} ms, p99 "
-                f"{np.percentile(ts, 99):.2f} ms ({len(ts)} calls)"
-            )
-    print(
-        f"\n{'backend':<12} {'step p50':>9} {'step p99':>9} {'frame p99':>10} {'perc p50':>9} "
-        f"{'perc p99':>9} {'perc %':>7} {'nmpc %':>7} {'patch %':>8}"
-    )
+            bc.show("perception batch 1 alone (ms)", alone)
     for backend, r in results.items():
-        st = r["stages"]
-        share = {k: st.get(k, {}).get("share", 0.0) * 100 for k in ("perception", "nmpc", "patch")}
-        print(
-            f"{backend:<12} {st['step']['p50_ms']:>9.2f} {st['step']['p99_ms']:>9.2f} "
-            f"{st.get('step_frame', st['step'])['p99_ms']:>10.2f} "
-            f"{r['perception_batch1_ms']['p50']:>9.2f} {r['perception_batch1_ms']['p99']:>9.2f} "
-            f"{share['perception']:>7.1f} {share['nmpc']:>7.1f} {share['patch']:>8.1f}"
-        )
+        bc.show(f"{backend} step", r["stages"]["step"])
     out = {
         "bundle": str(rb.bundle.root),
         "log": str(args.log),
@@ -210,8 +176,7 @@ def main() -> int:
         "control_hz": rb.control_hz,
         "backends": results,
     }
-    write_result(args.out, out, args=args, seed=args.seed, data=[args.log])
-    print(f"wrote {args.out}")
+    bc.write(args.out, out, args=args, seed=args.seed, data=[args.log])
     return 0
 
 

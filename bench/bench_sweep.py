@@ -1,23 +1,18 @@
 """Sweep overhead: what a trial costs beyond its training, and 2 workers against 1.
 
-1. Per-trial overhead under ``cpu_smoke``-like settings: a 3-cell sweep (``--trials``) through
-   the real driver (one worker, SQLite Optuna storage, sqlite MLflow) of the cpu_smoke network
-   (mobilenetv3_small_050, 128 x 128 patches, d = 256, batch 32) on the synthetic datamodule with
-   ``--n-train`` samples for ``--epochs`` epochs. From each trial's time stamps: worker bookkeeping
-   (claim, MLflow run, job file), interpreter start + imports, CLI parse + instantiation, trainer
-   set-up (sanity check), training, teardown + test, process exit and the result back in the
-   study. Overhead = trial wall time − training time (the test of the best checkpoint counts as
-   overhead too: it is a second, short pass). The ratio is reported against this training and,
-   extrapolated, against a ``--reference-train-s`` training (cpu_smoke on the simulated dataset).
+1. A ``--trials``-cell sweep through the real driver (one worker, SQLite Optuna and MLflow) of
+   the cpu_smoke network on the synthetic datamodule (``--n-train`` samples, ``--epochs``): from
+   each trial's time stamps, its phases (worker bookkeeping, interpreter and imports, CLI parse,
+   trainer set-up, training, teardown, test of the best checkpoint, exit). Overhead = trial wall
+   time - training time, as a ratio to this training and to a ``--reference-train-s`` one.
 2. Wall time of the shipped ``smoke`` spec (4 tiny trials) with 1 and with 2 workers.
-3. ``--study NAME``: the same phases read from the completed trials of a study that ran for real
-   (e.g. ``ablation_cls5-cpu_smoke`` on the simulated dataset), instead of 1. and 2.
+3. ``--study NAME``: the same phases from the completed trials of a study that ran for real.
 
     python bench/bench_sweep.py [--n-train 1024 --epochs 2 --trials 3 --reference-train-s 120]
     python bench/bench_sweep.py --study ablation_cls5-cpu_smoke [--storage sqlite:///registry/optuna.db]
 
-Writes bench/results/sweep.json. Run with OMP_NUM_THREADS=1 on a small shared machine; the load
-average is recorded (other processes slow the trainings, not the bookkeeping).
+Writes bench/results/sweep.json (3.: sweep_<study>.json), with the load average; run with
+OMP_NUM_THREADS=1 on a small shared machine.
 """
 
 from __future__ import annotations
