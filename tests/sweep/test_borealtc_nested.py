@@ -6,6 +6,7 @@ real trainings (the synthetic datamodule) through ``sweep run``."""
 from __future__ import annotations
 
 import json
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -16,8 +17,10 @@ from sweep_helpers import write_spec
 
 from vinet_lightning.data.splits import NONE, TEST, TRAIN, VAL, SplitSpec, assign_splits
 from vinet_lightning.errors import ConfigError, UserError
+from vinet_lightning.logs.importers.borealtc import import_borealtc
 from vinet_lightning.sweep.__main__ import main
-from vinet_lightning.sweep.analysis.borealtc_export import candidate_hparams
+from vinet_lightning.sweep.analysis.borealtc import report
+from vinet_lightning.sweep.analysis.borealtc_export import candidate_hparams, export_studies
 from vinet_lightning.sweep.selection import choose
 from vinet_lightning.sweep.spec import load_spec
 from vinet_lightning.sweep.validate import validate_spec
@@ -296,3 +299,108 @@ def test_refit_through_sweep_run_trains_what_the_inner_trainings_chose(workdir, 
     assert main(["run", str(refit), "--no-progress"]) == 0  # resumable: nothing left
     assert len(optuna.load_study(study_name="refit", storage=storage).trials) == 1
     assert f"| 16 | {expect[16]} |" in (workdir / "sweeps/results/refit/table.md").read_text()
+
+
+ROOT = Path(__file__).resolve().parents[2]
+FIXTURES = ROOT / "tests" / "logs" / "fixtures" / "borealtc"
+
+
+@pytest.fixture
+def partitions(tmp_path: Path) -> Path:
+    """The BorealTC fixture CSVs (6 s of one run per terrain), each run four times, imported in
+    2.9 s partitions: enough logs per terrain for a val log in every inner split."""
+    src = tmp_path / "src"
+    shutil.copytree(FIXTURES, src, ignore=shutil.ignore_patterns("*.md"))
+    for t in TERRAINS:
+        for copy in ("01", "02", "03"):
+            for kind in ("imu", "pro"):
+                shutil.copy(src / t / f"{kind}_00.csv", src / t / f"{kind}_{copy}.csv")
+    import_borealtc(src, tmp_path / "parts", partition_s=2.9, progress=False)
+    return tmp_path / "parts"
+
+
+@pytest.mark.slow
+def test_nested_protocol_on_the_fixture_partitions_through_sweeps_export_and_report(
+    workdir, partitions
+):
+    """The whole path on the BorealTC fixture (outer fold 0 of 5, 2 inner folds, 2 tiny
+    candidates, seeds 0 and 1): inner sweep, refit sweep, export, report; the report's own
+    checks (the choice is the inner folds' best, the members ran the chosen candidate, on one
+    data fingerprint) pass on the exported records, and the outer test logs were not read."""
+    cands = {
+        "small": {"set": {"model.net.spectral_filters": 4, "trainer.max_epochs": 1}},
+        "big": {"set": {"model.net.spectral_filters": 8, "trainer.max_epochs": 2}},
+    }
+    fixed = {
+        "data.init_args.seed": 0,
+        "data.init_args.folds": 5,
+        "data.init_args.batch_size": 16,
+        "data.init_args.cache_dir": str(workdir / "cache"),
+        "data.init_args.prep_config": str(ROOT / "conf/data/borealtc.yaml"),
+        "trainer.enable_model_summary": False,
+        "trainer.num_sanity_val_steps": 0,
+        "trainer.logger.init_args.log_model": False,
+    }
+    base = [str(ROOT / "conf/experiment/borealtc.yaml")]
+    sources = {"protocol": {"set": {"data.init_args.sources": str(partitions)}}}
+    common = {"base": base, "objective": {"metric": "val/acc"}, "heartbeat": {"interval": 5}}
+    inner = write_spec(
+        workdir,
+        "inner",
+        **common,
+        choices={"candidate": cands, "protocol": sources},
+        fixed={**fixed, "data.init_args.inner_folds": 2},
+        grid={
+            "protocol": ["protocol"],
+            "data.init_args.fold": [0],
+            "candidate": ["small", "big"],
+            "data.init_args.inner_fold": [0, 1],
+        },
+        table={"rows": ["candidate"], "metrics": ["test/acc"]},
+    )
+    refit = write_spec(
+        workdir,
+        "refit",
+        **common,
+        fixed=fixed,
+        grid={"protocol": ["protocol"], "data.init_args.fold": [0]},
+        seeds=[0, 1],
+        select={
+            "spec": str(inner),
+            "choice": "candidate",
+            "by": ["protocol", "data.init_args.fold"],
+            "metric": "test/acc",
+        },
+        table={"rows": ["candidate"], "metrics": ["test/acc"]},
+    )
+    assert main(["run", str(inner), "--no-progress"]) == 0
+    assert main(["run", str(refit), "--no-progress"]) == 0
+    out = workdir / "report"
+    n = export_studies(out, None, str(refit))
+    assert n == 4 + 2
+    recs = [json.loads(p.read_text()) for p in sorted((out / "runs").glob("*.json"))]
+    outer = [r for r in recs if r["kind"] == "outer"]
+    means = {}
+    for c in cands:
+        accs = [r["acc"] for r in recs if r["kind"] == "inner" and r["candidate"] == c]
+        means[c] = sum(accs) / len(accs)
+    best = max(cands, key=lambda c: means[c])
+    assert {r["chosen"] for r in outer} == {best} and {r["seed"] for r in outer} == {0, 1}
+    assert outer[0]["filters"] == {"small": 4, "big": 8}[best]
+    assert outer[0]["epochs"] == {"small": 1, "big": 2}[best]
+    # the inner datasets hold fewer windows than the outer training split they come from
+    inner_rows = [r for r in recs if r["kind"] == "inner"]
+    total = outer[0]["train_windows"] + outer[0]["val_windows"]
+    assert all(
+        r["train_windows"] + r["val_windows"] + r["test_windows"] == total for r in inner_rows
+    )
+    rows = report(out)
+    (row,) = rows
+    assert row["chosen"] == {0: best} and row["seeds"] == [0, 1]
+    assert (
+        "## Nested protocol: protocol / protocol / spectral / 10 channels"
+        in (out / "results.md").read_text()
+    )
+    with pytest.raises(UserError, match="holds fold records that no export wrote"):
+        (out / "runs" / "old.json").write_text(json.dumps(recs[0] | {"provenance": {}}))
+        export_studies(out, None, str(refit))

@@ -111,10 +111,13 @@ def trial_record(t: optuna.trial.FrozenTrial) -> dict[str, Any]:
         rec["train_windows"] = len(dm["split"].get("train", []))
         rec["val_windows"] = len(dm["split"].get("val", []))
         rec["data_fingerprint"] = dm.get("fingerprint")
+        split = dm.get("split_spec") or {}
+        rec["split_seed"], rec["val_fraction"] = split.get("seed"), split.get("val_fraction")
         rec["best_epoch"] = int(ck.get("epoch", -1))
         hp = ck.get("hyper_parameters") or {}
         net = hp.get("net") or {}
         rec["model"] = ENCODERS.get(net.get("imu_encoder"), net.get("imu_encoder"))
+        rec["encoder"] = net.get("imu_encoder")
         rec.update({k: hp.get(k) for k in ("lr", "lr_decay", "weight_decay")})
         rec.update({k: net.get(k) for k in ("imu_hidden", "attn_dim", "shared_dim", "dropout")})
         rec["filters"], rec["blocks"] = net.get("spectral_filters"), net.get("spectral_blocks")
