@@ -94,7 +94,7 @@ def main(argv: list[str] | None = None) -> int:
     from vinet_lightning.errors import UserError
     from vinet_lightning.nav.driver import TrackingDriver
     from vinet_lightning.nav.fit import load_controllers
-    from vinet_lightning.sim import rollout
+    from vinet_lightning.sim.simulator import rollout
 
     load0 = bc.loadavg()
     try:

@@ -32,8 +32,7 @@ import _common as bc
 
 
 def _record(path: Path, chunk_size: int | None) -> Path:
-    from vinet_lightning.sim import record
-    from vinet_lightning.sim.recorder import RecorderSettings
+    from vinet_lightning.sim.recorder import RecorderSettings, record
 
     record(
         "concrete",

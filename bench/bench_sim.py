@@ -26,7 +26,7 @@ def bench_record(
     tmp: Path, world: str, duration_s: float, camera: bool, driver: str, repeats: int
 ) -> dict:
     """Best-of-``repeats`` wall time of one ``record`` call (the process is already warm)."""
-    from vinet_lightning.sim import record
+    from vinet_lightning.sim.recorder import record
 
     kw = dict(duration_s=duration_s, driver=driver, camera=camera, force=True)
     runs = [
@@ -51,11 +51,13 @@ def bench_parts(duration_s: float = 30.0) -> dict:
     import cv2
     import numpy as np
 
-    from vinet_lightning.sim import Simulator, WanderDriver, load_robot, load_world, rollout
     from vinet_lightning.sim.camera import GroundRenderer
+    from vinet_lightning.sim.drivers import WanderDriver
     from vinet_lightning.sim.imu import make_profiles, simulate_imu
-    from vinet_lightning.sim.simulator import HISTORY_FIELDS
+    from vinet_lightning.sim.robot import load_robot
+    from vinet_lightning.sim.simulator import HISTORY_FIELDS, Simulator, rollout
     from vinet_lightning.sim.texture import make_texture
+    from vinet_lightning.sim.world import load_world
 
     robot, world = load_robot(), load_world("field_grass")
     _, physics = bc.timed(rollout, world, WanderDriver(robot, world.bounds, seed=0), duration_s)
@@ -86,7 +88,7 @@ def bench_parts(duration_s: float = 30.0) -> dict:
 
 def bench_dataset(profile: str, workers: int) -> dict:
     """Wall time of ``record_dataset(profile)`` into a temporary folder (removed afterwards)."""
-    from vinet_lightning.sim import record_dataset
+    from vinet_lightning.sim.dataset import record_dataset
 
     with tempfile.TemporaryDirectory(prefix="bench_sim_ds_") as tmp:
         cpu0 = bc.cpu_s()

@@ -14,7 +14,7 @@ from vinet_lightning.nav.fit import load_controllers, pairs_from_streams
 
 @pytest.fixture(scope="module")
 def logs(tmp_path_factory):
-    from vinet_lightning.sim import record
+    from vinet_lightning.sim.recorder import record
 
     root = tmp_path_factory.mktemp("excitation")
     record(

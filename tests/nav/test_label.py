@@ -78,7 +78,7 @@ def test_label_cli_writes_table_and_prints_paper_comparison(bundles, tmp_path, c
 
 
 def test_labels_from_tracking_logs_match_the_simulator(controllers, green, tmp_path):
-    from vinet_lightning.sim import record
+    from vinet_lightning.sim.recorder import record
 
     ref = make_reference(LANE["lane"], "lane")
     logs = []
@@ -107,7 +107,7 @@ def test_labels_from_tracking_logs_match_the_simulator(controllers, green, tmp_p
 
 
 def test_log_without_a_named_controller_is_one_clear_error(tmp_path):
-    from vinet_lightning.sim import record
+    from vinet_lightning.sim.recorder import record
 
     res = record(
         "field_green_carpet",

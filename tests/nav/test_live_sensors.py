@@ -6,7 +6,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from vinet_lightning.sim import START_NS, load_robot, load_world, make_driver, record
+from vinet_lightning.sim.recorder import make_driver, record
+from vinet_lightning.sim.robot import load_robot
+from vinet_lightning.sim.sensors import START_NS
+from vinet_lightning.sim.world import load_world
 
 
 class Peek:

@@ -69,7 +69,7 @@ def test_measured_from_held_out_tracking_logs_like_the_simulator(bundles, contro
     from vinet_lightning.control.reference import ReferenceSpec, make_reference
     from vinet_lightning.nav.driver import TrackingDriver
     from vinet_lightning.nav.label import measure_from_logs, own_terrain_tracking
-    from vinet_lightning.sim import record
+    from vinet_lightning.sim.recorder import record
 
     spec = {"lane": ReferenceSpec("lane_change", length=3.0, offset=0.4)}
     ref = make_reference(spec["lane"], "lane")

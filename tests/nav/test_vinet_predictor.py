@@ -120,7 +120,7 @@ def test_loop_inputs_equal_the_data_pipeline(tmp_path, ckpt, controllers):
     from vinet_lightning.nav.vinet_predictor import VINetPredictor
     from vinet_lightning.preprocess.samples import process_log
     from vinet_lightning.preprocess.settings import load_prep_config
-    from vinet_lightning.sim import record
+    from vinet_lightning.sim.recorder import record
     from vinet_lightning.sim.sensors import START_NS
 
     ref = _straight()

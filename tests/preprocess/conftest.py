@@ -13,7 +13,7 @@ from vinet_lightning.preprocess.settings import PrepConfig, load_prep_config
 
 def small_robot():
     """The simulator's robot with a 192 x 108 camera (same optics, renders ~10x faster)."""
-    from vinet_lightning.sim import load_robot
+    from vinet_lightning.sim.robot import load_robot
 
     r = load_robot()
     return dataclasses.replace(r, camera=dataclasses.replace(r.camera, width=192, height=108))
@@ -22,7 +22,7 @@ def small_robot():
 @pytest.fixture(scope="session")
 def sim_transition(tmp_path_factory) -> Path:
     """12 s straight across the concrete -> grass edge of the `transition` world (x = 0)."""
-    from vinet_lightning.sim import record
+    from vinet_lightning.sim.recorder import record
 
     out = tmp_path_factory.mktemp("sim") / "transition.mcap"
     record("transition", out, duration_s=12.0, seed=3, driver="track:line", robot=small_robot())

@@ -34,7 +34,7 @@ def _window_terrains(world, odom, t_pair, cfg, centred=True):
 
 
 def test_patch_and_imu_window_agree_at_boundary(sim_transition, prep):
-    from vinet_lightning.sim import load_world
+    from vinet_lightning.sim.world import load_world
 
     world = load_world("transition")
     odom = load_streams(sim_transition).odom
@@ -59,7 +59,7 @@ def test_patch_and_imu_window_agree_at_boundary(sim_transition, prep):
 
 def test_same_time_pairing_disagrees_at_boundary(sim_transition, prep):
     """The check above is not vacuous: windows ending at the frame miss the patch's terrain."""
-    from vinet_lightning.sim import load_world
+    from vinet_lightning.sim.world import load_world
 
     world = load_world("transition")
     odom = load_streams(sim_transition).odom

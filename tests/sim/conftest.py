@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from vinet_lightning.sim import Command, load_robot
+from vinet_lightning.sim.drivers import Command
+from vinet_lightning.sim.robot import load_robot
 
 
 class ConstantPwm:
@@ -28,7 +29,7 @@ def robot():
 @pytest.fixture(scope="session")
 def short_log(tmp_path_factory):
     """A 2 s perception log on the transition world (camera, IMU, cmd_vel)."""
-    from vinet_lightning.sim import record
+    from vinet_lightning.sim.recorder import record
 
     out = tmp_path_factory.mktemp("logs") / "short.mcap"
     res = record("transition", out, duration_s=2.0, seed=3, driver="wander")

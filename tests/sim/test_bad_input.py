@@ -8,7 +8,11 @@ import pytest
 
 from vinet_lightning.config import conf_path
 from vinet_lightning.errors import ConfigError, UserError
-from vinet_lightning.sim import load_profile, load_robot, load_terrains, load_world, record
+from vinet_lightning.sim.dataset import load_profile
+from vinet_lightning.sim.recorder import record
+from vinet_lightning.sim.robot import load_robot
+from vinet_lightning.sim.terrain import load_terrains
+from vinet_lightning.sim.world import load_world
 
 
 def _one_error(excinfo, *needles: str) -> str:

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from vinet_lightning.errors import ConfigError
-from vinet_lightning.sim import load_robot, load_world
 from vinet_lightning.sim.camera import CameraModel, GroundRenderer
-from vinet_lightning.sim.robot import CameraConfig
+from vinet_lightning.sim.robot import CameraConfig, load_robot
+from vinet_lightning.sim.world import load_world
 
 
 def test_homography_and_projection_agree_and_invert(robot):

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from conftest import ConstantPwm
-from vinet_lightning.sim import Simulator
 from vinet_lightning.sim.imu import make_profiles, simulate_imu
 from vinet_lightning.sim.sensors import HISTORY_FIELDS
+from vinet_lightning.sim.simulator import Simulator
 
 
 def _imu(terrain: str, duty: float, seconds: float = 8.0, seed: int = 0):
@@ -90,7 +90,7 @@ ROUGHNESS_CLASSES = [
 
 
 def test_roughness_classes_separate_below_12_hz_when_wandering():
-    from vinet_lightning.sim import WanderDriver
+    from vinet_lightning.sim.drivers import WanderDriver
 
     energy = {}
     for terrain in (t for cls in ROUGHNESS_CLASSES for t in cls):
@@ -114,8 +114,8 @@ def test_roughness_classes_separate_below_12_hz_when_wandering():
 def test_the_stream_over_a_growing_history_equals_the_whole_run_bit_for_bit():
     """ImuStream (the live sensors' IMU) fed a history that grows in uneven steps gives the very
     samples simulate_imu gives over the whole run, including across a terrain transition."""
-    from vinet_lightning.sim import make_driver
     from vinet_lightning.sim.imu import ImuNoise, ImuStream, imu_times
+    from vinet_lightning.sim.recorder import make_driver
 
     sim = Simulator("transition", seed=4, camera=False)
     driver = make_driver("wander", sim.robot, sim.world, seed=4)

@@ -12,7 +12,6 @@ import yaml
 
 from conftest import ConstantPwm
 from vinet_lightning.errors import ConfigError, UserError
-from vinet_lightning.sim import load_terrains, rollout
 from vinet_lightning.sim.catalog import write_catalog
 from vinet_lightning.sim.dataset import load_profile, log_terrains, plan_logs, record_dataset
 from vinet_lightning.sim.material import (
@@ -23,6 +22,8 @@ from vinet_lightning.sim.material import (
     material_visual,
     mixed_material,
 )
+from vinet_lightning.sim.simulator import rollout
+from vinet_lightning.sim.terrain import load_terrains
 from vinet_lightning.sim.texture import make_texture
 
 
@@ -97,7 +98,7 @@ def test_roughness_costs_traction_on_rough_ground_only():
     assert rocky.physical.vibration_slip > 0.1 > cat["m_black_carpet"].physical.vibration_slip
     assert all(t.physical.vibration_slip == 0.0 for t in cat.values() if t.material is None)
     flat = replace(rocky, physical=replace(rocky.physical, vibration_slip=0.0))
-    from vinet_lightning.sim import load_world
+    from vinet_lightning.sim.world import load_world
 
     def speed(t):
         world = load_world("field_m_rocky_surface", terrains={**cat, "m_rocky_surface": t})

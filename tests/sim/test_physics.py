@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from conftest import ConstantPwm
-from vinet_lightning.sim import PurePursuitDriver, reference_path, rollout
+from vinet_lightning.sim.drivers import PurePursuitDriver, reference_path
+from vinet_lightning.sim.simulator import rollout
 from vinet_lightning.terrains import default_catalog
 
 KNOWN_TERRAINS = default_catalog().known  # the controlled terrains, p0..pk
@@ -70,7 +71,7 @@ def test_pure_pursuit_tracks_and_terrain_changes_tracking():
     path = reference_path("circle", start=(0.0, 0.0, 0.0), size=1.5)
     err = {}
     for terrain in ("concrete", "mulch"):
-        from vinet_lightning.sim import load_robot
+        from vinet_lightning.sim.robot import load_robot
 
         ro = rollout(terrain, PurePursuitDriver(load_robot(), path, speed=0.4), 20.0)
         d = np.hypot(path[None, :, 0] - ro.pose[:, :1], path[None, :, 1] - ro.pose[:, 1:2]).min(1)
@@ -81,7 +82,9 @@ def test_pure_pursuit_tracks_and_terrain_changes_tracking():
 
 
 def test_rollout_is_deterministic():
-    from vinet_lightning.sim import WanderDriver, load_robot, load_world
+    from vinet_lightning.sim.drivers import WanderDriver
+    from vinet_lightning.sim.robot import load_robot
+    from vinet_lightning.sim.world import load_world
 
     w = load_world("transition")
     a = rollout(w, WanderDriver(load_robot(), w.bounds, seed=5), 5.0, seed=2)
@@ -91,7 +94,9 @@ def test_rollout_is_deterministic():
 
 
 def test_wander_stays_inside_the_world():
-    from vinet_lightning.sim import WanderDriver, load_robot, load_world
+    from vinet_lightning.sim.drivers import WanderDriver
+    from vinet_lightning.sim.robot import load_robot
+    from vinet_lightning.sim.world import load_world
 
     w = load_world("mulch_soil_artificial_grass")
     ro = rollout(w, WanderDriver(load_robot(), w.bounds, seed=1), 60.0)

@@ -10,8 +10,10 @@ from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
 from vinet_lightning.errors import UserError
-from vinet_lightning.sim import START_NS, TOPICS, load_robot, record
 from vinet_lightning.sim.camera import CameraModel
+from vinet_lightning.sim.recorder import TOPICS, record
+from vinet_lightning.sim.robot import load_robot
+from vinet_lightning.sim.sensors import START_NS
 
 ALL_TOPICS = {topic: typ for topic, typ in TOPICS.values()}
 
@@ -196,7 +198,7 @@ class _OwnTracker:
         self.start = state
 
     def command(self, t, odom):
-        from vinet_lightning.sim import Command
+        from vinet_lightning.sim.drivers import Command
 
         return Command(pwm=(0.5, 0.55), cmd_vel=(0.3, 0.05), plan=self.plan)
 
@@ -216,7 +218,7 @@ def test_a_users_driver_plugs_into_record(tmp_path):
 
 class _Broken(_OwnTracker):
     def command(self, t, odom):
-        from vinet_lightning.sim import Command
+        from vinet_lightning.sim.drivers import Command
 
         return Command(pwm=(float("nan"), 0.0)) if t > 0.5 else super().command(t, odom)
 

@@ -14,8 +14,8 @@ from mcap.reader import make_reader
 from mcap.writer import Writer
 
 from vinet_lightning.errors import ConfigError
-from vinet_lightning.sim import load_robot, record
-from vinet_lightning.sim.recorder import RecorderSettings, load_recorder_settings
+from vinet_lightning.sim.recorder import RecorderSettings, load_recorder_settings, record
+from vinet_lightning.sim.robot import load_robot
 
 
 def _small_robot():

@@ -9,16 +9,13 @@ import numpy as np
 import pytest
 
 from conftest import ConstantPwm
-from vinet_lightning.sim import (
-    load_profile,
-    load_robot,
-    load_terrains,
-    load_world,
-    rollout,
-)
-from vinet_lightning.sim.dataset import plan_logs
+from vinet_lightning.sim.dataset import load_profile, plan_logs
 from vinet_lightning.sim.recorder import make_driver
+from vinet_lightning.sim.robot import load_robot
+from vinet_lightning.sim.simulator import rollout
+from vinet_lightning.sim.terrain import load_terrains
 from vinet_lightning.sim.texture import make_texture
+from vinet_lightning.sim.world import load_world
 from vinet_lightning.terrains import default_catalog
 
 CATALOG = default_catalog()  # the default terrain names

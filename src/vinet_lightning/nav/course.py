@@ -22,8 +22,8 @@ from vinet_lightning.control.tracking import TrackingError, tracking_error
 from vinet_lightning.errors import ConfigError, UserError
 from vinet_lightning.nav.driver import TrackingDriver
 from vinet_lightning.nav.predictors import OraclePredictor, OracleSettings, Predictor
-from vinet_lightning.sim import load_world, rollout
-from vinet_lightning.sim.simulator import Simulator
+from vinet_lightning.sim.simulator import Simulator, rollout
+from vinet_lightning.sim.world import load_world
 
 __all__ = [
     "Course",

@@ -79,7 +79,7 @@ class TrackingDriver:
 
     def command(self, t: float, odom):
         """One tick: choose the controller, solve eq. (4), map u through the terrain's GP."""
-        from vinet_lightning.sim import Command
+        from vinet_lightning.sim.drivers import Command
 
         pred = None
         if self.scheduler is not None:

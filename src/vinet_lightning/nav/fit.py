@@ -46,7 +46,10 @@ def excitation_pairs(
 
     u is the odometry twist [v, ω] (with the simulator's odometry noise), S the applied PWM.
     """
-    from vinet_lightning.sim import ExcitationDriver, load_robot, load_world, rollout
+    from vinet_lightning.sim.drivers import ExcitationDriver
+    from vinet_lightning.sim.robot import load_robot
+    from vinet_lightning.sim.simulator import rollout
+    from vinet_lightning.sim.world import load_world
 
     robot = load_robot()
     world = load_world(f"field_{terrain}")

@@ -73,7 +73,7 @@ def track_once(
 ) -> tuple[TrackingError, int]:
     """One closed-loop run of ``controller`` along ``ref`` in ``world``: (error, faulty steps)."""
     from vinet_lightning.nav.driver import TrackingDriver
-    from vinet_lightning.sim import rollout
+    from vinet_lightning.sim.simulator import rollout
 
     drv = TrackingDriver(controllers, ref, fixed=controller)
     ro = rollout(world, drv, ref.duration + settle_s, seed=seed, start_pose=ref.start_pose())

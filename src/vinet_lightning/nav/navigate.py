@@ -28,7 +28,7 @@ from vinet_lightning.nav.plot import plot_course
 from vinet_lightning.nav.predictors import Predictor
 from vinet_lightning.nav.progress import progress_bar
 from vinet_lightning.preprocess.settings import load_prep_config
-from vinet_lightning.sim import load_world
+from vinet_lightning.sim.world import load_world
 
 __all__ = ["navigate_command", "oracle_labels", "runtime_mode", "vinet_predictors"]
 

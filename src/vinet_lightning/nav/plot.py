@@ -11,7 +11,7 @@ import numpy as np
 from vinet_lightning.atomic import atomic_path
 from vinet_lightning.control.tracking import path_frame_errors
 from vinet_lightning.nav.course import CourseResult
-from vinet_lightning.sim import load_world
+from vinet_lightning.sim.world import load_world
 from vinet_lightning.terrains import TerrainCatalog, load_catalog
 
 __all__ = ["plot_course"]

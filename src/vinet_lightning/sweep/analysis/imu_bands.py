@@ -32,9 +32,9 @@ CHANNELS = ("ax", "ay", "az", "gx", "gy", "gz")
 
 def simulate(terrain: str, seed: int, seconds: float):
     """IMU times (N,), values (N, 6) and the mean |v| of a wandering drive on a field."""
-    from vinet_lightning.sim import Simulator, WanderDriver  # after parsing: the simulator
+    from vinet_lightning.sim.drivers import WanderDriver  # after parsing: the simulator
     from vinet_lightning.sim.imu import make_profiles, simulate_imu
-    from vinet_lightning.sim.simulator import HISTORY_FIELDS
+    from vinet_lightning.sim.simulator import HISTORY_FIELDS, Simulator
 
     sim = Simulator(terrain, seed=seed, camera=False)
     ro = sim.run(WanderDriver(sim.robot, sim.world.bounds, seed=seed), seconds, keep_history=True)
@@ -91,7 +91,7 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Simulate every terrain twice, print the bands and the classifier; write the JSON."""
-    from vinet_lightning.sim import load_terrains
+    from vinet_lightning.sim.terrain import load_terrains
     from vinet_lightning.terrains import default_catalog
 
     t0 = time.perf_counter()
