@@ -53,13 +53,22 @@ def timed(fn: Callable[..., Any], *args: Any, **kwargs: Any) -> tuple[Any, float
     return value, time.perf_counter() - t0
 
 
-def best_of(fn: Callable[[], Any], repeats: int, inner: int = 1) -> float:
-    """The best, over ``repeats``, of the mean seconds per call of ``inner`` calls of ``fn``."""
+def timed_cpu(fn: Callable[..., Any], *args: Any, **kwargs: Any) -> tuple[Any, float, float]:
+    """``fn(*args, **kwargs)``, its wall seconds and the CPU seconds of this process and of the
+    child processes it waited for meanwhile."""
+    c0 = cpu_s()
+    value, wall = timed(fn, *args, **kwargs)
+    return value, wall, cpu_s() - c0
+
+
+def best_of(fn: Callable[..., Any], repeats: int, inner: int = 1, args: tuple = ()) -> float:
+    """The best, over ``repeats``, of the mean seconds per call of ``inner`` calls of
+    ``fn(*args)``."""
     best = float("inf")
     for _ in range(repeats):
         t0 = time.perf_counter()
         for _ in range(inner):
-            fn()
+            fn(*args)
         best = min(best, (time.perf_counter() - t0) / inner)
     return best
 

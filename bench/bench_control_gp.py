@@ -73,29 +73,25 @@ def main(argv: list[str] | None = None) -> int:
     tgp = TerrainGP(args.terrain, ours, ours)  # left twice: the module's cost per GP is the same
     mod = torch_gp_module(tgp, "exact", dtype="float64")  # mean + exact variance, float64
     mod_mean = torch_gp_module(tgp, "none")  # what bundles ship: the float32 mean only
-    t1, tb = torch.as_tensor(q1), torch.as_tensor(qb)
+    tb = torch.as_tensor(qb)
     with torch.inference_mode():
         mt = mod(tb)[0][:, 0].numpy()
         mt32 = mod_mean(tb)[0][:, 0].double().numpy()
     mn = ours.predict(qb, return_var=False)[0]
     ms = sk.predict(qb) + y.mean()
-    r, i = 5, 200
+    impls = {  # name: mean, mean + variance (sklearn: std), the query's type, GPs per call
+        "numpy": (lambda q: ours.predict(q, return_var=False), ours.predict, np.asarray, 1),
+        "torchscript": (mod_mean, mod, torch.as_tensor, 2),
+        "sklearn": (sk.predict, lambda q: sk.predict(q, return_std=True), np.asarray, 1),
+    }
+    figs, r = {}, 5  # seconds per query: best of r timings of `inner` calls
     with torch.inference_mode():
-        figs = {
-            "numpy_mean_1": bc.best_of(lambda: ours.predict(q1, return_var=False), r, i),
-            "numpy_mean_var_1": bc.best_of(lambda: ours.predict(q1), r, i),
-            "torchscript_mean_1": bc.best_of(lambda: mod_mean(t1), r, i) / 2,  # two GPs per call
-            "torchscript_mean_var_1": bc.best_of(lambda: mod(t1), r, i) / 2,
-            "sklearn_mean_1": bc.best_of(lambda: sk.predict(q1), r, i),
-            "sklearn_mean_std_1": bc.best_of(lambda: sk.predict(q1, return_std=True), r, i),
-            "numpy_mean_1000": bc.best_of(lambda: ours.predict(qb, return_var=False), r, 5) / 1000,
-            "torchscript_mean_1000": bc.best_of(lambda: mod_mean(tb), r, 5) / 2000,
-            "sklearn_mean_1000": bc.best_of(lambda: sk.predict(qb), r, 5) / 1000,
-            "numpy_mean_var_1000": bc.best_of(lambda: ours.predict(qb), r, 3) / 1000,
-            "torchscript_mean_var_1000": bc.best_of(lambda: mod(tb), r, 3) / 2000,
-            "sklearn_mean_std_1000": bc.best_of(lambda: sk.predict(qb, return_std=True), r, 3)
-            / 1000,
-        }
+        for name, (mean, var, as_query, gps) in impls.items():
+            var_name = "mean_std" if name == "sklearn" else "mean_var"
+            for n, q, inner, inner_var in ((1, q1, 200, 200), (1000, qb, 5, 3)):
+                qa, per = (as_query(q),), gps * n
+                figs[f"{name}_mean_{n}"] = bc.best_of(mean, r, inner, qa) / per
+                figs[f"{name}_{var_name}_{n}"] = bc.best_of(var, r, inner_var, qa) / per
     us = {k: round(v * 1e6, 3) for k, v in figs.items()}
     ratios = {
         f"sklearn/{impl}_{what}": round(figs[f"sklearn_{sk_what}"] / figs[f"{impl}_{what}"], 2)

@@ -67,10 +67,7 @@ def main() -> int:
         "aim_samples_per_s": 20_000,
         "command": bc.command(),
     }
-    print(
-        f"{args.dataset}: {n_train} training samples, batch {args.batch_size}, "
-        f"load avg {res['load_avg_1min']:.1f} on {res['cpu_count']} cores"
-    )
+    print(f"{args.dataset}: {n_train} training samples, batch {args.batch_size}")
     for r in runs:
         bc.show(f"  {r['workers']} workers", r)
     bc.write(args.out, res, args=args, seed=0, data=dm.cache)

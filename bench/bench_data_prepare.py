@@ -17,7 +17,6 @@ import os
 import platform
 import sys
 import tempfile
-import time
 import warnings
 from concurrent.futures import ProcessPoolExecutor
 
@@ -71,24 +70,21 @@ def main() -> int:
     ctx = mp.get_context("fork")
     # the machine may be shared: alternate the two measurements and keep the best of each
     t_dec, t_prep, t_rerun, c_dec, c_prep = [], [], [], [], []
-    for _ in range(args.rounds):
-        c = bc.cpu_s()
-        t = time.perf_counter()
+
+    def decode() -> int:
         with ProcessPoolExecutor(args.workers, mp_context=ctx) as ex:  # reaped: CPU counted
-            n = sum(ex.map(_decode_all, [per_log[lg] for lg in cam_logs]))
-        t_dec.append(time.perf_counter() - t)
-        c_dec.append(bc.cpu_s() - c)
+            return sum(ex.map(_decode_all, [per_log[lg] for lg in cam_logs]))
+
+    for _ in range(args.rounds):
+        n, t, c = bc.timed_cpu(decode)
         assert n == frames
+        t_dec.append(t), c_dec.append(c)
         with tempfile.TemporaryDirectory() as tmp:
             cfg = load_prep_config(cache_dir=tmp, workers=args.workers)
-            c = bc.cpu_s()
-            t = time.perf_counter()
-            cs = build_cache(cam_logs, cfg, progress=False)
-            t_prep.append(time.perf_counter() - t)
-            c_prep.append(bc.cpu_s() - c)
-            t = time.perf_counter()
-            again = build_cache(cam_logs, cfg, progress=False)
-            t_rerun.append(time.perf_counter() - t)
+            cs, t, c = bc.timed_cpu(build_cache, cam_logs, cfg, progress=False)
+            t_prep.append(t), c_prep.append(c)
+            again, t = bc.timed(build_cache, cam_logs, cfg, progress=False)
+            t_rerun.append(t)
         assert again.built == 0
     t_dec, t_prep, t_rerun = min(t_dec), min(t_prep), min(t_rerun)
     c_dec, c_prep = min(c_dec), min(c_prep)

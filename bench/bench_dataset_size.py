@@ -115,14 +115,7 @@ def main(argv: list[str] | None = None) -> int:
         return bc.error(str(exc))
     for group in ("recorded", "planned"):
         for name, r in res[group].items():
-            kinds = ", ".join(
-                f"{k} {v['logs']} logs/{v['frames']} frames" for k, v in r["by_kind"].items()
-            )
-            extra = f", plan matches: {r['plan_matches']}" if "plan_matches" in r else ""
-            print(
-                f"{group} {name} (profile {r['profile']}): {r['logs']} logs, {r['sim_s']:g} sim s, "
-                f"{r['frames']} camera frames ({kinds}){extra}"
-            )
+            bc.show(f"{group} {name}", {k: v for k, v in r.items() if k != "per_log"})
     data = [Path(d) / "dataset.json" for d in args.dataset] or None
     bc.write(args.out, res, args=args, data=data)
     return 0

@@ -103,11 +103,7 @@ def main() -> int:
             return proc.returncode
         how = f"`make demo DEMO={args.demo}`, run by this script"
     result = summarise(lines, t0, t1)
-    result.update(
-        how=how,
-        loadavg_before=load_before,
-        loadavg_after=bc.loadavg(),
-    )
+    result.update(how=how, loadavg_before=load_before, loadavg_after=bc.loadavg())
     for s in result["steps"]:
         print(f"  {s['step']:>2}/10 {s['seconds']:7.1f} s  {s['name']}")
     print(

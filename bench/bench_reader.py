@@ -1,15 +1,18 @@
-"""Reader throughput and damage keep-rate (issue 9).
+"""Reader throughput, and what it keeps of a damaged log (issue 9).
 
 Throughput on an intact multi-chunk log: ``read_log`` against the ``mcap`` library's indexed
-reader, raw and with the ROS 2 decoder; MB/s and messages/s, best of ``--rounds``. Keep-rate over
-the issue's 10 damage cases (6 bit flips, a zeroed 4 KiB block, 3 truncations, at random
-offsets): messages kept / messages in untouched chunks, and messages invented (must be 0), on
-logs recorded with 4 MiB chunks and with the recorder's default, and with ``--baseline-rev``
-also for the reader of that git revision.
+reader, raw and with the ROS 2 decoder; MB/s and messages/s, best of ``--rounds``. Damage: over
+the issue's 10 cases (6 bit flips, a zeroed 4 KiB block, 3 truncations, at ``--seed``'s random
+offsets), the share of the log's messages kept and those invented (must be 0), on logs recorded
+with 4 MiB chunks and with the recorder's default, and with ``--baseline-rev`` also for the
+reader of that git revision. That the reader keeps every message of the chunks a damage leaves
+untouched is no longer measured here: tests/logs/test_damage.py asserts it (damage matrix and
+300 random damages), so the former ``chunks``, ``untouched``, ``kept_of_untouched`` and
+``keep_rate`` figures are gone.
 
     python bench/bench_reader.py                       # records two 16 s logs in a temp dir
     python bench/bench_reader.py --log out/x.mcap      # one given log instead
-    python bench/bench_reader.py --baseline-rev HEAD   # also the committed reader's keep-rate
+    python bench/bench_reader.py --baseline-rev HEAD   # also the committed reader
 
 Prints the figures and writes bench/results/bench_reader.json.
 """
@@ -45,47 +48,28 @@ def _record(path: Path, chunk_size: int | None) -> Path:
     return path
 
 
-def _truth(data: bytes) -> tuple[list, list[Counter]]:
-    """Chunk index and each chunk's messages, parsed by the mcap library (ground truth)."""
-    from mcap.data_stream import ReadDataStream
+def _truth(data: bytes) -> Counter:
+    """Every message of the intact log, as the ``mcap`` library reads it (ground truth)."""
     from mcap.reader import make_reader
-    from mcap.records import Chunk, Message
-    from mcap.stream_reader import breakup_chunk
 
-    summary = make_reader(io.BytesIO(data)).get_summary()
-    topics = {c.id: c.topic for c in summary.channels.values()}
-    chunks = sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset)
-    per = []
-    for c in chunks:
-        a = c.chunk_start_offset
-        rec = Chunk.read(ReadDataStream(io.BytesIO(data[a + 9 : a + c.chunk_length])))
-        per.append(
-            Counter(
-                (topics[r.channel_id], r.log_time, bytes(r.data))
-                for r in breakup_chunk(rec)
-                if isinstance(r, Message)
-            )
-        )
-    return chunks, per
+    msgs = make_reader(io.BytesIO(data)).iter_messages(log_time_order=False)
+    return Counter((c.topic, m.log_time, bytes(m.data)) for _, c, m in msgs)
 
 
-def _cases(data: bytes, seed: int) -> list[tuple[str, bytes, int, bool]]:
-    """(name, damaged bytes, offset, is a truncation): the issue's 10 cases."""
+def _cases(data: bytes, seed: int) -> list[tuple[str, bytes]]:
+    """(name, damaged bytes): the issue's 10 cases, at offsets drawn with ``seed``."""
     rng = np.random.default_rng(seed)
-    n = len(data)
-    out = []
+    n, out = len(data), []
     for k in range(6):
-        at = int(rng.integers(0, n))
-        b = bytearray(data)
+        at, b = int(rng.integers(0, n)), bytearray(data)
         b[at] ^= 1 << int(rng.integers(0, 8))
-        out.append((f"flip{k}@{at}", bytes(b), at, False))
-    at = int(rng.integers(0, n - 4096))
-    b = bytearray(data)
+        out.append((f"flip{k}@{at}", bytes(b)))
+    at, b = int(rng.integers(0, n - 4096)), bytearray(data)
     b[at : at + 4096] = bytes(4096)
-    out.append((f"zero4k@{at}", bytes(b), at, False))
+    out.append((f"zero4k@{at}", bytes(b)))
     for k in range(3):
         at = int(rng.integers(1, n))
-        out.append((f"cut{k}@{at}", data[:at], at, True))
+        out.append((f"cut{k}@{at}", data[:at]))
     return out
 
 
@@ -100,34 +84,21 @@ def _kept(read, path: Path) -> Counter:
 
 
 def keep_rate(path: Path, readers: dict, seed: int, tmp: Path) -> dict:
+    """Messages each reader keeps of the log over the 10 damage cases, and invents (must be 0)."""
     data = path.read_bytes()
-    chunks, per = _truth(data)
-    everything = sum(per, Counter())
-    res: dict = {"chunks": len(chunks), "messages": sum(everything.values()), "cases": []}
+    everything = _truth(data)
+    res: dict = {"messages": sum(everything.values()), "cases": []}
     totals = {name: Counter() for name in readers}
-    for name, bad, at, cut in _cases(data, seed):
-        p = tmp / "damaged.mcap"
-        p.write_bytes(bad)
-        untouched = Counter()
-        for c, msgs in zip(chunks, per):
-            end = c.chunk_start_offset + c.chunk_length
-            if not (end > at if cut else c.chunk_start_offset <= at < end):  # chunk not hit
-                untouched += msgs
-        row = {"case": name, "untouched": sum(untouched.values())}
+    for name, bad in _cases(data, seed):
+        (tmp / "damaged.mcap").write_bytes(bad)
+        row = {"case": name}
         for rname, read in readers.items():
-            kept = _kept(read, p)
-            row[rname] = {
-                "kept": sum(kept.values()),
-                "kept_of_untouched": sum((kept & untouched).values()),
-                "invented": sum((kept - everything).values()),
-            }
-            totals[rname].update({**row[rname], "untouched": row["untouched"]})
+            kept = _kept(read, tmp / "damaged.mcap")
+            row[rname] = {"kept": sum(kept.values()), "invented": sum((kept - everything).values())}
+            totals[rname].update(row[rname])
         res["cases"].append(row)
     res["total"] = {
         r: {
-            "kept_of_untouched": t["kept_of_untouched"],
-            "untouched": t["untouched"],
-            "keep_rate": t["kept_of_untouched"] / t["untouched"] if t["untouched"] else 1.0,
             "kept_all": t["kept"],
             "share_of_log_kept": t["kept"] / (10 * res["messages"]),
             "invented": t["invented"],
@@ -174,7 +145,7 @@ def throughput(path: Path, rounds: int, baseline=None) -> dict:
 
 
 def _baseline_reader(rev: str):
-    """``read_log`` of the reader at git revision ``rev`` (for before/after keep-rates)."""
+    """``read_log`` of the reader at git revision ``rev`` (before/after figures)."""
     src = subprocess.run(
         ["git", "show", f"{rev}:src/vinet_lightning/logs/reader.py"],
         capture_output=True,
@@ -195,7 +166,7 @@ def main() -> int:
     ap.add_argument("--log", help="an intact multi-chunk .mcap log (default: record two)")
     ap.add_argument("--rounds", type=int, default=5)
     ap.add_argument("--seed", type=int, default=0, help="damage offsets")
-    ap.add_argument("--baseline-rev", help="also the keep-rate of the reader at this git rev")
+    ap.add_argument("--baseline-rev", help="also the reader at this git revision")
     args = ap.parse_args()
 
     from vinet_lightning.logs.reader import read_log
@@ -223,7 +194,7 @@ def main() -> int:
         thr = throughput(path, args.rounds, readers.get(f"read_log@{args.baseline_rev}"))
         kr = keep_rate(path, readers, args.seed, tmp)
         result["logs"][name] = {"path": str(path), "bytes": size, "throughput": thr, "damage": kr}
-        print(f"{name}: {size / 1e6:.1f} MB, {kr['chunks']} chunks, {kr['messages']} messages")
+        print(f"{name}: {size / 1e6:.1f} MB, {kr['messages']} messages")
         for r, v in [*thr.items(), *kr["total"].items()]:
             bc.show(f"  {r}", v)
     data = {n: p for n, p in logs.items() if n == "given"} or None  # recorded logs: by seed

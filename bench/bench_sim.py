@@ -91,9 +91,9 @@ def bench_dataset(profile: str, workers: int) -> dict:
     from vinet_lightning.sim.dataset import record_dataset
 
     with tempfile.TemporaryDirectory(prefix="bench_sim_ds_") as tmp:
-        cpu0 = bc.cpu_s()
-        manifest, wall = bc.timed(record_dataset, profile, Path(tmp) / "ds", workers=workers)
-        cpu = bc.cpu_s() - cpu0
+        manifest, wall, cpu = bc.timed_cpu(
+            record_dataset, profile, Path(tmp) / "ds", workers=workers
+        )
         size = sum(p.stat().st_size for p in Path(tmp).rglob("*.mcap"))
     logs = manifest["logs"]
     sim_s = sum(e["duration_s"] for e in logs)

@@ -129,12 +129,12 @@ def _summarise(study: optuna.Study) -> dict:
     return {"median": med, "trials": per}
 
 
-def real_study(name: str, storage: str) -> int:
+def real_study(name: str, storage: str, out: Path) -> int:
     study = optuna.load_study(study_name=name, storage=storage)
     ov = _summarise(study)
     bc.show(f"study {name}, median of {len(ov['trials'])} trials", ov["median"])
     bc.write(
-        RESULTS.with_name(f"sweep_{name}.json"),
+        out,
         {
             "study": name,
             "storage": storage,
@@ -156,7 +156,7 @@ def workers(n: int) -> float:
 
 
 def main() -> int:
-    p = bc.parser(__doc__)
+    p = bc.parser(__doc__, RESULTS)
     p.add_argument("--n-train", type=int, default=1024)
     p.add_argument("--epochs", type=int, default=2)
     p.add_argument("--trials", type=int, default=3)
@@ -171,7 +171,9 @@ def main() -> int:
     p.add_argument("--storage", default="sqlite:///registry/optuna.db")
     args = p.parse_args()
     if args.study:
-        return real_study(args.study, args.storage)
+        return real_study(
+            args.study, args.storage, Path(args.out).with_name(f"sweep_{args.study}.json")
+        )
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     load0 = os.getloadavg()[0]
     ov = overhead(args)
@@ -193,7 +195,7 @@ def main() -> int:
         )
         result["smoke_wall_s"] = {"workers_1": w1, "workers_2": w2, "speedup": w1 / w2}
     result["load_avg_end"] = os.getloadavg()[0]
-    bc.write(RESULTS, result, args=args, seed=0)
+    bc.write(args.out, result, args=args, seed=0)
     return 0
 
 
