@@ -27,7 +27,7 @@ from vinet_lightning.runtime.diagnostics import Diagnostics
 from vinet_lightning.runtime.node_core import LATCHED, OUTPUTS, NodeCore
 from vinet_lightning.runtime.node_params import NODE_NAME
 
-__all__ = ["main", "make_node", "ros_class"]
+__all__ = ["build_parser", "main", "make_node", "ros_class"]
 
 _SENSORS = ("image", "camera_info", "imu", "odom")
 
@@ -126,13 +126,8 @@ def make_node(core: NodeCore):
     return RuntimeNode()
 
 
-def main(argv: list[str] | None = None) -> int:
-    """``--bundle B [--topics MAP] [--settings YAML]``: spin the node until Ctrl-C."""
-    from vinet_lightning.cli import user_errors_exit
-    from vinet_lightning.logs.topics import load_topic_map
-    from vinet_lightning.runtime.robot_bundle import open_bundle
-    from vinet_lightning.runtime.settings import load_runtime_settings
-
+def build_parser() -> argparse.ArgumentParser:
+    """The node's command line (the docs' commands are checked against it)."""
     ap = argparse.ArgumentParser(
         prog="python -m vinet_lightning.runtime.ros_node", description=__doc__
     )
@@ -140,6 +135,17 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--topics", help="topic map (default: the bundle's)")
     ap.add_argument("--settings", help="runtime settings YAML")
     ap.add_argument("--image-type", help="the camera topic's type (default: by its name)")
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``--bundle B [--topics MAP] [--settings YAML]``: spin the node until Ctrl-C."""
+    from vinet_lightning.cli import user_errors_exit
+    from vinet_lightning.logs.topics import load_topic_map
+    from vinet_lightning.runtime.robot_bundle import open_bundle
+    from vinet_lightning.runtime.settings import load_runtime_settings
+
+    ap = build_parser()
 
     @user_errors_exit
     def run() -> int:
