@@ -9,12 +9,13 @@ from __future__ import annotations
 import argparse
 import os
 import resource
-import statistics
 import sys
 import time
 from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from vinet_lightning.provenance import write_result
 
@@ -74,22 +75,17 @@ def best_of(fn: Callable[..., Any], repeats: int, inner: int = 1, args: tuple = 
 
 
 def ms(seconds: Iterable[float], keys: Iterable[str], digits: int = 4) -> dict[str, float]:
-    """``{key: milliseconds}`` of a timing list, ``keys`` among steps, median, mean, max, p90,
-    p99 (``p<q>``: the ``q``-th percentile, interpolated as numpy's default)."""
-    a = sorted(1e3 * s for s in seconds)
-
-    def pct(q: float) -> float:
-        k = (len(a) - 1) * q / 100
-        lo = int(k)
-        return a[lo] + (a[min(lo + 1, len(a) - 1)] - a[lo]) * (k - lo)
-
+    """``{key_ms: milliseconds}`` of a timing list for ``keys`` among median, mean, max and
+    ``p<q>`` (numpy's ``q``-th percentile); ``steps``: how many timings."""
+    a = 1e3 * np.asarray(list(seconds), dtype=float)
+    named = {"median": np.median, "mean": np.mean, "max": np.max}
     out: dict[str, float] = {}
     for key in keys:
         if key == "steps":
             out[key] = len(a)
-            continue
-        v = {"median": statistics.median, "mean": statistics.fmean, "max": max}.get(key)
-        out[f"{key}_ms"] = round(v(a) if v else pct(float(key[1:])), digits)
+        else:
+            v = named[key](a) if key in named else np.percentile(a, float(key[1:]))
+            out[f"{key}_ms"] = round(float(v), digits)
     return out
 
 
