@@ -163,7 +163,7 @@ def run_sweep(
     # process has no threads and no database connections yet
     launchers = _fork_launchers(workers)
     spec, prof, name, url, st = _load(spec_name, storage, study, profile, hb=True)
-    st_study = open_study(spec, st, name, spec.fingerprint(prof))
+    st_study = open_study(spec, st, name, prof)
     with study_lock(st, name):  # also serializes creating a fresh sqlite MLflow database
         c = _mlflow_client()
         parent = tracking.ensure_parent_run(

@@ -13,6 +13,7 @@ tests on the outer fold; sweep/selection.py).
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import itertools
 import json
@@ -22,8 +23,12 @@ from typing import Any, Literal
 
 from vinet_lightning.config import from_dict, load_yaml, repo_root
 from vinet_lightning.errors import ConfigError
+from vinet_lightning.hashing import sha256_file
 
 __all__ = [
+    "CODE_PACKAGES",
+    "FINGERPRINT_FIELDS",
+    "FINGERPRINT_VERSION",
     "Cell",
     "Choice",
     "Distribution",
@@ -31,6 +36,7 @@ __all__ = [
     "SweepSpec",
     "TableSpec",
     "cli_value",
+    "code_fingerprint",
     "find_spec",
     "load_spec",
 ]
@@ -230,26 +236,82 @@ class SweepSpec:
                     out.append(where)
         return out
 
-    def fingerprint(self, profile: str | None) -> str:
-        """A hash of what the trials run (a study refuses a different spec under its name)."""
-        extra = {"select": vars(self.select)} if self.select else {}  # others' hashes unchanged
-        blob = json.dumps(
-            {
-                **extra,
-                "base": self.base,
-                "profile": profile,
-                "fixed": self.fixed,
-                "choices": {
-                    k: {o: [c.config, c.set, c.command] for o, c in v.items()}
-                    for k, v in self.choices.items()
-                },
-                "search": {k: vars(d) for k, d in self.search.items()},
-                "metric": self.metric,
+    def fingerprint_fields(self, profile: str | None) -> dict[str, str]:
+        """Per field of the study's identity, a digest of what the trials run
+        (:data:`FINGERPRINT_FIELDS`): the spec's own fields, the grid and seeds, the contents of
+        every ``--config`` file a trial may take (``configs``) and the training code (``code``:
+        :func:`code_fingerprint`). A study stores them, so a refusal names what changed."""
+        fields: dict[str, Any] = {
+            "base": self.base,
+            "profile": profile,
+            "fixed": self.fixed,
+            "choices": {
+                k: {o: [c.config, c.set, c.command] for o, c in v.items()}
+                for k, v in self.choices.items()
             },
-            sort_keys=True,
-            default=str,
-        )
-        return hashlib.sha256(blob.encode()).hexdigest()[:16]
+            "grid": [{k: list(v) for k, v in block.items()} for block in self.grid],
+            "search": {k: vars(d) for k, d in self.search.items()},
+            "seeds": list(self.seeds),
+            "metric": [self.metric, self.direction],
+            "select": vars(self.select) if self.select else None,
+            "configs": self.config_digests(profile),
+            "code": code_fingerprint(),
+        }
+        return {k: _digest(v) for k, v in fields.items()}
+
+    def config_digests(self, profile: str | None) -> dict[str, str]:
+        """sha256 of every ``--config`` file the trials may take (base, profile, every choice
+        option's fragments); ``missing`` for one that does not exist (validation names it)."""
+        files = list(self.configs_for({}, profile))
+        for options in self.choices.values():
+            for choice in options.values():
+                files += [f for f in choice.config if f not in files]
+        out = {}
+        for f in files:
+            p = Path(f) if Path(f).is_file() else repo_root() / f
+            out[f] = sha256_file(p) if p.is_file() else "missing"
+        return out
+
+    def fingerprint(self, profile: str | None) -> str:
+        """A hash of what the trials run (a study refuses a different one under its name)."""
+        return _digest(self.fingerprint_fields(profile))[:16]
+
+
+#: version of :meth:`SweepSpec.fingerprint` (a study's ``fingerprint_version`` user attr); the
+#: studies made before it (spec fields only, no grid, seeds, configs or code) have none
+FINGERPRINT_VERSION = 2
+FINGERPRINT_FIELDS = (
+    "base",
+    "profile",
+    "fixed",
+    "choices",
+    "grid",
+    "search",
+    "seeds",
+    "metric",
+    "select",
+    "configs",
+    "code",
+)
+#: the packages whose code decides what a trial computes (``code`` of the fingerprint)
+CODE_PACKAGES = ("models", "lit", "data", "preprocess")
+
+
+def _digest(value: Any) -> str:
+    blob = json.dumps(value, sort_keys=True, default=str)
+    return hashlib.sha256(blob.encode()).hexdigest()
+
+
+@functools.lru_cache(maxsize=4)
+def code_fingerprint(pkg_dir: Path | None = None) -> str:
+    """sha256 over every ``.py`` file of :data:`CODE_PACKAGES` (sorted relative path and the
+    file's sha256) of the package in ``pkg_dir`` (default: this one); once per process."""
+    pkg = Path(pkg_dir) if pkg_dir else Path(__file__).resolve().parents[1]
+    h = hashlib.sha256()
+    files = sorted(f for name in CODE_PACKAGES for f in (pkg / name).rglob("*.py"))
+    for f in files:
+        h.update(f"{f.relative_to(pkg).as_posix()}\0{sha256_file(f)}\n".encode())
+    return h.hexdigest()
 
 
 def cli_value(value: Any) -> str:

@@ -13,21 +13,25 @@ from __future__ import annotations
 
 import json
 from collections import Counter
+from collections.abc import Callable
 from typing import Any
 
 import optuna
 from optuna.trial import TrialState
 
 from vinet_lightning.errors import UserError
-from vinet_lightning.sweep.spec import Cell, SweepSpec
+from vinet_lightning.sweep.spec import FINGERPRINT_VERSION, Cell, SweepSpec
 from vinet_lightning.sweep.storage import study_lock
 
 __all__ = [
+    "DATA_ATTR",
+    "FIELDS_ATTR",
     "LIVE",
     "MAX_LOST",
     "build_pruner",
     "build_sampler",
     "cell_of",
+    "check_data",
     "claim_next",
     "enqueue_missing",
     "open_study",
@@ -37,6 +41,9 @@ __all__ = [
 LIVE = (TrialState.WAITING, TrialState.RUNNING, TrialState.COMPLETE, TrialState.PRUNED)
 #: a cell whose trial died with its worker this many times is left alone (something kills it)
 MAX_LOST = 3
+#: study user attrs: per field of the fingerprint its digest; per cell (group) its dataset
+FIELDS_ATTR = "fingerprint_fields"
+DATA_ATTR = "data_fingerprints"
 
 
 def build_pruner(cfg: dict[str, Any]) -> optuna.pruners.BasePruner:
@@ -77,9 +84,16 @@ def param_choices(spec: SweepSpec) -> dict[str, list[Any]]:
 
 
 def open_study(
-    spec: SweepSpec, storage: optuna.storages.BaseStorage, name: str, fingerprint: str
+    spec: SweepSpec,
+    storage: optuna.storages.BaseStorage,
+    name: str,
+    profile: str | None,
+    log: Callable[[str], Any] = print,
 ) -> optuna.Study:
-    """Create or load the study; refuse one that was made from a different spec."""
+    """Create or load the study; refuse one made from a different spec, naming the fields that
+    differ (:meth:`SweepSpec.fingerprint_fields`). A study made before ``fingerprint_version``
+    (its fingerprint covered the spec's fields only) is taken, with a line through ``log``
+    saying so, and stamped with today's fingerprint."""
     try:
         study = optuna.create_study(
             study_name=name,
@@ -91,19 +105,62 @@ def open_study(
         )
     except ValueError as exc:  # e.g. the study exists with another direction
         raise UserError(f"study {name!r}: {exc}") from None
+    fields = spec.fingerprint_fields(profile)
+    fingerprint = spec.fingerprint(profile)
     with study_lock(storage, name):
         attrs = study.user_attrs
-        if "spec_fingerprint" not in attrs:
-            study.set_user_attr("spec_fingerprint", fingerprint)
-            study.set_user_attr("spec", str(spec.path))
-            study.set_user_attr("n_trials", spec.n_trials)
-        elif attrs["spec_fingerprint"] != fingerprint:
-            raise UserError(
-                f"study {name!r} in this storage was made from a different version of "
-                f"{spec.path.name} (or another --profile); its results would not be comparable. "
-                "Give a new name with --study NAME (or delete the study)."
+        if "spec_fingerprint" in attrs and "fingerprint_version" not in attrs:
+            log(
+                f"study {name!r} was made before its fingerprint covered the grid, seeds, config "
+                f"files, code and data (fingerprint {attrs['spec_fingerprint']}): taken as made "
+                f"from {spec.path.name} as it is now, and stamped {fingerprint}"
             )
+        elif "spec_fingerprint" in attrs and attrs["spec_fingerprint"] != fingerprint:
+            raise UserError(_refusal(name, spec, attrs, fields))
+        elif "spec_fingerprint" in attrs:
+            return study
+        study.set_user_attr("spec_fingerprint", fingerprint)
+        study.set_user_attr("fingerprint_version", FINGERPRINT_VERSION)
+        study.set_user_attr(FIELDS_ATTR, fields)
+        study.set_user_attr("spec", str(spec.path))
+        study.set_user_attr("n_trials", spec.n_trials)
     return study
+
+
+def _refusal(name: str, spec: SweepSpec, attrs: dict[str, Any], fields: dict[str, str]) -> str:
+    stored = attrs.get(FIELDS_ATTR) or {}
+    differ = [f for f in sorted(set(stored) | set(fields)) if stored.get(f) != fields.get(f)]
+    if attrs.get("fingerprint_version") != FINGERPRINT_VERSION:
+        differ = [f"fingerprint_version {attrs.get('fingerprint_version')}", *differ]
+    what = ", ".join(differ) or "the fingerprint"
+    return (
+        f"study {name!r} in this storage was made from a different {spec.path.name} (or another "
+        f"--profile, or other training code or config files): {what} differ; its results would "
+        "not be comparable. Give a new name with --study NAME (or delete the study)."
+    )
+
+
+def check_data(study: optuna.Study, group: str, data_fingerprint: str | None) -> str | None:
+    """Stamp a cell's dataset fingerprint on its first finished trial (the study's user attr
+    ``data_fingerprints``: group -> fingerprint; it is known only once a training has read its
+    data); for a later trial of the cell whose data differs, the reason to refuse it (else None).
+    A trial that recorded no fingerprint (``unknown``) is neither stamped nor refused."""
+    if not data_fingerprint or data_fingerprint == "unknown":
+        return None
+    with study_lock(study._storage, study.study_name):
+        stamped = dict(study.user_attrs.get(DATA_ATTR) or {})
+        seen = stamped.get(group)
+        if seen is None:
+            stamped[group] = data_fingerprint
+            study.set_user_attr(DATA_ATTR, stamped)
+            return None
+    if seen == data_fingerprint:
+        return None
+    return (
+        f"study {study.study_name!r}: this trial read dataset {data_fingerprint}, the cell's "
+        f"earlier trials dataset {seen}: the data changed under the study; its results would "
+        "not be comparable. Give a new name with --study NAME (or restore the data)."
+    )
 
 
 def _failures(trials: list[optuna.trial.FrozenTrial]) -> tuple[int, int]:

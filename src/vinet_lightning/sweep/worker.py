@@ -25,11 +25,12 @@ import optuna
 from optuna.trial import TrialState
 
 from vinet_lightning.config import repo_root
+from vinet_lightning.errors import UserError
 from vinet_lightning.sweep import tracking
 from vinet_lightning.sweep.row_checks import SETTINGS_ATTR, trial_settings
 from vinet_lightning.sweep.spec import SweepSpec, cli_value
 from vinet_lightning.sweep.storage import public_url
-from vinet_lightning.sweep.study import cell_of, claim_next
+from vinet_lightning.sweep.study import cell_of, check_data, claim_next
 from vinet_lightning.sweep.zygote import Zygote
 
 __all__ = ["SweepContext", "Worker", "trial_args"]
@@ -316,6 +317,11 @@ class Worker(threading.Thread):
                 f"objective metric {spec.metric!r} was not logged by this training "
                 f"(logged: {sorted(metrics)[:20]})"
             )
+        refused = None
+        if state == "complete" and trial.user_attrs.get("group") is not None:
+            refused = check_data(study, str(trial.user_attrs["group"]), self._data_of(run_id))
+            if refused:
+                state, res["kind"], res["reason"] = "failed", "error", refused
         times = dict(res.get("times") or {})
         times.update({"claim": t_claim, "spawn": t_spawn, "exit": t_exit})
         try:
@@ -350,4 +356,13 @@ class Worker(threading.Thread):
         shown = f"{spec.metric}={value:.4f}" if value is not None and state != "failed" else ""
         reason = "" if state == "complete" else f" ({res.get('reason', '')})"
         self.ctx.log(f"[worker {self.index}] trial {trial.number} {state} {shown}{reason}")
+        if refused:
+            raise UserError(refused)
         return state
+
+    def _data_of(self, run_id: str) -> str | None:
+        """The dataset fingerprint the trial's training tagged its MLflow run with, or None."""
+        try:
+            return self.mlflow.get_run(run_id).data.tags.get("data_fingerprint")
+        except mlflow.exceptions.MlflowException:
+            return None
