@@ -69,12 +69,12 @@ demo: setup  ## the main job end to end on simulated data (into $(DEMO)/, about 
 	OMP_NUM_THREADS=$(DEMO_THREADS) $(PY) -m vinet_lightning fit $(DEMO_CLS5) $(DEMO_SPLIT) --trainer.default_root_dir $(DEMO)/runs/cls5
 	@echo "== 6/10 test on the unknown terrains against their navigation labels (test/acc beside test/majority_baseline)"
 	OMP_NUM_THREADS=$(DEMO_THREADS) $(PY) -m vinet_lightning test $(DEMO_CLS5) $(DEMO_SPLIT) --trainer.default_root_dir $(DEMO)/runs/cls5 --ckpt_path $(DEMO)/runs/cls5/checkpoints/best.ckpt
-	@echo "== 7/10 register the model with its controllers and promote it to champion (conf/registry/demo_policy.yaml)"
+	@echo "== 7/10 register the model with its controllers and promote it to champion (conf/registry/demo_policy.yaml), else to candidate"
 	$(PY) -m vinet_lightning.registry register --ckpt $(DEMO)/runs/cls5/checkpoints/best.ckpt --controllers $(DEMO)/controllers
-	$(PY) -m vinet_lightning.registry promote vinet latest --alias champion --policy conf/registry/demo_policy.yaml
-	$(PY) -m vinet_lightning.registry show vinet@champion
-	@echo "== 8/10 deploy: the champion's robot bundle (TorchScript + controllers + compiled NMPC; --formats adds onnx, pt2) -> $(DEMO)/dist, verified"
-	$(PY) -m vinet_lightning.deploy --model vinet@champion --out $(DEMO)/dist --force
+	$(PY) -m vinet_lightning.registry promote vinet latest --alias champion --else-alias candidate --policy conf/registry/demo_policy.yaml --ref-out $(DEMO)/model_ref
+	$(PY) -m vinet_lightning.registry show $$(cat $(DEMO)/model_ref)
+	@echo "== 8/10 deploy: the robot bundle of $$(cat $(DEMO)/model_ref) (TorchScript + controllers + compiled NMPC; --formats adds onnx, pt2) -> $(DEMO)/dist, verified"
+	$(PY) -m vinet_lightning.deploy --model $$(cat $(DEMO)/model_ref) --out $(DEMO)/dist --force
 	$(PY) -m vinet_lightning.deploy verify $$(ls -td $(DEMO)/dist/vinet-v*/ | head -1)
 	@echo "== 9/10 navigate mulch -> soil -> artificial grass: the on-robot runtime from the verified bundle (and the oracle) vs single-terrain controllers"
 	$(PY) -m vinet_lightning.nav navigate --course m_mulch_soil_artificial_grass --controllers $(DEMO)/controllers --labels $(DEMO)/sim_eq1.yaml --references slalom lane_change --seeds 0 --bundle $$(ls -td $(DEMO)/dist/vinet-v*/ | head -1) --out-dir $(DEMO)/nav --force

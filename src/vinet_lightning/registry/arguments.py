@@ -11,6 +11,7 @@ EPILOG = """examples:
   python -m vinet_lightning.registry register --ckpt runs/cls5/checkpoints/best.ckpt --controllers DIR
   python -m vinet_lightning.registry register --study cls5_backbones --best --controllers DIR
   python -m vinet_lightning.registry promote vinet 3 --alias champion
+  python -m vinet_lightning.registry promote vinet latest --alias champion --else-alias candidate --ref-out out/ref
   python -m vinet_lightning.registry list
   python -m vinet_lightning.registry show vinet@champion
 
@@ -83,6 +84,18 @@ def build_parser() -> argparse.ArgumentParser:
         "--force",
         action="store_true",
         help="promote although rules fail (recorded as tag promote.forced.<alias>)",
+    )
+    p.add_argument(
+        "--else-alias",
+        metavar="ALIAS",
+        help="if the policy refuses --alias (a failing rule), give the version this alias "
+        "instead, under its own rules (e.g. candidate), and say so",
+    )
+    p.add_argument(
+        "--ref-out",
+        metavar="FILE",
+        help="write the reference of the alias set (NAME@ALIAS) to FILE, for the commands "
+        "that follow (the demo's deploy)",
     )
     ls = sub.add_parser("list", help="versions with metrics and aliases")
     ls.add_argument("name", nargs="?", help="one registered model (default: all)")

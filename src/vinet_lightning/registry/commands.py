@@ -6,9 +6,10 @@ from __future__ import annotations
 import argparse
 import sys
 
+from vinet_lightning.atomic import atomic_write_text
 from vinet_lightning.errors import UserError
 from vinet_lightning.registry.best_trial import register_best_trial
-from vinet_lightning.registry.promote import promote
+from vinet_lightning.registry.promote import promote, promote_or
 from vinet_lightning.registry.register import register
 from vinet_lightning.registry.store import open_store
 from vinet_lightning.registry.versions import format_list, format_show
@@ -55,7 +56,17 @@ def run_command(args: argparse.Namespace) -> None:
             f"{made.version} --alias candidate"
         )
     elif args.cmd == "promote":
-        promote(store, args.name, args.version, args.alias, args.policy, args.force)
+        if args.else_alias and args.force:
+            raise UserError("promote: --force and --else-alias exclude each other; choose one")
+        if args.else_alias:
+            ref = promote_or(
+                store, args.name, args.version, args.alias, args.else_alias, args.policy
+            )
+        else:
+            promote(store, args.name, args.version, args.alias, args.policy, args.force)
+            ref = f"{args.name}@{args.alias}"
+        if args.ref_out:
+            atomic_write_text(args.ref_out, ref + "\n")
     elif args.cmd == "list":
         print(format_list(store, args.name))
     elif args.cmd == "show":

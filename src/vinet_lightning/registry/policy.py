@@ -7,13 +7,16 @@ name has no rule. Each entry may hold::
       metrics_min:            # run metric >= value (test/acc_unknown: the unknown terrains,
         test/acc_unknown: 0.6 #   scored against their navigation labels)
       metrics_max: {}         # run metric <= value
+      metrics_min_over:       # run metric > another run metric of the same run (the model
+        test/acc_unknown: test/majority_baseline  # beats always answering the commonest class)
       per_class_min:          # <metric>/<class> >= value for every class the model predicts
         val/acc: 0.5
       tracking_rmse_max_m: 0.05   # each controller's tracking RMSE on its own terrain
       controllers_required: true  # a version without controllers cannot take the alias
 
 ``promote`` prints every rule with the version's value and refuses on the first failing one
-(all are printed); a rule that names a metric the run lacks is an error of its own.
+(all are printed); a rule that names a metric the run lacks is an error of its own (a
+``metrics_min_over`` rule names which of its two metrics is missing).
 """
 
 from __future__ import annotations
@@ -28,8 +31,8 @@ from vinet_lightning.errors import ConfigError
 
 __all__ = ["AliasPolicy", "Check", "Policy", "default_policy_path", "evaluate", "load_policy"]
 
-_KEYS = ("metrics_min", "metrics_max", "per_class_min", "tracking_rmse_max_m",
-         "controllers_required", "description")  # fmt: skip
+_KEYS = ("metrics_min", "metrics_max", "metrics_min_over", "per_class_min",
+         "tracking_rmse_max_m", "controllers_required", "description")  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -42,6 +45,7 @@ class AliasPolicy:
     tracking_rmse_max_m: float | None = None
     controllers_required: bool = False
     description: str = ""
+    metrics_min_over: dict[str, str] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -85,6 +89,21 @@ def _numbers(value: Any, where: str) -> dict[str, float]:
     return out
 
 
+def _metric_pairs(value: Any, where: str) -> dict[str, str]:
+    if value is None:
+        return {}
+    if not isinstance(value, dict):
+        raise ConfigError(f"{where}: a mapping run metric -> the run metric it must exceed")
+    out = {}
+    for k, v in value.items():
+        if not isinstance(v, str) or not v or v == k:
+            raise ConfigError(
+                f"{where}.{k}: {v!r} is not another metric's name (e.g. test/majority_baseline)"
+            )
+        out[str(k)] = v
+    return out
+
+
 def load_policy(path: str | Path | None = None) -> Policy:
     """Read a policy file (default ``registry/policy.yaml``); ConfigError naming the field."""
     path = Path(path) if path else default_policy_path()
@@ -118,6 +137,7 @@ def load_policy(path: str | Path | None = None) -> Policy:
             None if rmse is None else float(rmse),
             req,
             str(rules.get("description") or ""),
+            _metric_pairs(rules.get("metrics_min_over"), f"{where}.metrics_min_over"),
         )
     return Policy(aliases, str(path))
 
@@ -144,6 +164,15 @@ def evaluate(
         metric(f"{key} >= {bound:g}", key, bound, True)
     for key, bound in rules.metrics_max.items():
         metric(f"{key} <= {bound:g}", key, bound, False)
+    for key, other in rules.metrics_min_over.items():
+        rule = f"{key} > {other}"
+        lacking = [k for k in (key, other) if k not in metrics]
+        if lacking:
+            names = " and ".join(repr(k) for k in lacking)
+            out.append(Check(rule, "missing", None, f"the run has no metric {names}"))
+        else:
+            v, w = metrics[key], metrics[other]
+            out.append(Check(rule, f"{v:.4g} vs {w:.4g}", bool(v > w)))
     for prefix, bound in rules.per_class_min.items():
         for c in classes:
             metric(f"{prefix}/{c} >= {bound:g}", f"{prefix}/{c}", bound, True)

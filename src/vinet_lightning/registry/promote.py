@@ -3,7 +3,8 @@
 MLflow 3 aliases, not stages. The policy's rules for the alias are printed with the version's
 values; a failing rule refuses the promotion (naming it), a rule whose metric the run lacks is
 its own error; ``force`` promotes anyway and records the override as the version tag
-``promote.forced.<alias>``.
+``promote.forced.<alias>``. :func:`promote_or` gives a refused version another alias instead
+(the demo: ``champion``, else ``candidate``) and says so in one line.
 """
 
 from __future__ import annotations
@@ -18,7 +19,17 @@ from vinet_lightning.registry.policy import Check, evaluate, load_policy
 from vinet_lightning.registry.store import Store, mlflow_errors
 from vinet_lightning.registry.versions import get_version, version_metrics
 
-__all__ = ["promote"]
+__all__ = ["PolicyRefusal", "promote", "promote_or"]
+
+
+class PolicyRefusal(UserError):
+    """A version fails a rule of the alias's policy (a rule that cannot be checked is a plain
+    UserError: the policy or the run is wrong, not the model)."""
+
+    def __init__(self, msg: str, version: str, check: Check) -> None:
+        super().__init__(msg)
+        self.version = version
+        self.check = check
 
 
 def promote(
@@ -61,10 +72,12 @@ def promote(
                 "checkpoint), or pass --force to promote anyway (recorded)"
             )
         c = failed[0]
-        raise UserError(
+        raise PolicyRefusal(
             f"{name} version {mv.version} fails policy rule '{c.rule}' (value {c.value}) of "
             f"{pol.source} for alias {alias!r}; pass --force to promote anyway (recorded as tag "
-            f"promote.forced.{alias})"
+            f"promote.forced.{alias})",
+            str(mv.version),
+            c,
         )
     client = store.client
     with mlflow_errors(f"promote {name} {mv.version} --alias {alias}", store.uri):
@@ -87,6 +100,34 @@ def promote(
     moved = f" (was version {previous})" if previous and str(previous) != str(mv.version) else ""
     say(f"{name}@{alias} -> version {mv.version}{moved}")
     return checks
+
+
+def promote_or(
+    store: Store,
+    name: str,
+    version: str,
+    alias: str,
+    fallback: str,
+    policy: str | Path | None = None,
+    say: Callable[[str], None] = print,
+) -> str:
+    """Promote to ``alias``; if its policy refuses the version (a failing rule, not a missing
+    metric), give that same version ``fallback`` under its own rules instead, saying so in one
+    line. Returns the reference set, ``NAME@ALIAS`` or ``NAME@FALLBACK``."""
+    if fallback == alias:
+        raise UserError(f"--else-alias {fallback}: name an alias other than --alias {alias}")
+    try:
+        promote(store, name, version, alias, policy, say=say)
+        return f"{name}@{alias}"
+    except PolicyRefusal as exc:
+        refused = exc
+    promote(store, name, refused.version, fallback, policy, say=say)
+    c = refused.check
+    say(
+        f"{name} version {refused.version} is not {alias} (fails '{c.rule}', value {c.value}): "
+        f"it is {name}@{fallback}, and what follows uses {name}@{fallback}"
+    )
+    return f"{name}@{fallback}"
 
 
 def _user() -> str:
