@@ -16,9 +16,9 @@ from pathlib import Path
 from typing import Any
 
 import optuna
-import torch
 from optuna.trial import TrialState
 
+from vinet_lightning.artifacts.checkpoint_dict import datamodule_state, read_checkpoint_dict
 from vinet_lightning.atomic import atomic_write_json
 from vinet_lightning.config import load_yaml, repo_root
 from vinet_lightning.errors import UserError
@@ -79,7 +79,7 @@ def _checkpoint(d: Path) -> dict[str, Any]:
     paths = sorted((d / "checkpoints").glob("best*.ckpt")) or sorted(d.glob("**/*.ckpt"))
     if not paths:
         return {}
-    return torch.load(paths[0], map_location="cpu", weights_only=False)
+    return read_checkpoint_dict(paths[0], "trial checkpoint")
 
 
 def trial_record(t: optuna.trial.FrozenTrial) -> dict[str, Any]:
@@ -102,7 +102,7 @@ def trial_record(t: optuna.trial.FrozenTrial) -> dict[str, Any]:
     if "end" in times and "process_start" in times:
         rec["wall_s"] = round(float(times["end"]) - float(times["process_start"]), 1)
     ck = _checkpoint(d)
-    dm = ck.get("VINetDataModule") or {}
+    dm = datamodule_state(ck) or {}
     if dm:
         prep = dm.get("prep") or {}
         rate, window = float(prep.get("imu_rate_hz", 0)), int(prep.get("window", 0))
