@@ -28,7 +28,7 @@ import time
 from pathlib import Path
 
 HEAVY = ("torch", "casadi", "lightning", "mlflow", "optuna", "matplotlib", "numpy", "scipy")
-PACKAGES = ("nav", "sim", "runtime", "sweep", "registry", "deploy")
+PACKAGES = ("nav", "sim", "runtime", "sweep", "registry", "deploy", "data")
 # what a command imports once parsed (deferred in __main__.py when it costs more than --help):
 # the nav commands, the runtime's modules navigate --bundle adds, VINet's predictor (torch)
 PROBES = {

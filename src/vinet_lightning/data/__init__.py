@@ -16,7 +16,8 @@ __all__ = ["VINetDataModule"]
 # LightningCLI config name the datamodule `vinet_lightning.data.VINetDataModule`, so the package
 # must give it; importing it eagerly would load Lightning and torch for every importer of any
 # vinet_lightning.data module (nav's commands import data.labels). bench_cli_startup.py, probes
-# data.labels and data.datamodule: 0.08 s against 8.7 s (house_before, 2 cores, load 1).
+# data.labels and data.datamodule: 0.07 s against 18 s (bench/results/cli_startup_house_after.json,
+# 2 cores at load 2-6; 8.7 s on a quieter machine).
 def __getattr__(name: str) -> Any:
     if name == "VINetDataModule":
         from vinet_lightning.data.datamodule import VINetDataModule
