@@ -76,17 +76,24 @@ def best_of(fn: Callable[..., Any], repeats: int, inner: int = 1, args: tuple = 
 
 def ms(seconds: Iterable[float], keys: Iterable[str], digits: int = 4) -> dict[str, float]:
     """``{key_ms: milliseconds}`` of a timing list for ``keys`` among median, mean, max and
-    ``p<q>`` (numpy's ``q``-th percentile); ``steps``: how many timings."""
+    ``p<q>`` (numpy's ``q``-th percentile); ``steps`` or ``n``: how many timings."""
     a = 1e3 * np.asarray(list(seconds), dtype=float)
     named = {"median": np.median, "mean": np.mean, "max": np.max}
     out: dict[str, float] = {}
     for key in keys:
-        if key == "steps":
+        if key in ("steps", "n"):
             out[key] = len(a)
         else:
             v = named[key](a) if key in named else np.percentile(a, float(key[1:]))
             out[f"{key}_ms"] = round(float(v), digits)
     return out
+
+
+def file_sizes(root: str | os.PathLike[str]) -> dict[str, int]:
+    """``{path relative to root: bytes}`` of every file under ``root``, sorted by path."""
+    root = Path(root)
+    files = sorted(p for p in root.rglob("*") if p.is_file())
+    return {p.relative_to(root).as_posix(): p.stat().st_size for p in files}
 
 
 def command() -> str:

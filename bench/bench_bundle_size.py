@@ -13,60 +13,40 @@ bench/results/bundle_size.json with provenance. Sizes are in MB = 10^6 bytes.
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
+import _common as bc
+
 AIM_MB = 40.0
+PARTS = {"perception/model": "perception model", "perception/": "parity data",
+         "controllers/": "controllers", "nmpc/": "compiled NMPC"}  # fmt: skip
 
 
 def _part(rel: str) -> str:
-    if rel.startswith("perception/model"):
-        return "perception model"
-    if rel.startswith("perception/"):
-        return "parity data"
-    if rel.startswith("controllers/"):
-        return "controllers"
-    if rel.startswith("nmpc/"):
-        return "compiled NMPC"
-    return "manifest, checksums"
+    return next((v for k, v in PARTS.items() if rel.startswith(k)), "manifest, checksums")
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
+    ap = bc.parser(__doc__, "bench/results/bundle_size.json")
     ap.add_argument("--bundle", help="a built bundle folder")
     ap.add_argument("--ckpt", help="build one from this checkpoint first")
     ap.add_argument("--controllers", help="with --ckpt: the controller folder (nav fit --out)")
     ap.add_argument("--data", nargs="+", help="with --ckpt: logs for the parity samples")
     ap.add_argument("--formats", nargs="+", default=["torchscript"], help="with --ckpt")
     ap.add_argument("--out-dir", default="dist", help="with --ckpt: where the bundle goes")
-    ap.add_argument("--out", default="bench/results/bundle_size.json")
     args = ap.parse_args()
     if bool(args.bundle) == bool(args.ckpt):
         ap.error("give --bundle DIR or --ckpt FILE (with --controllers)")
 
     from vinet_lightning.artifacts.bundle import load_bundle
-    from vinet_lightning.provenance import write_result
 
     build = None
     if args.ckpt:
         from vinet_lightning.deploy.__main__ import main as deploy
 
-        argv = [
-            "--ckpt",
-            args.ckpt,
-            "--controllers",
-            args.controllers,
-            "--out",
-            args.out_dir,
-            "--formats",
-            *args.formats,
-            "--force",
-        ]
-        if args.data:
-            argv += ["--data", *args.data]
+        argv = ["--ckpt", args.ckpt, "--controllers", args.controllers, "--out", args.out_dir]
+        argv += ["--formats", *args.formats, "--force", *(["--data", *args.data] * bool(args.data))]
         if deploy(argv) != 0:
             return 1
         root = Path(args.out_dir) / Path(args.ckpt).stem
@@ -74,29 +54,20 @@ def main() -> int:
     else:
         root = Path(args.bundle)
     man = load_bundle(root).manifest  # checked, typed (an older schema migrated)
-    files = {
-        p.relative_to(root).as_posix(): p.stat().st_size
-        for p in sorted(root.rglob("*"))
-        if p.is_file()
-    }
+    files = bc.file_sizes(root)
     parts: dict[str, int] = {}
     for rel, n in files.items():
         parts[_part(rel)] = parts.get(_part(rel), 0) + n
     total = sum(files.values())
     tarball = root.with_name(root.name + ".tar.gz")
     tar_bytes = tarball.stat().st_size if tarball.is_file() else None
+    met = total / 1e6 <= AIM_MB
     w = max(map(len, files))
-    for rel, n in files.items():
-        print(f"{rel:<{w}} {n / 1e6:>9.3f} MB")
-    print()
-    for k, n in sorted(parts.items(), key=lambda kv: -kv[1]):
-        print(f"{k:<{w}} {n / 1e6:>9.3f} MB")
-    print(
-        f"{'total (folder)':<{w}} {total / 1e6:>9.3f} MB  (aim <= {AIM_MB:g} MB: "
-        f"{'met' if total / 1e6 <= AIM_MB else 'NOT met'})"
-    )
-    if tar_bytes is not None:
-        print(f"{tarball.name:<{w}} {tar_bytes / 1e6:>9.3f} MB")
+    rows = [*files.items(), ("", 0), *sorted(parts.items(), key=lambda kv: -kv[1])]
+    rows += [("total (folder)", total)] + [(tarball.name, tar_bytes)] * (tar_bytes is not None)
+    for rel, n in rows:
+        print(f"{rel:<{w}} {n / 1e6:>9.3f} MB" if rel else "")
+    print(f"aim <= {AIM_MB:g} MB: {'met' if met else 'NOT met'}")
     out = {
         "bundle": str(root),
         "schema": man.schema,
@@ -109,11 +80,10 @@ def main() -> int:
         "total_mb": total / 1e6,
         "tarball_bytes": tar_bytes,
         "aim_mb": AIM_MB,
-        "aim_met": total / 1e6 <= AIM_MB,
+        "aim_met": met,
         "build": build,
     }
-    write_result(args.out, out, args=args, data=[args.ckpt] if args.ckpt else None)
-    print(f"wrote {args.out}")
+    bc.write(args.out, out, args=args, data=[args.ckpt] if args.ckpt else None)
     return 0
 
 

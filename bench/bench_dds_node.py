@@ -29,7 +29,6 @@ Prints the figures and writes bench/results/dds_node.json (with provenance).
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import subprocess
@@ -40,15 +39,9 @@ from pathlib import Path
 
 import numpy as np
 
+import _common as bc
 
-def _pct(x) -> dict:
-    a = np.asarray(x, dtype=float) * 1e3
-    return {
-        "n": len(a),
-        "p50_ms": float(np.percentile(a, 50)),
-        "p99_ms": float(np.percentile(a, 99)),
-        "max_ms": float(a.max()),
-    }
+PCT = ("n", "p50", "p99", "max")
 
 
 def _node_run(args, tmp: Path) -> dict:
@@ -57,39 +50,19 @@ def _node_run(args, tmp: Path) -> dict:
     summary = tmp / "node.json"
     env = dict(os.environ, OMP_NUM_THREADS="1")
     env.pop("CYCLONEDDS_URI", None)
+    cmd = [sys.executable, "-m", "vinet_lightning.runtime.dds_node", "--bundle", args.bundle]
+    cmd += ["--domain", str(args.domain), "--json", str(summary), "--quiet", "--activate"]
+    cmd += ["--topics", args.topics] if args.topics else []
     node = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "vinet_lightning.runtime.dds_node",
-            "--bundle",
-            args.bundle,
-            "--domain",
-            str(args.domain),
-            "--json",
-            str(summary),
-            "--quiet",
-            "--activate",
-        ]
-        + (["--topics", args.topics] if args.topics else []),
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-        env=env,
+        cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env
     )
     counts: dict[str, int] = {}
     t_end = time.monotonic() + args.duration
     try:
         while time.monotonic() < t_end:  # the log again until the run is long enough
-            res = publish_log(
-                args.log,
-                args.log_topics,
-                args.topics,
-                domain_id=args.domain,
-                say=print,
-                wait_s=180,
-                duration_s=t_end - time.monotonic(),
-            )
+            left = t_end - time.monotonic()
+            res = publish_log(args.log, args.log_topics, args.topics, domain_id=args.domain,
+                              say=print, wait_s=180, duration_s=left)  # fmt: skip
             for k, v in res.counts.items():
                 counts[k] = counts.get(k, 0) + v
         time.sleep(1.0)
@@ -98,9 +71,7 @@ def _node_run(args, tmp: Path) -> dict:
         out, _ = node.communicate(timeout=120)
     if node.returncode != 0:
         raise SystemExit(f"node failed:\n{out}")
-    s = json.loads(summary.read_text())
-    s["published"] = counts
-    return s
+    return {**json.loads(summary.read_text()), "published": counts}
 
 
 def quiet_reason(load1: float, duration: float) -> str | None:
@@ -137,23 +108,19 @@ def _transport(n: int) -> dict:
     t_end = time.monotonic() + 10
     while b.matched("imu") == 0 and time.monotonic() < t_end:
         time.sleep(0.01)
-    msg = make_message(
-        "sensor_msgs/msg/Imu",
-        {"header": {"frame_id": "imu_link"}, "linear_acceleration": {"z": 9.81}},
-    )
+    imu = {"header": {"frame_id": "imu_link"}, "linear_acceleration": {"z": 9.81}}
+    msg = make_message("sensor_msgs/msg/Imu", imu)
     wire = []
     for _ in range(n):
         t0 = time.perf_counter()
         w.write(msg)
-        got = []
-        while not got:
+        while not b.take("imu"):
             b.wait(0.1)
-            got = b.take("imu")
         wire.append(time.perf_counter() - t0)
         time.sleep(0.002)
     a.close()
     b.close()
-    return {"write_to_take": _pct(wire)}
+    return {"write_to_take": bc.ms(wire, PCT)}
 
 
 def _core_costs(rb, settings, tmap, n: int) -> dict:
@@ -173,13 +140,8 @@ def _core_costs(rb, settings, tmap, n: int) -> dict:
         t = 1.0 + k * 0.005
         imu_t.header.stamp.sec, imu_t.header.stamp.nanosec = int(t), round((t % 1) * 1e9)
         imu_t.linear_acceleration.z = 9.81 + 0.01 * np.sin(k)
-        t0 = time.perf_counter()
-        core.on_message("imu", imu_t, t)
-        t1 = time.perf_counter()
-        loop.on_imu(np.array([t + 1e-4]), M.imu_sample(imu_t)[None])
-        t2 = time.perf_counter()
-        core_s.append(t1 - t0)
-        loop_s.append(t2 - t1)
+        core_s.append(bc.timed(core.on_message, "imu", imu_t, t)[1])
+        loop_s.append(bc.timed(loop.on_imu, np.array([t + 1e-4]), M.imu_sample(imu_t)[None])[1])
     bus = DdsBus(230 + os.getpid() % 2)
     for key, (topic, typ) in OUTPUTS.items():
         bus.writer(key, topic, typ)
@@ -200,113 +162,71 @@ def _core_costs(rb, settings, tmap, n: int) -> dict:
         out_s.append(time.perf_counter() - t0)
     bus.close()
     added = np.asarray(core_s) - np.asarray(loop_s)
-    return {
-        "core_on_imu": _pct(core_s),
-        "loop_on_imu": _pct(loop_s),
-        "ingest_added": _pct(added),
-        "pwm_build_write": _pct(pwm_s),
-        "output_build_write": _pct(out_s),
-    }
+    runs = {"core_on_imu": core_s, "loop_on_imu": loop_s, "ingest_added": added,
+            "pwm_build_write": pwm_s, "output_build_write": out_s}  # fmt: skip
+    return {k: bc.ms(v, PCT) for k, v in runs.items()}
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
+    ap = bc.parser(__doc__, "bench/results/dds_node.json")
     ap.add_argument("--bundle", required=True, help="robot bundle folder")
     ap.add_argument("--log", required=True, help="a recorded log (.mcap) of the bundle's robot")
     ap.add_argument("--topics", help="the node's topic map (default: the bundle's)")
     ap.add_argument("--log-topics", default="default", help="the log's topic map")
-    ap.add_argument(
-        "--duration", type=float, default=60.0, help="s of publishing (>= 60 for a headline)"
-    )
+    ap.add_argument("--duration", type=float, default=60.0, help="s of publishing (>= 60 for a headline)")  # fmt: skip
     ap.add_argument("--domain", type=int, default=150, help="DDS domain of the run")
     ap.add_argument("--samples", type=int, default=2000, help="transport/ingest samples")
     ap.add_argument("--seed", type=int, default=0, help="(recorded; nothing is random here)")
-    ap.add_argument("--out", default="bench/results/dds_node.json")
     args = ap.parse_args()
 
     from vinet_lightning.logs.topics import load_topic_map
-    from vinet_lightning.provenance import write_result
     from vinet_lightning.runtime.replay import replay
     from vinet_lightning.runtime.robot_bundle import open_bundle
     from vinet_lightning.runtime.settings import load_runtime_settings
 
     load1 = os.getloadavg()[0]  # before anything of ours runs
     why_not = quiet_reason(load1, args.duration)
-    print(
-        f"1-minute load average before the start: {load1:.2f}" + (f" ({why_not})" * bool(why_not))
-    )
+    print(f"1-minute load average before the start: {load1:.2f}" + f" ({why_not})" * bool(why_not))
     rb = open_bundle(args.bundle)
     settings = load_runtime_settings()
-    tmap = load_topic_map(args.topics) if args.topics else load_topic_map(rb.prep.topics)
+    tmap = load_topic_map(args.topics or rb.prep.topics)
     base = replay(rb, args.log, settings, say=None, keep_steps=False).loop.latency.summary()
-    print(
-        f"in-process loop (replay of {args.log}): step p50 {base['step']['p50_ms']:.2f} ms, "
-        f"p99 {base['step']['p99_ms']:.2f} ms"
-    )
+    bc.show(f"in-process loop step (replay of {args.log})", base["step"])
     with tempfile.TemporaryDirectory() as tmp:
         node = _node_run(args, Path(tmp))
-    d = node["dds"]
-    head = None if why_not else headline(node)
-    h = headline(node)
-    print(
-        f"node: {h['ticks']} ticks, ticks_missed {h['ticks_missed']}, step_overrun "
-        f"{h['step_overrun']}, added (newest input's source stamp → /cmd_pwm write) p50 "
-        f"{h['added_p50_ms'] or float('nan'):.3f} ms, p99 {h['added_p99_ms'] or float('nan'):.3f} ms"
-        + ("" if head else f"  [no headline: {why_not}]")
-    )
+    d, h = node["dds"], headline(node)
+    bc.show("node (added: newest input's source stamp → /cmd_pwm write)", h)
+    if why_not:
+        print(f"  [no headline: {why_not}]")
     for k in ("wire", "decode", "take", "pwm", "publish"):
-        print(
-            f"node {k:<8} n {d[k]['n']:>6}  p50 {d[k]['p50_ms']:7.3f} ms  p99 {d[k]['p99_ms']:7.3f} ms"
-        )
-    print(
-        f"node loop step p50 {node['latency']['step']['p50_ms']:.2f} ms, "
-        f"p99 {node['latency']['step']['p99_ms']:.2f} ms; ticks {node['ticks']}"
-    )
+        bc.show(f"node {k}", d[k])
+    bc.show("node loop step", node["latency"]["step"])
     tr = _transport(args.samples)
     costs = _core_costs(rb, settings, tmap, args.samples)
     for k, v in {**tr, **costs}.items():
-        print(f"{k:<20} p50 {v['p50_ms']:7.3f} ms  p99 {v['p99_ms']:7.3f} ms")
-    ingest = costs["ingest_added"]["p99_ms"]
-    bound_run = d["wire"]["p99_ms"] + d["decode"]["p99_ms"] + ingest + d["pwm"]["p99_ms"]
-    bound_quiet = tr["write_to_take"]["p99_ms"] + ingest + costs["pwm_build_write"]["p99_ms"]
-    p50_run = (
-        d["wire"]["p50_ms"]
-        + d["decode"]["p50_ms"]
-        + costs["ingest_added"]["p50_ms"]
-        + d["pwm"]["p50_ms"]
-    )
-    p50_quiet = (
-        tr["write_to_take"]["p50_ms"]
-        + costs["ingest_added"]["p50_ms"]
-        + costs["pwm_build_write"]["p50_ms"]
-    )
-    print(
-        f"\nadded latency, input → PWM on the wire (sums of p50s / p99s): transport alone "
-        f"{p50_quiet:.2f} / {bound_quiet:.2f} ms; the node under a real-rate replay "
-        f"{p50_run:.2f} / {bound_run:.2f} ms (aim: p99 <= 2 ms)"
-    )
-    os.makedirs(Path(args.out).parent, exist_ok=True)
-    write_result(
-        args.out,
-        {
-            "headline": head,
-            "headline_reason": why_not,
-            "load_average_1min_before": load1,
-            "duration_s": args.duration,
-            "in_process": base,
-            "node": node,
-            "transport": tr,
-            "core": costs,
-            "added_p50_ms": {"transport_alone": p50_quiet, "node_under_replay": p50_run},
-            "added_p99_bound_ms": {"transport_alone": bound_quiet, "node_under_replay": bound_run},
-        },
-        args=args,
-        seed=args.seed,
-        data=[args.log, args.bundle],
-    )
-    print(f"wrote {args.out}")
+        bc.show(k, v)
+    sums = {}  # input → PWM on the wire, per stage: sums of p50s and of p99s
+    for q in ("p50_ms", "p99_ms"):
+        ingest = costs["ingest_added"][q]
+        sums[q] = {
+            "transport_alone": tr["write_to_take"][q] + ingest + costs["pwm_build_write"][q],
+            "node_under_replay": d["wire"][q] + d["decode"][q] + ingest + d["pwm"][q],
+        }
+    bc.show("added latency, input → PWM (sums of p50s, aim of p99s <= 2 ms)", sums["p50_ms"])
+    bc.show("added latency, input → PWM (sums of p99s)", sums["p99_ms"])
+    result = {
+        "headline": None if why_not else h,
+        "headline_reason": why_not,
+        "load_average_1min_before": load1,
+        "duration_s": args.duration,
+        "in_process": base,
+        "node": node,
+        "transport": tr,
+        "core": costs,
+        "added_p50_ms": sums["p50_ms"],
+        "added_p99_bound_ms": sums["p99_ms"],
+    }
+    bc.write(args.out, result, args=args, seed=args.seed, data=[args.log, args.bundle])
     return 0
 
 
