@@ -62,6 +62,13 @@ def timed_cpu(fn: Callable[..., Any], *args: Any, **kwargs: Any) -> tuple[Any, f
     return value, wall, cpu_s() - c0
 
 
+def repeat(fn: Callable[..., Any], n: int, *args: Any, warmup: int = 0) -> list[float]:
+    """The wall seconds of each of ``n`` calls ``fn(*args)``, after ``warmup`` untimed ones."""
+    for _ in range(warmup):
+        fn(*args)
+    return [timed(fn, *args)[1] for _ in range(n)]
+
+
 def best_of(fn: Callable[..., Any], repeats: int, inner: int = 1, args: tuple = ()) -> float:
     """The best, over ``repeats``, of the mean seconds per call of ``inner`` calls of
     ``fn(*args)``."""

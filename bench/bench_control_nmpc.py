@@ -125,23 +125,15 @@ def main(argv: list[str] | None = None) -> int:
         sqp_times += ctl.nmpc.solve_times  # reset() per run clears them
         print(f"{name}: {len(ctl.nmpc.solve_times)} steps, run {wall:.2f} s wall")
     base = ctl.nmpc.settings
-    out = {
-        "controllers": source,
-        "terrain": args.terrain,
-        "references": args.references,
-        "horizon": base.horizon,
-        "ts": base.ts,
-        "machine": platform.processor() or platform.machine(),
-        "cpus": os.cpu_count(),
-        "loadavg_before": load0,
-    }
+    out = {"controllers": source, "terrain": args.terrain, "references": args.references}
+    out.update(horizon=base.horizon, ts=base.ts, machine=platform.processor() or platform.machine())
+    out.update(cpus=os.cpu_count(), loadavg_before=load0)
     results = {"sqpmethod+qpoases (closed loop)": _stats(sqp_times)}
+    budget = dataclasses.replace(base, time_budget_s=10.0)
     variants = {
-        "sqpmethod+qpoases (replay)": dataclasses.replace(base, time_budget_s=10.0),
-        "sqpmethod+qrqp (replay)": dataclasses.replace(base, qpsol="qrqp", time_budget_s=10.0),
-        "ipopt (replay)": dataclasses.replace(
-            base, solver="ipopt", max_iter=100, time_budget_s=10.0
-        ),
+        "sqpmethod+qpoases (replay)": budget,
+        "sqpmethod+qrqp (replay)": dataclasses.replace(budget, qpsol="qrqp"),
+        "ipopt (replay)": dataclasses.replace(budget, solver="ipopt", max_iter=100),
     }
     for k in dict.fromkeys(args.skip):  # each once
         variants.pop(next(v for v in variants if k in v))

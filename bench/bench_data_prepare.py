@@ -86,32 +86,20 @@ def main() -> int:
             again, t = bc.timed(build_cache, cam_logs, cfg, progress=False)
             t_rerun.append(t)
         assert again.built == 0
-    t_dec, t_prep, t_rerun = min(t_dec), min(t_prep), min(t_rerun)
-    c_dec, c_prep = min(c_dec), min(c_prep)
-    samples = sum(int(e.meta["samples"]) for e in cs.entries)
-    res = {
-        "dataset": args.dataset,
-        "logs": len(cam_logs),
-        "frames": frames,
-        "samples": samples,
-        "workers": args.workers,
-        "rounds_best_of": args.rounds,
-        "cpu_count": os.cpu_count(),
-        "load_avg_1min": os.getloadavg()[0],
-        "decode_s": round(t_dec, 3),
-        "decode_frames_per_s": round(frames / t_dec, 1),
-        "prepare_s": round(t_prep, 3),
-        "prepare_frames_per_s": round(frames / t_prep, 1),
-        "ratio_prepare_to_decode": round(t_dec / t_prep, 3),
-        "unchanged_rerun_s": round(t_rerun, 3),
-        "decode_cpu_s": round(c_dec, 3),
-        "prepare_cpu_s": round(c_prep, 3),
-        "prepare_cpu_ms_per_frame": round(c_prep / frames * 1e3, 3),
-        "decode_cpu_ms_per_frame": round(c_dec / frames * 1e3, 3),
-        "ratio_cpu_decode_to_prepare": round(c_dec / c_prep, 3),
-        "python": platform.python_version(),
-        "command": bc.command(),
-    }
+    walls = {"decode": min(t_dec), "prepare": min(t_prep)}
+    cpus = {"decode": min(c_dec), "prepare": min(c_prep)}
+    res = {"dataset": args.dataset, "logs": len(cam_logs), "frames": frames}
+    res["samples"] = sum(int(e.meta["samples"]) for e in cs.entries)
+    res.update(workers=args.workers, rounds_best_of=args.rounds, cpu_count=os.cpu_count())
+    res["load_avg_1min"] = os.getloadavg()[0]
+    for k, t in walls.items():
+        res.update({f"{k}_s": round(t, 3), f"{k}_frames_per_s": round(frames / t, 1)})
+    res["ratio_prepare_to_decode"] = round(walls["decode"] / walls["prepare"], 3)
+    res["unchanged_rerun_s"] = round(min(t_rerun), 3)
+    res.update({f"{k}_cpu_s": round(c, 3) for k, c in cpus.items()})
+    res.update({f"{k}_cpu_ms_per_frame": round(c / frames * 1e3, 3) for k, c in cpus.items()})
+    res["ratio_cpu_decode_to_prepare"] = round(cpus["decode"] / cpus["prepare"], 3)
+    res.update(python=platform.python_version(), command=bc.command())
     bc.show("prepare", res)
     bc.write(args.out, res, args=args, data=[str(lg) for lg in cam_logs])
     return 0

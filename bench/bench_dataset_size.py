@@ -26,21 +26,14 @@ def planned(profile: str) -> dict:
     from vinet_lightning.sim.robot import load_robot
     from vinet_lightning.sim.sensors import frame_indices
 
-    prof = load_profile(profile)
-    robot = load_robot()
+    prof, robot = load_profile(profile), load_robot()
     rates = robot.rates
     logs = []
     for s in plan_logs(prof):
         n_steps = round(s.duration_s * rates.physics_hz)  # as Simulator.run steps
         frames = len(frame_indices(n_steps / rates.physics_hz, n_steps + 1, robot))
-        logs.append(
-            {
-                "path": s.rel_path,
-                "kind": s.kind,
-                "duration_s": s.duration_s,
-                "frames": frames if s.camera else 0,
-            }
-        )
+        row = {"path": s.rel_path, "kind": s.kind, "duration_s": s.duration_s}
+        logs.append({**row, "frames": frames if s.camera else 0})
     return {"profile": prof.name, "source": "plan (not recorded)", **summarise(logs)}
 
 

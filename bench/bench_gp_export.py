@@ -19,13 +19,8 @@ from pathlib import Path
 
 import _common as bc
 
-# (label, gp_export variance, rank): the deploy CLI's --gp-variance names, lowrank at two ranks
-OPTIONS = (
-    ("none", "none", 0),
-    ("float32", "exact", 0),
-    ("lowrank-128", "lowrank", 128),
-    ("lowrank-64", "lowrank", 64),
-)
+# (label, gp_export variance, rank): the deploy CLI's --gp-variance names; lowrank per --ranks
+OPTIONS = (("none", "none", 0), ("float32", "exact", 0))
 
 
 def export_figures(ctl_dir: Path, ranks: tuple[int, ...] = (128, 64)) -> dict:
@@ -35,15 +30,12 @@ def export_figures(ctl_dir: Path, ranks: tuple[int, ...] = (128, 64)) -> dict:
     from vinet_lightning.errors import UserError
 
     gp = TerrainGP.load(ctl_dir)
-    options = [o for o in OPTIONS if o[1] != "lowrank"]
-    options += [(f"lowrank-{r}", "lowrank", r) for r in ranks]
+    options = [*OPTIONS, *((f"lowrank-{r}", "lowrank", r) for r in ranks)]
     rows = []
     with tempfile.TemporaryDirectory(prefix="bench-gp-") as td:
         for label, variance, rank in options:
             path = Path(td) / f"{label}.pt"
-            row: dict = {"option": label, "variance": variance}
-            if rank:
-                row["rank"] = rank
+            row: dict = {"option": label, "variance": variance, **({"rank": rank} if rank else {})}
             try:
                 row.update(export_torchscript(gp, path, variance, rank or 128))
                 row["bytes"] = path.stat().st_size
@@ -62,13 +54,6 @@ def export_figures(ctl_dir: Path, ranks: tuple[int, ...] = (128, 64)) -> dict:
     }
 
 
-def _print(res: dict) -> None:
-    print(f"{res['terrain']}: {res['pairs']} training pairs")
-    for r in res["options"]:
-        bc.show(f"  {r['option']}", {k: v for k, v in r.items() if k not in ("option", "refused")})
-    bc.show("  controller files (bytes)", res["controller_files_bytes"])
-
-
 def main(argv: list[str] | None = None) -> int:
     ap = bc.parser(__doc__, "bench/results/gp_export.json")
     ap.add_argument("--controllers", required=True, help="a nav fit folder")
@@ -85,13 +70,17 @@ def main(argv: list[str] | None = None) -> int:
             have = sorted(p.name for p in root.glob("*") if p.is_dir())
             holds = ", ".join(have) or "no controllers"
             return bc.error(f"{d}: no such controller (--terrains); {root} holds {holds}")
-    results = []
-    for d in dirs:
-        try:
-            results.append(export_figures(d, tuple(args.ranks)))
-        except UserError as exc:
-            return bc.error(str(exc))
-        _print(results[-1])
+    try:
+        results = [export_figures(d, tuple(args.ranks)) for d in dirs]
+    except UserError as exc:
+        return bc.error(str(exc))
+    for res in results:
+        print(f"{res['terrain']}: {res['pairs']} training pairs")
+        for r in res["options"]:
+            bc.show(
+                f"  {r['option']}", {k: v for k, v in r.items() if k not in ("option", "refused")}
+            )
+        bc.show("  controller files (bytes)", res["controller_files_bytes"])
     data = [f for d in dirs for f in (d / "gp.json", d / "gp.npz")]
     bc.write(args.out, {"controllers": results}, args=args, data=data)
     return 0

@@ -5,10 +5,8 @@ reader, raw and with the ROS 2 decoder; MB/s and messages/s, best of ``--rounds`
 the issue's 10 cases (6 bit flips, a zeroed 4 KiB block, 3 truncations, at ``--seed``'s random
 offsets), the share of the log's messages kept and those invented (must be 0), on logs recorded
 with 4 MiB chunks and with the recorder's default, and with ``--baseline-rev`` also for the
-reader of that git revision. That the reader keeps every message of the chunks a damage leaves
-untouched is no longer measured here: tests/logs/test_damage.py asserts it (damage matrix and
-300 random damages), so the former ``chunks``, ``untouched``, ``kept_of_untouched`` and
-``keep_rate`` figures are gone.
+reader of that git revision (that every message of an untouched chunk is kept:
+tests/logs/test_damage.py).
 
     python bench/bench_reader.py                       # records two 16 s logs in a temp dir
     python bench/bench_reader.py --log out/x.mcap      # one given log instead
@@ -146,12 +144,8 @@ def throughput(path: Path, rounds: int, baseline=None) -> dict:
 
 def _baseline_reader(rev: str):
     """``read_log`` of the reader at git revision ``rev`` (before/after figures)."""
-    src = subprocess.run(
-        ["git", "show", f"{rev}:src/vinet_lightning/logs/reader.py"],
-        capture_output=True,
-        text=True,
-        check=True,
-    ).stdout
+    cmd = ["git", "show", f"{rev}:src/vinet_lightning/logs/reader.py"]
+    src = subprocess.run(cmd, capture_output=True, text=True, check=True).stdout
     tmp = Path(tempfile.mkdtemp()) / "reader_baseline.py"
     tmp.write_text(src)
     spec = importlib.util.spec_from_file_location("reader_baseline", tmp)
@@ -182,13 +176,8 @@ def main() -> int:
             "chunk_4MiB": _record(tmp / "c4.mcap", 4 << 20),
             "chunk_default": _record(tmp / "c1.mcap", None),
         }
-    result: dict = {
-        "python": sys.version.split()[0],
-        "machine": platform.machine(),
-        "rounds": args.rounds,
-        "seed": args.seed,
-        "logs": {},
-    }
+    result: dict = {"python": sys.version.split()[0], "machine": platform.machine()}
+    result.update(rounds=args.rounds, seed=args.seed, logs={})
     for name, path in logs.items():
         size = path.stat().st_size
         thr = throughput(path, args.rounds, readers.get(f"read_log@{args.baseline_rev}"))

@@ -91,9 +91,8 @@ def bench_dataset(profile: str, workers: int) -> dict:
     from vinet_lightning.sim.dataset import record_dataset
 
     with tempfile.TemporaryDirectory(prefix="bench_sim_ds_") as tmp:
-        manifest, wall, cpu = bc.timed_cpu(
-            record_dataset, profile, Path(tmp) / "ds", workers=workers
-        )
+        ds = Path(tmp) / "ds"
+        manifest, wall, cpu = bc.timed_cpu(record_dataset, profile, ds, workers=workers)
         size = sum(p.stat().st_size for p in Path(tmp).rglob("*.mcap"))
     logs = manifest["logs"]
     sim_s = sum(e["duration_s"] for e in logs)
@@ -128,28 +127,19 @@ def main(argv: list[str] | None = None) -> int:
     from vinet_lightning.config import conf_path
 
     cv2.setNumThreads(1)  # as in the dataset workers: one core per process
-    out: dict = {
-        "machine": {
-            "cpus": os.cpu_count(),
-            "python": platform.python_version(),
-            "platform": platform.platform(),
-        },
-        "load_avg_before": bc.loadavg(),
-        "started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
-    }
-    cases = [
-        ("field_grass", True, "wander"),
-        ("field_grass", False, "wander"),
-        ("transition", True, "wander"),
-        ("field_mulch", False, "excite"),
-    ]
+    machine = dict(cpus=os.cpu_count(), python=platform.python_version())
+    out: dict = {"machine": {**machine, "platform": platform.platform()}}
+    out.update(
+        load_avg_before=bc.loadavg(), started=time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
+    )
+    cases = [("field_grass", True, "wander"), ("field_grass", False, "wander"),
+             ("transition", True, "wander"), ("field_mulch", False, "excite")]  # fmt: skip
     with tempfile.TemporaryDirectory(prefix="bench_sim_") as tmp:
         out["record"] = []
         for world, camera, driver in cases:
-            out["record"].append(
-                bench_record(Path(tmp), world, args.duration, camera, driver, args.repeats)
-            )
-            bc.show(f"record {world} {driver} camera {camera}", out["record"][-1])
+            r = bench_record(Path(tmp), world, args.duration, camera, driver, args.repeats)
+            out["record"].append(r)
+            bc.show(f"record {world} {driver} camera {camera}", r)
     out["parts"] = bench_parts()
     bc.show("parts", out["parts"])
     if not args.quick:

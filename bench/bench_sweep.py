@@ -100,11 +100,10 @@ def overhead(args: argparse.Namespace) -> dict:
         storage = f"sqlite:///{tmp / 'registry/optuna.db'}"
         study = optuna.load_study(study_name=out["study"], storage=storage)
     out = _summarise(study)
-    out["median"]["overhead_ratio_at_reference"] = (
-        out["median"]["overhead_s"] / args.reference_train_s
-    )
-    out["median"]["sweep_wall_s"] = wall
-    out["median"]["sweep_fixed_cost_s"] = wall - sum(p["trial_wall_s"] for p in out["trials"])
+    med = out["median"]
+    med["overhead_ratio_at_reference"] = med["overhead_s"] / args.reference_train_s
+    med["sweep_wall_s"] = wall
+    med["sweep_fixed_cost_s"] = wall - sum(p["trial_wall_s"] for p in out["trials"])
     return out
 
 
@@ -123,9 +122,8 @@ def _summarise(study: optuna.Study) -> dict:
     med = {k: statistics.median(p[k] for p in per) for k in keys}
     med["overhead_ratio"] = med["overhead_s"] / med["training_s"]
     # the same without the test pass (a trial's own evaluation, not bookkeeping)
-    med["overhead_ratio_excluding_test"] = (med["overhead_s"] - med["test_best_ckpt_s"]) / med[
-        "training_s"
-    ]
+    ex_test = med["overhead_s"] - med["test_best_ckpt_s"]
+    med["overhead_ratio_excluding_test"] = ex_test / med["training_s"]
     return {"median": med, "trials": per}
 
 
@@ -133,18 +131,9 @@ def real_study(name: str, storage: str, out: Path) -> int:
     study = optuna.load_study(study_name=name, storage=storage)
     ov = _summarise(study)
     bc.show(f"study {name}, median of {len(ov['trials'])} trials", ov["median"])
-    bc.write(
-        out,
-        {
-            "study": name,
-            "storage": storage,
-            "overhead": ov,
-            "load_avg": os.getloadavg()[0],
-            "cpu_count": os.cpu_count(),
-        },
-        args={"study": name, "storage": storage},
-        data=storage,
-    )
+    res = {"study": name, "storage": storage, "overhead": ov}
+    res.update(load_avg=os.getloadavg()[0], cpu_count=os.cpu_count())
+    bc.write(out, res, args={"study": name, "storage": storage}, data=storage)
     return 0
 
 
@@ -160,20 +149,15 @@ def main() -> int:
     p.add_argument("--n-train", type=int, default=1024)
     p.add_argument("--epochs", type=int, default=2)
     p.add_argument("--trials", type=int, default=3)
-    p.add_argument(
-        "--reference-train-s",
-        type=float,
-        default=120.0,
-        help="training time of cpu_smoke on the simulated dataset (README: about 2 minutes)",
-    )
+    ref_help = "training time of cpu_smoke on the simulated dataset (README: about 2 minutes)"
+    p.add_argument("--reference-train-s", type=float, default=120.0, help=ref_help)
     p.add_argument("--skip-workers", action="store_true")
     p.add_argument("--study", help="read the phases of this study's trials instead of running")
     p.add_argument("--storage", default="sqlite:///registry/optuna.db")
     args = p.parse_args()
     if args.study:
-        return real_study(
-            args.study, args.storage, Path(args.out).with_name(f"sweep_{args.study}.json")
-        )
+        out = Path(args.out).with_name(f"sweep_{args.study}.json")
+        return real_study(args.study, args.storage, out)
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     load0 = os.getloadavg()[0]
     ov = overhead(args)
@@ -189,11 +173,8 @@ def main() -> int:
     }
     if not args.skip_workers:
         w1, w2 = workers(1), workers(2)
-        print(
-            f"smoke spec (4 trials): 1 worker {w1:.1f} s, 2 workers {w2:.1f} s "
-            f"(speed-up {w1 / w2:.2f}x)"
-        )
         result["smoke_wall_s"] = {"workers_1": w1, "workers_2": w2, "speedup": w1 / w2}
+        bc.show("smoke spec (4 trials), wall s", result["smoke_wall_s"])
     result["load_avg_end"] = os.getloadavg()[0]
     bc.write(args.out, result, args=args, seed=0)
     return 0

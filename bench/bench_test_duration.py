@@ -18,7 +18,6 @@ import os
 import subprocess
 import sys
 import tempfile
-import time
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -29,20 +28,15 @@ ROOT = bc.ROOT
 
 def parse_junit(path: Path) -> list[dict]:
     """One row per test case of a JUnit XML file: id, outcome, seconds."""
-    rows = []
-    for case in ET.parse(path).getroot().iter("testcase"):
-        outcome = "passed"
-        for tag in ("failure", "error", "skipped"):
-            if case.find(tag) is not None:
-                outcome = {"failure": "failed", "error": "error", "skipped": "skipped"}[tag]
-        rows.append(
-            {
-                "test": f"{case.get('classname', '')}::{case.get('name', '')}",
-                "outcome": outcome,
-                "seconds": round(float(case.get("time", 0.0)), 3),
-            }
-        )
-    return rows
+    outcomes = {"failure": "failed", "error": "error", "skipped": "skipped"}
+    return [
+        {
+            "test": f"{case.get('classname', '')}::{case.get('name', '')}",
+            "outcome": next((o for t, o in outcomes.items() if case.find(t) is not None), "passed"),
+            "seconds": round(float(case.get("time", 0.0)), 3),
+        }
+        for case in ET.parse(path).getroot().iter("testcase")
+    ]
 
 
 def run_tests(tests: list[str], marker: str | None) -> dict:
@@ -50,13 +44,11 @@ def run_tests(tests: list[str], marker: str | None) -> dict:
     with tempfile.TemporaryDirectory(prefix="bench-tests-") as td:
         xml = Path(td) / "junit.xml"
         cmd = [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider"]
-        if marker:
-            cmd += ["-m", marker]
-        cmd += ["--junitxml", str(xml), *tests]
+        cmd += ["-m", marker] * bool(marker) + ["--junitxml", str(xml), *tests]
         load_before = bc.loadavg()
-        w0, c0 = time.perf_counter(), bc.cpu_s(own=False)
-        proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
-        wall, cpu = time.perf_counter() - w0, bc.cpu_s(own=False) - c0
+        c0 = bc.cpu_s(own=False)
+        proc, wall = bc.timed(subprocess.run, cmd, cwd=ROOT, capture_output=True, text=True)
+        cpu = bc.cpu_s(own=False) - c0
         rows = parse_junit(xml) if xml.is_file() else []
     return {
         "command": " ".join(["python", *cmd[1:]]).replace(str(xml), "JUNIT.xml"),
@@ -86,9 +78,8 @@ def main(argv: list[str] | None = None) -> int:
     res = run_tests(args.tests, args.marker or None)
     for r in res["tests"]:
         print(f"  {r['outcome']:<7} {r['seconds']:>8.2f} s  {r['test']}")
-    print(
-        f"{res['summary']}: {res['wall_s']:.1f} s wall, {res['cpu_s']:.1f} s CPU "
-        f"(load {res['loadavg_before']} -> {res['loadavg_after']})"
+    bc.show(
+        res["summary"], {k: res[k] for k in ("wall_s", "cpu_s", "loadavg_before", "loadavg_after")}
     )
     files = sorted({ROOT / t.split("::")[0] for t in args.tests})
     bc.write(args.out, res, args=args, data=files)

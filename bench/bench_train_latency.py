@@ -14,7 +14,6 @@ from __future__ import annotations
 import os
 import platform
 import sys
-import time
 import warnings
 
 import torch
@@ -26,14 +25,7 @@ from vinet_lightning.models.vinet import VINet
 
 def _time(fn, iters: int, warmup: int = 5) -> dict[str, float]:
     with torch.inference_mode():
-        for _ in range(warmup):
-            fn()
-        ts = []
-        for _ in range(iters):
-            t0 = time.perf_counter()
-            fn()
-            ts.append(time.perf_counter() - t0)
-    return bc.ms(ts, ("median", "p90"), 3)
+        return bc.ms(bc.repeat(fn, iters, warmup=warmup), ("median", "p90"), 3)
 
 
 def bench(backbone: str, iters: int) -> dict:
@@ -73,16 +65,10 @@ def main(argv: list[str] | None = None) -> int:
     warnings.filterwarnings("ignore")
     torch.set_num_threads(a.threads)
     load0 = bc.loadavg()[:1]
-    rows = []
-    for name in a.backbones.split(","):
-        r = bench(name, a.iters)
-        rows.append(r)
-        print(
-            f"{name:<24} eager {r['eager']['median_ms']:8.2f} ms  torchscript "
-            f"{r['torchscript']['median_ms']:8.2f} ms  (x{r['speedup_torchscript']:.2f})  "
-            f"backbone {r['backbone_forward_features']['median_ms']:8.2f} ms = "
-            f"{100 * r['backbone_share_of_eager']:.0f}% of eager; IMU branch "
-            f"{r['imu_branch']['median_ms']:.2f} ms"
+    rows = [bench(name, a.iters) for name in a.backbones.split(",")]
+    for r in rows:  # the timed parts by their medians (ms)
+        bc.show(
+            r["backbone"], {k: v["median_ms"] if isinstance(v, dict) else v for k, v in r.items()}
         )
     res = {
         "command": bc.command(),

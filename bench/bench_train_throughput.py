@@ -6,9 +6,7 @@ and their medians (the CPU figure is the one to trust on a shared machine).
 
     python bench/bench_train_throughput.py [--batches 12 --batch-size 32 --rounds 3]
 
-Writes bench/results/train_throughput.json, with the load average before and after. The former
-comparison with a hand-written PyTorch loop (``bare_*`` and ``ratio_lightning_over_bare_*``) is
-dropped: a training loop has no place in bench/ (the product's loop is the one timed).
+Writes bench/results/train_throughput.json, with the load average before and after.
 """
 
 from __future__ import annotations
@@ -31,15 +29,10 @@ def make_batches(n: int, bs: int, cfg: VINetConfig) -> list[dict[str, torch.Tens
     out = []
     for i in range(n):
         label = torch.randint(0, cfg.num_classes, (bs,), generator=g)
-        out.append(
-            {
-                "image": torch.rand(bs, 3, cfg.patch_size, cfg.patch_size, generator=g),
-                "imu": torch.randn(bs, cfg.window, cfg.imu_dims, generator=g),
-                "label": label,
-                "semantic": label.clone(),
-                "index": torch.arange(i * bs, (i + 1) * bs),
-            }
-        )
+        image = torch.rand(bs, 3, cfg.patch_size, cfg.patch_size, generator=g)
+        imu = torch.randn(bs, cfg.window, cfg.imu_dims, generator=g)
+        index = torch.arange(i * bs, (i + 1) * bs)
+        out.append(dict(image=image, imu=imu, label=label, semantic=label.clone(), index=index))
     return out
 
 
@@ -63,18 +56,9 @@ def lightning_loop(cfg: VINetConfig, batches: list, warmup: int) -> tuple[float,
     no checkpointing; the module logs its loss terms and accuracy as in training)."""
     torch.manual_seed(0)
     timer = _Timer(warmup)
-    trainer = pl.Trainer(
-        max_epochs=1,
-        accelerator="cpu",
-        devices=1,
-        logger=False,
-        enable_checkpointing=False,
-        enable_progress_bar=False,
-        enable_model_summary=False,
-        limit_val_batches=0,
-        num_sanity_val_steps=0,
-        callbacks=[timer],
-    )
+    quiet = dict(logger=False, enable_checkpointing=False, enable_progress_bar=False)
+    quiet.update(enable_model_summary=False, limit_val_batches=0, num_sanity_val_steps=0)
+    trainer = pl.Trainer(max_epochs=1, accelerator="cpu", devices=1, callbacks=[timer], **quiet)
     loader = torch.utils.data.DataLoader(batches, batch_size=None, shuffle=False)
     trainer.fit(VINetModule(cfg), train_dataloaders=loader)
     return timer.seen / (timer.t1 - timer.t0), timer.seen / (timer.c1 - timer.c0)
@@ -111,9 +95,7 @@ def main(argv: list[str] | None = None) -> int:
         "torch_threads": torch.get_num_threads(),
         "loadavg_before_after": [*load0[:1], *bc.loadavg()[:1]],
     }
-    print(
-        f"median {res['median_samples_per_s']} samples/s, {res['median_samples_per_cpu_s']}/CPU s"
-    )
+    bc.show("median", {k: res[k] for k in ("median_samples_per_s", "median_samples_per_cpu_s")})
     bc.write(a.out, res, args=a, seed=0)
     return 0
 
