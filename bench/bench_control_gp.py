@@ -13,7 +13,6 @@ bench/results/bench_control_gp.json (with provenance).
 from __future__ import annotations
 
 import sys
-import time
 import warnings
 
 import numpy as np
@@ -54,15 +53,10 @@ def main(argv: list[str] | None = None) -> int:
     gs = load_gp_settings()
     gs = type(gs)(**{**gs.__dict__, "hyperopt_points": len(x)})
 
-    t0 = time.perf_counter()
-    ours = GaussianProcess.fit(x, y, gs, what="bench")
-    fit_ours = time.perf_counter() - t0
-    kernel = ConstantKernel(1.0, (1e-4, 1e4)) * RBF([1.0, 1.0], (1e-3, 1e3)) + WhiteKernel(
-        1e-2, (1e-9, 1e1)
-    )
-    sk = GaussianProcessRegressor(
-        kernel, normalize_y=False, n_restarts_optimizer=gs.restarts, random_state=0
-    )
+    ours, fit_ours = bc.timed(GaussianProcess.fit, x, y, gs, what="bench")
+    kernel = ConstantKernel(1.0, (1e-4, 1e4)) * RBF([1.0, 1.0], (1e-3, 1e3))
+    kernel += WhiteKernel(1e-2, (1e-9, 1e1))
+    sk = GaussianProcessRegressor(kernel, n_restarts_optimizer=gs.restarts, random_state=0)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         fit_sk = bc.best_of(lambda: sk.fit(x, y - y.mean()), 1)
@@ -121,19 +115,9 @@ def main(argv: list[str] | None = None) -> int:
         "loadavg_before": load0,
         "loadavg_after": bc.loadavg(),
     }
-    print(
-        f"GP ({args.terrain}, left PWM), {len(x)} pairs, {gs.restarts} restarts: fit ours "
-        f"{fit_ours:.2f} s, sklearn {fit_sk:.2f} s (x{fit_sk / fit_ours:.1f}); log ML ours "
-        f"{out['log_marginal_likelihood']['ours']}, sklearn "
-        f"{out['log_marginal_likelihood']['sklearn']}"
-    )
-    print(f"{'per query (µs)':<22}{'numpy':>10}{'torchscript':>13}{'sklearn':>10}")
-    for what, skw in WHATS:
-        print(
-            f"{what:<22}{us['numpy_' + what]:>10.2f}{us['torchscript_' + what]:>13.2f}"
-            f"{us['sklearn_' + skw]:>10.2f}"
-        )
-    print(f"max |mean| difference {out['max_abs_mean_diff']}; load {load0} -> {bc.loadavg()}")
+    print(f"GP ({args.terrain}, left PWM), {len(x)} pairs, {gs.restarts} restarts")
+    for key in ("fit_s", "log_marginal_likelihood", "max_abs_mean_diff", "per_query_us", "ratios"):
+        bc.show(key, out[key])
     bc.write(args.out, out, args=args, seed=0, data=f"excitation {args.terrain}")
     return 0
 

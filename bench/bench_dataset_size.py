@@ -19,6 +19,8 @@ from pathlib import Path
 
 import _common as bc
 
+FIELDS = ("path", "kind", "duration_s", "frames")  # what dataset.json says of each log
+
 
 def planned(profile: str) -> dict:
     """Per-log counts of ``profile``'s plan: path, kind, duration and camera frames."""
@@ -50,7 +52,7 @@ def summarise(logs: list[dict]) -> dict:
         "sim_s": round(sum(float(lg["duration_s"]) for lg in logs), 3),
         "frames": sum(int(lg.get("frames", 0)) for lg in logs),
         "by_kind": dict(sorted(kinds.items())),
-        "per_log": [{k: lg[k] for k in ("path", "kind", "duration_s", "frames")} for lg in logs],
+        "per_log": [{k: lg[k] for k in FIELDS} for lg in logs],
     }
 
 
@@ -64,17 +66,15 @@ def recorded(root: Path) -> dict:
     try:
         man = json.loads(man_path.read_text("utf-8"))
         logs = man["logs"]
-        for i, lg in enumerate(logs):
-            for key in ("path", "kind", "duration_s", "frames"):
-                if key not in lg:
-                    raise KeyError(f"logs[{i}].{key}")
+        bad = [f"logs[{i}].{k}" for i, lg in enumerate(logs) for k in FIELDS if k not in lg]
+        if bad:
+            raise KeyError(bad[0])
     except (ValueError, KeyError, TypeError) as exc:
         raise UserError(f"{man_path}: not a sim dataset manifest ({exc})") from None
     out = {"profile": man.get("profile"), "source": "dataset.json (recorded)", **summarise(logs)}
-    out["bytes"] = sum(
-        (root / lg["path"]).stat().st_size for lg in logs if (root / lg["path"]).is_file()
-    )
-    out["missing_logs"] = [lg["path"] for lg in logs if not (root / lg["path"]).is_file()]
+    have = [root / lg["path"] for lg in logs if (root / lg["path"]).is_file()]
+    out["bytes"] = sum(p.stat().st_size for p in have)
+    out["missing_logs"] = [lg["path"] for lg in logs if root / lg["path"] not in have]
     if man.get("profile"):
         try:
             plan = planned(man["profile"])

@@ -46,13 +46,10 @@ def summarise(lines: list[tuple[float, str]], t_start: float, t_end: float) -> d
     for i, (k, name, t) in enumerate(marks):
         t_next = marks[i + 1][2] if i + 1 < len(marks) else t_end
         steps.append({"step": k, "name": name, "seconds": round(t_next - t, 1)})
-    figures = {}
-    for key, rx in _FIGURES.items():
-        for _, line in lines:
-            m = rx.search(line)
-            if m:
-                figures[key] = float(m.group(1))
-                break
+    found = {
+        k: next((m for _, ln in lines if (m := rx.search(ln))), None) for k, rx in _FIGURES.items()
+    }
+    figures = {k: float(m.group(1)) for k, m in found.items() if m}
     total = t_end - t_start
     return {
         "total_s": round(total, 1),
@@ -90,10 +87,8 @@ def main() -> int:
     else:
         lines, t0 = [], time.monotonic()
         cmd = ["make", "demo", f"DEMO={args.demo}"]
-        with subprocess.Popen(
-            cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, bufsize=1
-        ) as proc:
-            assert proc.stdout is not None
+        pipe = dict(stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, bufsize=1)
+        with subprocess.Popen(cmd, cwd=ROOT, **pipe) as proc:
             for line in proc.stdout:
                 lines.append((time.monotonic(), line.rstrip("\n")))
                 sys.stdout.write(f"{dt.datetime.now():%H:%M:%S} {line}")
@@ -106,10 +101,7 @@ def main() -> int:
     result.update(how=how, loadavg_before=load_before, loadavg_after=bc.loadavg())
     for s in result["steps"]:
         print(f"  {s['step']:>2}/10 {s['seconds']:7.1f} s  {s['name']}")
-    print(
-        f"total {result['total_s']:.1f} s (aim {AIM_S:.0f} s: "
-        f"{'met' if result['aim_met'] else 'not met'}); figures {result['figures']}"
-    )
+    bc.show("total", {k: result[k] for k in ("total_s", "aim_s", "aim_met", "figures")})
     bc.write(args.out, result, args=vars(args))
     return 0
 

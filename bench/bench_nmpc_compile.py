@@ -24,6 +24,8 @@ from unittest import mock
 
 import _common as bc
 
+MEDIANS = ("wall_s", "generate_cpu_s", "compiler_cpu_s")
+
 
 def compile_once(settings, cc: str | None = None) -> dict:
     """One uncached ``compile_solver`` run: times, sizes, compiler; the library is loaded once."""
@@ -77,21 +79,13 @@ def main(argv: list[str] | None = None) -> int:
         runs = []
         for i in range(args.repeats):
             runs.append(compile_once(settings, args.cc))
-            r = runs[-1]
-            print(
-                f"repeat {i + 1}: {r['wall_s']:.1f} s wall, generate {r['generate_cpu_s']:.1f} s "
-                f"CPU, compiler {r['compiler_cpu_s']:.1f} s CPU; source "
-                f"{r['source_bytes'] / 1e6:.2f} MB, library {r['library_bytes'] / 1e6:.2f} MB"
-            )
+            bc.show(f"repeat {i + 1}", runs[-1])
     except UserError as exc:
         return bc.error(str(exc))
     res = {
         "settings": {"structure": list(settings.structure_key()), "qpsol": "daqp"},
         "runs": runs,
-        "median": {
-            k: statistics.median(r[k] for r in runs)
-            for k in ("wall_s", "generate_cpu_s", "compiler_cpu_s")
-        },
+        "median": {k: statistics.median(r[k] for r in runs) for k in MEDIANS},
         "loadavg_before": load_before,
         "loadavg_after": bc.loadavg(),
         "nice": os.nice(0),

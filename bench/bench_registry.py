@@ -85,10 +85,8 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     ckpt = Path(args.ckpt) if args.ckpt else _checkpoint(tmp, args.backbone)
     ctl = Path(args.controllers) if args.controllers else _controllers(tmp / "controllers")
-    print(
-        f"inputs ready in {time.perf_counter() - t0:.1f} s: {ckpt} "
-        f"({ckpt.stat().st_size / 1e6:.1f} MB), {ctl}"
-    )
+    ckpt_mb = ckpt.stat().st_size / 1e6
+    print(f"inputs ready in {time.perf_counter() - t0:.1f} s: {ckpt} ({ckpt_mb:.1f} MB), {ctl}")
     uri = f"sqlite:///{tmp / 'registry' / 'mlflow.db'}"
     store = open_store(uri)
     model_of = read_model_checkpoint(ckpt).model
@@ -103,9 +101,9 @@ def main(argv: list[str] | None = None) -> int:
     env.setdefault("OMP_NUM_THREADS", "1")
     cli = ["-m", "vinet_lightning.registry", "--tracking-uri", uri, "register"]
     cli += ["--ckpt", str(ckpt), "--controllers", str(ctl), "--name", "vinet"]
-    _, cli_s = bc.timed(
+    cli_s = bc.timed(
         subprocess.run, [sys.executable, *cli], check=True, env=env, capture_output=True
-    )
+    )[1]
     store.client.set_registered_model_alias("vinet", "champion", "1")
 
     mlflow.set_tracking_uri(uri)
@@ -131,9 +129,9 @@ def main(argv: list[str] | None = None) -> int:
     model_mb = [f.stat().st_size / 1e6 for f in arts if f.name == "model.ckpt"]
     ctl_mb = sum(f.stat().st_size for f in arts if "controllers" in f.parts) / 1e6
     res = {
-        "checkpoint_mb": ckpt.stat().st_size / 1e6,
+        "checkpoint_mb": ckpt_mb,
         "version_model_mb": statistics.median(model_mb),
-        "version_model_over_checkpoint": statistics.median(model_mb) / (ckpt.stat().st_size / 1e6),
+        "version_model_over_checkpoint": statistics.median(model_mb) / ckpt_mb,
         "version_controllers_mb": ctl_mb / (args.repeats + 1),
         "controllers": len(model_of.controllers_needed),
         "register_s_median": statistics.median(reg_s),
