@@ -106,37 +106,35 @@ def keep_rate(path: Path, readers: dict, seed: int, tmp: Path) -> dict:
     return res
 
 
-def throughput(path: Path, rounds: int, baseline=None) -> dict:
+def _count(read, path: Path) -> int:
+    """Messages ``read`` (a ``read_log``) gives of the log, its warnings silenced."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return sum(len(v) for v in read(path).times.values())
+
+
+def _mcap_count(path: Path, decoded: bool) -> int:
+    """Messages the ``mcap`` library's reader gives, raw or through the ROS 2 decoder."""
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
 
+    with path.open("rb") as fh:
+        r = make_reader(fh, decoder_factories=[DecoderFactory()] if decoded else ())
+        it = r.iter_decoded_messages if decoded else r.iter_messages
+        return sum(1 for _ in it(log_time_order=False))
+
+
+def throughput(path: Path, rounds: int, baseline=None) -> dict:
     from vinet_lightning.logs.reader import read_log
 
-    def count(read):
-        def run() -> int:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                return sum(len(v) for v in read(path).times.values())
-
-        return run
-
-    def mcap(decoded: bool):
-        def run() -> int:
-            with path.open("rb") as fh:
-                r = make_reader(fh, decoder_factories=[DecoderFactory()] if decoded else ())
-                it = r.iter_decoded_messages if decoded else r.iter_messages
-                return sum(1 for _ in it(log_time_order=False))
-
-        return run
-
-    runs = {"read_log": (count(read_log), rounds)}
+    runs = {"read_log": (_count, (read_log, path), rounds)}
     if baseline is not None:
-        runs["read_log_baseline"] = (count(baseline), rounds)
-    runs["mcap_iter_messages"] = (mcap(False), rounds)
-    runs["mcap_iter_decoded_messages"] = (mcap(True), max(1, rounds // 2))
+        runs["read_log_baseline"] = (_count, (baseline, path), rounds)
+    runs["mcap_iter_messages"] = (_mcap_count, (path, False), rounds)
+    runs["mcap_iter_decoded_messages"] = (_mcap_count, (path, True), max(1, rounds // 2))
     out = {}
-    for name, (fn, n_rounds) in runs.items():
-        n, best = fn(), bc.best_of(fn, n_rounds)
+    for name, (fn, fn_args, n_rounds) in runs.items():
+        n, best = fn(*fn_args), bc.best_of(fn, n_rounds, 1, fn_args)
         out[name] = {"s": best, "messages": n, "MB_per_s": path.stat().st_size / best / 1e6}
         out[name]["messages_per_s"] = n / best
     return out

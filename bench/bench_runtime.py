@@ -1,10 +1,7 @@
 """The on-robot control step over a replayed log, per perception backend: p50/p99 of the whole
-step (and of the steps that ran perception), each stage's share (perception, NMPC, patch), and
-batch-1 perception alone, at ``--threads`` intra-op threads (1: as on a shared robot CPU).
-
-The loop is the real one (``vinet_lightning.runtime.replay``) on each backend (``torchscript``,
-``onnxruntime``, ``pt2``, ``pt2_aoti``, and ``eager``: the raw-input model of ``--ckpt``), every
-backend on the same log. ``--backbone efficientnet_b0`` swaps the bundle's model for a
+step (and of the steps that ran perception), each stage's share, and batch-1 perception alone,
+at ``--threads`` intra-op threads, through the real loop (``runtime.replay``), every backend
+(``eager``: the raw-input model of ``--ckpt``) on the same log. ``--backbone efficientnet_b0`` swaps the bundle's model for a
 random-weight VINet with that backbone (latency does not depend on the weights), exported here,
 so a test-sized bundle times the paper's model; ``--aoti`` also compiles an AOTInductor package.
 
@@ -67,13 +64,8 @@ def main() -> int:
         "AOTInductor package (--aoti, or the bundle's)",
     )
     ap.add_argument("--ckpt", help="eager: the bundle's checkpoint (its raw-input model in memory)")
-    ap.add_argument(
-        "--aoti",
-        nargs="?",
-        const="compile",
-        help="pt2_aoti: compile an "
-        "AOTInductor package here (minutes), or use the package at this path",
-    )
+    aoti = "pt2_aoti: compile an AOTInductor package here (minutes), or use the one at this path"
+    ap.add_argument("--aoti", nargs="?", const="compile", help=aoti)
     ap.add_argument("--repeats", type=int, default=3, help="replays of the log per backend")
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--perception-calls", type=int, default=200)
@@ -103,8 +95,7 @@ def main() -> int:
                 spec, args.backbone, wanted, Path(td), args.aoti == "compile"
             )
             print(
-                f"exported {args.backbone} to {', '.join(files)} in "
-                f"{time.perf_counter() - t0:.0f} s"
+                f"exported {args.backbone} to {', '.join(files)} in {time.perf_counter() - t0:.0f} s"
             )
         else:
             files = {k: rb.bundle.path(v) for k, v in rb.manifest.formats.items()}
@@ -136,24 +127,14 @@ def main() -> int:
             per.warm_up(calls=5)
             lat = Latency()
             for k in range(args.repeats):
-                res = replay(
-                    rb,
-                    args.log,
-                    settings,
-                    say=None,
-                    perception=per,
-                    keep_steps=False,
-                    keep_samples=samples is None and k == 0,
-                )
+                keep = samples is None and k == 0
+                kw = dict(say=None, perception=per, keep_steps=False, keep_samples=keep)
+                res = replay(rb, args.log, settings, **kw)
                 for st, xs in res.loop.latency.samples.items():
                     lat.samples[st].extend(xs)
                 samples = samples or res.loop.samples
-            ts = []  # batch-1 perception alone, on the log's real samples
-            for i in range(args.perception_calls):
-                s = samples[i % len(samples)]
-                t0 = time.perf_counter()
-                per(s.t, s.patch, s.imu)
-                ts.append(time.perf_counter() - t0)
+            calls = [samples[i % len(samples)] for i in range(args.perception_calls)]
+            ts = [bc.timed(per, s.t, s.patch, s.imu)[1] for s in calls]  # batch 1, real samples
             ms = bc.ms(ts, ("median", "p99", "max"), 6)
             alone = {"p50": ms["median_ms"], "p99": ms["p99_ms"], "max": ms["max_ms"], "n": len(ts)}
             results[backend] = {"stages": lat.summary(), "perception_batch1_ms": alone}
