@@ -1,26 +1,15 @@
-"""Does the DDS node keep its rate, and what does it add to the in-process loop?
+"""Does the DDS node keep its rate, and what does it add to the in-process loop? (loopback)
 
-The headline (``headline`` in the result): over ≥ 60 s of a replay at real rate, the node's
-missed ticks (``counts.ticks_missed``), step overruns (``counts.step_overrun``) and its added
-latency per command, measured by the node itself from the newest input's DDS source timestamp to
-the ``/cmd_pwm`` write (``dds.added``, p50/p99). It is written only when the machine is quiet:
-the 1-minute load average ≤ 0.5 before the start (else ``headline: null`` and the reason), and a
-run of ≥ 60 s (``--duration``; the log is published again until then).
-
-Two further measurements on this CPU, on the loopback interface:
-
-1. **the node under a replay** (end to end): the DDS node (``runtime.dds_node``, its own
-   process) runs the bundle while this process publishes ``--log`` at real rate; the node
-   reports per sample the wire time (writer's source timestamp → taken by the node) and the
-   take + CDR decode time, per tick the time from the step's result to /cmd_pwm written (the
-   commands go first) and to all messages written; the same log replayed in-process gives the
-   loop's own step for comparison;
-2. **the transport alone** (no model, no real-time pacing): one IMU-sized sample written and
-   taken between two participants of this process, and the node core's ingest of a DDS IMU
-   message against the loop's own ``on_imu``; the tick's output messages built and written.
-
-Per stage, the input's wire + decode + node-core ingest time plus the PWM's build + write time
-are also reported (their p99 sum as ``added_p99_bound_ms``: a bound, not a measurement).
+Headline (``headline``): over >= 60 s of a replay at real rate (``--duration``; the log is
+published again until then), the node's missed ticks, step overruns and its own added latency per
+command, newest input's DDS source stamp → ``/cmd_pwm`` written (``dds.added``, p50/p99); taken
+only at a 1-minute load average <= 0.5 before the start (else ``headline: null`` and the reason).
+Also: 1. the node (``runtime.dds_node``, its own process) under that replay, per sample its wire
+time and take + CDR decode, per tick the step's result → /cmd_pwm and → all messages written,
+against the same log replayed in-process; 2. the transport alone: an IMU-sized sample written
+and taken between two participants of this process, the node core's IMU ingest against the
+loop's own, the tick's output messages built and written. Per stage the sums of p50s and of
+p99s of wire + decode + ingest + PWM write (``added_p99_bound_ms``: a bound, not a measurement).
 
     python bench/bench_dds_node.py --bundle dist/vinet-v1 --log logs/run.mcap [--duration 60]
 
@@ -114,8 +103,10 @@ def _transport(n: int) -> dict:
     for _ in range(n):
         t0 = time.perf_counter()
         w.write(msg)
-        while not b.take("imu"):
+        got = []
+        while not got:
             b.wait(0.1)
+            got = b.take("imu")
         wire.append(time.perf_counter() - t0)
         time.sleep(0.002)
     a.close()
@@ -141,7 +132,10 @@ def _core_costs(rb, settings, tmap, n: int) -> dict:
         imu_t.header.stamp.sec, imu_t.header.stamp.nanosec = int(t), round((t % 1) * 1e9)
         imu_t.linear_acceleration.z = 9.81 + 0.01 * np.sin(k)
         core_s.append(bc.timed(core.on_message, "imu", imu_t, t)[1])
-        loop_s.append(bc.timed(loop.on_imu, np.array([t + 1e-4]), M.imu_sample(imu_t)[None])[1])
+        # the loop's own ingest, the message's conversion included (as the core does it)
+        t0 = time.perf_counter()
+        loop.on_imu(np.array([t + 1e-4]), M.imu_sample(imu_t)[None])
+        loop_s.append(time.perf_counter() - t0)
     bus = DdsBus(230 + os.getpid() % 2)
     for key, (topic, typ) in OUTPUTS.items():
         bus.writer(key, topic, typ)
