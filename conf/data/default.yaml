@@ -23,8 +23,8 @@ pairing:
   mode: nearest              # nearest: window centred on when odometry passes the patch centre (training)
                              # same_time: window ending at the frame's time: all the robot can compute; train
                              #   with it (--data.init_args.pairing same_time) and the robot sees the training's
-                             #   inputs. The model's PerceptionSpec records the mode; deploy and the runtime
-                             #   note a nearest-trained model (bench/bench_pairing_skew.py: what it costs)
+                             #   inputs. The model's description records the mode; deploy and the runtime
+                             #   note a nearest-trained model (sweep.analysis pairing-skew: what it costs)
   max_distance_m: 0.15       # nearest: the robot must pass within this of the patch centre ...
   max_search_s: 15.0         # ... within this time after the frame; else the frame is dropped
 labels:

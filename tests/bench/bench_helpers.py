@@ -12,7 +12,7 @@ BENCH = Path(__file__).resolve().parents[2] / "bench"
 
 def load_bench(name: str) -> ModuleType:
     """``bench/<name>.py`` executed as a fresh module; bench/ goes on ``sys.path`` first, so its
-    sibling imports (``coupling_verdicts``, ``bench_coupling_diagnosis``) resolve."""
+    sibling imports (``_common``) resolve."""
     if str(BENCH) not in sys.path:
         sys.path.insert(0, str(BENCH))
     spec = importlib.util.spec_from_file_location(name, BENCH / f"{name}.py")

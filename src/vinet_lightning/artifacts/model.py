@@ -242,7 +242,8 @@ class ModelDescription:
             f"the model was trained with `pairing: {self.pairing}` (the IMU window of when the "
             f"robot is over the patch); the robot can only compute `{run_time_pairing}` (the "
             "window ending at the frame), so its inputs differ from the training's; retrain with "
-            "`--data.init_args.pairing same_time` (bench/bench_pairing_skew.py measures the cost)"
+            "`--data.init_args.pairing same_time` (`python -m vinet_lightning.sweep.analysis "
+            "pairing-skew` measures the cost)"
         )
 
     def code_note(self, current: str) -> str | None:
