@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 import _common as bc
@@ -40,9 +39,8 @@ def time_import(src: Path, workers: int) -> dict:
         out["import_partitions_s"] = round(res.seconds, 2)
         out["partitions"] = len(res.written)
         cfg = load_prep_config(PREP, cache_dir=str(Path(tmp) / "cache"), workers=workers)
-        t0 = time.perf_counter()
-        cs = build_cache([str(Path(tmp) / "parts")], cfg, progress=False)
-        out["cache_partitions_s"] = round(time.perf_counter() - t0, 2)
+        cs, seconds = bc.timed(build_cache, [str(Path(tmp) / "parts")], cfg, progress=False)
+        out["cache_partitions_s"] = round(seconds, 2)
         out["windows"] = int(sum(int(e.meta["samples"]) for e in cs.entries))
     return out
 

@@ -75,14 +75,8 @@ def quiet_reason(load1: float, duration: float) -> str | None:
 def headline(node: dict) -> dict:
     """The node's own figures: missed ticks, overruns, added latency (source stamp → write)."""
     c, added = node["counts"], node["dds"]["added"]
-    return {
-        "ticks": node["ticks"],
-        "ticks_missed": c.get("ticks_missed", 0),
-        "step_overrun": c.get("step_overrun", 0),
-        "added_p50_ms": added.get("p50_ms"),
-        "added_p99_ms": added.get("p99_ms"),
-        "added_n": added["n"],
-    }
+    out = {"ticks": node["ticks"], **{k: c.get(k, 0) for k in ("ticks_missed", "step_overrun")}}
+    return {**out, **{f"added_{k}": added.get(k) for k in ("p50_ms", "p99_ms", "n")}}
 
 
 def _transport(n: int) -> dict:

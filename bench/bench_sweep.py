@@ -24,7 +24,6 @@ import platform
 import statistics
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 import optuna
@@ -94,9 +93,7 @@ def _phases(t: dict[str, float]) -> dict[str, float]:
 def overhead(args: argparse.Namespace) -> dict:
     with _in_temp("bench-sweep-") as tmp:
         spec = _spec(tmp, args.n_train, args.epochs, args.trials)
-        t0 = time.time()
-        out = run_sweep(str(spec), progress=False)
-        wall = time.time() - t0
+        out, wall = bc.timed(run_sweep, str(spec), progress=False)
         storage = f"sqlite:///{tmp / 'registry/optuna.db'}"
         study = optuna.load_study(study_name=out["study"], storage=storage)
     out = _summarise(study)
@@ -139,9 +136,7 @@ def real_study(name: str, storage: str, out: Path) -> int:
 
 def workers(n: int) -> float:
     with _in_temp(f"bench-sweep-w{n}-"):
-        t0 = time.time()
-        run_sweep("smoke", workers=n, progress=False, table=False)
-        return time.time() - t0
+        return bc.timed(run_sweep, "smoke", workers=n, progress=False, table=False)[1]
 
 
 def main() -> int:
