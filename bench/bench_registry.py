@@ -22,37 +22,9 @@ import time
 from pathlib import Path
 
 import _common as bc
+from vinet_lightning.testing.checkpoints import paper_checkpoint
 
 KNOWN = ["black_carpet", "concrete", "grass", "soil", "mulch"]
-
-
-def _checkpoint(out: Path, backbone: str) -> Path:
-    """A real VINet checkpoint at the real input sizes (1 training step; the paper's classes,
-    catalog and non-trivial IMU statistics in its datamodule state)."""
-    import torch
-
-    from vinet_lightning.lit.module import VINetModule
-    from vinet_lightning.models.config import VINetConfig
-    from vinet_lightning.terrains import load_catalog
-    from vinet_lightning.testing.checkpoints import fit_one_step
-    from vinet_lightning.testing.synthetic_data import SyntheticDataModule
-
-    net = VINetConfig(num_classes=5, backbone=backbone, patch_size=128, imu_dims=8, window=60)
-    model = VINetModule(net=net)
-    sizes = dict(n_train=40, n_val=4, n_test=4, unknown_terrains=0, batch_size=4)
-    dm = SyntheticDataModule(num_classes=5, patch_size=128, **sizes)
-    trainer = fit_one_step(model, dm, out)
-    cat = load_catalog("paper")
-    model.class_names = list(cat.known)
-    model.catalog = cat.to_dict()
-    dm.imu_mean = [0.01, -0.002, 9.8, 0.0, 0.0, 0.01, 0.5, 0.52]
-    dm.imu_std = [0.3, 0.2, 0.08, 0.05, 0.05, 0.12, 0.15, 0.16]
-    path = out / "bench.ckpt"
-    trainer.save_checkpoint(path)
-    raw = torch.load(path, map_location="cpu", weights_only=True)
-    raw["SyntheticDataModule"].update(catalog=cat.to_dict(), label_map={}, imu_channels=8)
-    torch.save(raw, path)
-    return path
 
 
 def _controllers(out: Path) -> Path:
@@ -83,7 +55,7 @@ def main(argv: list[str] | None = None) -> int:
 
     tmp = Path(tempfile.mkdtemp(prefix="bench-registry-"))
     t0 = time.perf_counter()
-    ckpt = Path(args.ckpt) if args.ckpt else _checkpoint(tmp, args.backbone)
+    ckpt = Path(args.ckpt) if args.ckpt else paper_checkpoint(tmp / "bench.ckpt", args.backbone)
     ctl = Path(args.controllers) if args.controllers else _controllers(tmp / "controllers")
     ckpt_mb = ckpt.stat().st_size / 1e6
     print(f"inputs ready in {time.perf_counter() - t0:.1f} s: {ckpt} ({ckpt_mb:.1f} MB), {ctl}")

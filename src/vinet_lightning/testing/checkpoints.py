@@ -10,7 +10,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-__all__ = ["fit_one_step", "tiny_net"]
+__all__ = ["fit_one_step", "paper_checkpoint", "tiny_net"]
 
 
 def tiny_net(num_classes: int, window: int = 60) -> Any:
@@ -49,3 +49,31 @@ def fit_one_step(model: Any, datamodule: Any, root: Path) -> Any:
     )
     trainer.fit(model, datamodule=datamodule)
     return trainer
+
+
+def paper_checkpoint(path: Path, backbone: str = "efficientnet_b0") -> Path:
+    """A real VINet checkpoint at ``path`` at the real input sizes (128 px, 8 IMU channels, 60
+    samples), fitted one step on synthetic tensors, carrying the paper's classes and catalog and
+    non-trivial IMU statistics in its datamodule state (what the registry reads)."""
+    import torch
+
+    from vinet_lightning.lit.module import VINetModule
+    from vinet_lightning.models.config import VINetConfig
+    from vinet_lightning.terrains import load_catalog
+    from vinet_lightning.testing.synthetic_data import SyntheticDataModule
+
+    net = VINetConfig(num_classes=5, backbone=backbone, patch_size=128, imu_dims=8, window=60)
+    model = VINetModule(net=net)
+    sizes = dict(n_train=40, n_val=4, n_test=4, unknown_terrains=0, batch_size=4)
+    dm = SyntheticDataModule(num_classes=5, patch_size=128, **sizes)
+    trainer = fit_one_step(model, dm, path.parent)
+    cat = load_catalog("paper")
+    model.class_names = list(cat.known)
+    model.catalog = cat.to_dict()
+    dm.imu_mean = [0.01, -0.002, 9.8, 0.0, 0.0, 0.01, 0.5, 0.52]
+    dm.imu_std = [0.3, 0.2, 0.08, 0.05, 0.05, 0.12, 0.15, 0.16]
+    trainer.save_checkpoint(path)
+    raw = torch.load(path, map_location="cpu", weights_only=True)
+    raw["SyntheticDataModule"].update(catalog=cat.to_dict(), label_map={}, imu_channels=8)
+    torch.save(raw, path)
+    return path
