@@ -133,8 +133,8 @@ def test_a_study_from_before_the_version_is_taken_with_a_line_and_re_stamped(wor
 def test_a_cell_whose_dataset_changes_is_refused_naming_both(workdir, storage):
     study = open_study(_spec(workdir), storage, "d", None)
     assert check_data(study, "cellA", "aaaa") is None  # first trial of the cell: stamped
-    assert check_data(study, "cellA", "aaaa") is None  # another seed, same data
-    assert check_data(study, "cellB", "bbbb") is None  # another cell may read other samples
+    assert check_data(study, "cellA", "aaaa") is None  # a rerun of the cell on the same data
+    assert check_data(study, "cellB", "bbbb") is None  # another cell (or seed) may read other
     assert check_data(study, "cellA", "unknown") is None  # not recorded: not judged
     msg = check_data(study, "cellA", "cccc")
     assert msg is not None and "cccc" in msg and "aaaa" in msg and "'d'" in msg

@@ -18,6 +18,7 @@ EPILOG = """examples:
   python -m vinet_lightning.sweep run ablation_cls5 --profile cpu_smoke --workers 2
   python -m vinet_lightning.sweep status ablation_cls5 --profile cpu_smoke
   python -m vinet_lightning.sweep table ablation_cls5 --profile cpu_smoke
+  python -m vinet_lightning.sweep prune ablation_cls5 --profile cpu_smoke --keep-top 3
   # many machines: one PostgreSQL for the study, one MLflow server; on every machine:
   MLFLOW_TRACKING_URI=http://mlflow-host:5000 python -m vinet_lightning.sweep run \\
       cls5_comparison --storage postgresql://sweep:secret@db-host/optuna --no-table
@@ -64,6 +65,18 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--check", action="store_true", help="only validate the spec and the storage")
     s = sub.add_parser("status", help="trials per state, failures with their reasons, running ones")
     common(s)
+    pr = sub.add_parser(
+        "prune", help="delete the weights of every trial but the K best (metrics and runs stay)"
+    )
+    common(pr)
+    pr.add_argument(
+        "--keep-top",
+        type=int,
+        required=True,
+        metavar="K",
+        help="trials whose weights stay, best first by the spec's objective; a registered "
+        "version's weights are never deleted (the prune is refused)",
+    )
     t = sub.add_parser("table", help="render the table and plots of the study now")
     common(t)
     t.add_argument(

@@ -1,5 +1,5 @@
 """The commands of ``python -m vinet_lightning.sweep`` (parsed by :mod:`~.sweep.arguments`):
-``run`` (or ``run --check``: the spec and the storage only), ``status`` and ``table``."""
+``run`` (or ``run --check``: the spec and the storage only), ``status``, ``prune`` and ``table``."""
 
 from __future__ import annotations
 
@@ -43,6 +43,9 @@ def run_command(args: argparse.Namespace) -> int:
         print(f"study {out['study']}: {states}; {out['wall_s']:.1f} s here")
         for f in out["files"]:
             print(f"  {f}")
+        return 0
+    if args.command == "prune":
+        driver.prune(args.spec, args.keep_top, args.storage, args.study, args.profile)
         return 0
     if args.command == "status":
         print(driver.status(args.spec, args.storage, args.study, args.profile))

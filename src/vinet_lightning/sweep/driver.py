@@ -1,4 +1,4 @@
-"""``run``, ``status`` and ``table`` of a sweep: one command for one worker or many, any machine."""
+"""``run``, ``status``, ``prune``, ``table`` of a sweep: one command for one worker or many."""
 
 from __future__ import annotations
 
@@ -17,6 +17,7 @@ from optuna.trial import TrialState
 from vinet_lightning.errors import UserError
 from vinet_lightning.sweep import tracking
 from vinet_lightning.sweep.plots import write_plots
+from vinet_lightning.sweep.prune import PruneResult, prune_study
 from vinet_lightning.sweep.results import write_tables
 from vinet_lightning.sweep.selection import resolve
 from vinet_lightning.sweep.spec import SweepSpec, load_spec
@@ -26,7 +27,7 @@ from vinet_lightning.sweep.validate import validate_spec
 from vinet_lightning.sweep.worker import SweepContext, Worker
 from vinet_lightning.sweep.zygote import Zygote
 
-__all__ = ["render", "run_sweep", "status", "study_name_for"]
+__all__ = ["prune", "render", "run_sweep", "status", "study_name_for"]
 
 
 def study_name_for(spec: SweepSpec, profile: str | None, study: str | None) -> str:
@@ -302,3 +303,15 @@ def table(
     states = Counter(t.state for t in s.get_trials(deepcopy=False))
     finished = not states[TrialState.RUNNING] and not states[TrialState.WAITING]
     return render(s, spec, Path(results_dir), c, finished and bool(states[TrialState.COMPLETE]))
+
+
+def prune(
+    spec_name: str,
+    keep_top: int,
+    storage: str | None = None,
+    study: str | None = None,
+    profile: str | None = None,
+) -> PruneResult:
+    """Delete the weights of every trial of the study but its ``keep_top`` best (sweep/prune.py)."""
+    _spec, s = _load_existing(spec_name, storage, study, profile)
+    return prune_study(s, _mlflow_client(), keep_top)

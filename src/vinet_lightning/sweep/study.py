@@ -41,7 +41,7 @@ __all__ = [
 LIVE = (TrialState.WAITING, TrialState.RUNNING, TrialState.COMPLETE, TrialState.PRUNED)
 #: a cell whose trial died with its worker this many times is left alone (something kills it)
 MAX_LOST = 3
-#: study user attrs: per field of the fingerprint its digest; per cell (group) its dataset
+#: study user attrs: per field of the fingerprint its digest; per cell (key) its dataset
 FIELDS_ATTR = "fingerprint_fields"
 DATA_ATTR = "data_fingerprints"
 
@@ -140,25 +140,26 @@ def _refusal(name: str, spec: SweepSpec, attrs: dict[str, Any], fields: dict[str
     )
 
 
-def check_data(study: optuna.Study, group: str, data_fingerprint: str | None) -> str | None:
+def check_data(study: optuna.Study, cell: str, data_fingerprint: str | None) -> str | None:
     """Stamp a cell's dataset fingerprint on its first finished trial (the study's user attr
-    ``data_fingerprints``: group -> fingerprint; it is known only once a training has read its
-    data); for a later trial of the cell whose data differs, the reason to refuse it (else None).
-    A trial that recorded no fingerprint (``unknown``) is neither stamped nor refused."""
+    ``data_fingerprints``: cell key -> fingerprint; it is known only once a training has read
+    its data, and it may depend on the seed: the synthetic data's does); for a later trial of
+    the cell (a rerun) whose data differs, the reason to refuse it (else None). A trial that
+    recorded no fingerprint (``unknown``) is neither stamped nor refused."""
     if not data_fingerprint or data_fingerprint == "unknown":
         return None
     with study_lock(study._storage, study.study_name):
         stamped = dict(study.user_attrs.get(DATA_ATTR) or {})
-        seen = stamped.get(group)
+        seen = stamped.get(cell)
         if seen is None:
-            stamped[group] = data_fingerprint
+            stamped[cell] = data_fingerprint
             study.set_user_attr(DATA_ATTR, stamped)
             return None
     if seen == data_fingerprint:
         return None
     return (
-        f"study {study.study_name!r}: this trial read dataset {data_fingerprint}, the cell's "
-        f"earlier trials dataset {seen}: the data changed under the study; its results would "
+        f"study {study.study_name!r}: this trial read dataset {data_fingerprint}, the same "
+        f"cell's earlier trial dataset {seen}: the data changed under the study; its results would "
         "not be comparable. Give a new name with --study NAME (or restore the data)."
     )
 

@@ -2,7 +2,8 @@
 
 The worker writes the job (command, CLI arguments, study, trial id, MLflow run id) and waits;
 this process runs the real training CLI (``fit``, then ``test`` of the best checkpoint when a test
-metric is wanted, or ``svm``) with :class:`~.reporter.TrialReporter` added, and writes
+metric is wanted, or ``svm``) with :class:`~.reporter.TrialReporter` added and one checkpoint
+kept (:func:`keep_best_weights_only`), and writes
 ``result.json`` atomically: state, metrics, reason, time stamps. A crash here cannot take the
 sweep down; the worker turns a missing result into a failed trial with the log's last lines.
 """
@@ -24,7 +25,7 @@ T0 = time.time()
 PREBUILT: tuple[Any, dict] | None = None
 os.environ.setdefault("JSONARGPARSE_DEPRECATION_WARNINGS", "off")
 
-__all__ = ["main", "run_job"]
+__all__ = ["keep_best_weights_only", "main", "run_job"]
 
 
 def _die_with_parent(parent_pid: int) -> None:
@@ -48,6 +49,20 @@ def _floats(metrics: dict[str, Any]) -> dict[str, float]:
     return out
 
 
+def keep_best_weights_only(callbacks: list) -> None:
+    """A sweep trial keeps one checkpoint: its best epoch, weights only (no optimizer state, no
+    ``last.ckpt``); the MLflow logger logs it as the run's ``best/best.ckpt`` artifact, the copy
+    ``registry register --study --best`` reads, and the worker empties the run folder after."""
+    from lightning.pytorch.callbacks import ModelCheckpoint
+
+    for cb in callbacks:
+        if isinstance(cb, ModelCheckpoint):
+            cb.save_last = False
+            cb.save_weights_only = True
+            if cb.monitor:  # the best epoch only
+                cb.save_top_k = 1
+
+
 def _fit(job: dict, reporter: Any) -> dict[str, Any]:
     from vinet_lightning.lit.cli import VINetCLI, cli
 
@@ -61,7 +76,9 @@ def _fit(job: dict, reporter: Any) -> dict[str, Any]:
             super().setup_parser(add_subcommands, main_kwargs, sub_kwargs)
 
         def _instantiate_trainer(self, config: dict, callbacks: list) -> Any:
-            return super()._instantiate_trainer(config, [*callbacks, reporter])
+            trainer = super()._instantiate_trainer(config, [*callbacks, reporter])
+            keep_best_weights_only(trainer.callbacks)
+            return trainer
 
     times: dict[str, float] = {"imported": time.time()}
     c = cli(["fit", *job["args"]], cli_class=SweepTrialCLI)

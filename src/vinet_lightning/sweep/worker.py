@@ -33,7 +33,7 @@ from vinet_lightning.sweep.storage import public_url
 from vinet_lightning.sweep.study import cell_of, check_data, claim_next
 from vinet_lightning.sweep.zygote import Zygote
 
-__all__ = ["SweepContext", "Worker", "trial_args"]
+__all__ = ["SweepContext", "Worker", "drop_checkpoints", "trial_args"]
 
 #: seconds a training gets to stop after Ctrl-C before it is killed
 STOP_GRACE_S = 60
@@ -78,6 +78,16 @@ def trial_args(
     for key, value in settings.items():
         args += [f"--{key}", cli_value(value)]
     return args
+
+
+def drop_checkpoints(trial_dir: Path) -> int:
+    """Delete every checkpoint of an ended trial's run folder (its best weights are the MLflow
+    run's artifact; a lost or interrupted trial reruns its cell); returns the bytes freed."""
+    freed = 0
+    for f in trial_dir.rglob("*.ckpt"):
+        freed += f.stat().st_size
+        f.unlink()
+    return freed
 
 
 def suggest_search(trial: optuna.Trial, spec: SweepSpec) -> dict[str, Any]:
@@ -239,6 +249,7 @@ class Worker(threading.Thread):
             res["traceback"] = _tail(log_path)
         if ctx.stop.is_set() and res.get("state") == "failed":
             res["kind"] = "interrupted"
+        drop_checkpoints(trial_dir)
         return self._finish(trial, res, run_id, log_path, t_claim, t_spawn, t_exit)
 
     def _launcher(self) -> Zygote | None:
@@ -318,8 +329,8 @@ class Worker(threading.Thread):
                 f"(logged: {sorted(metrics)[:20]})"
             )
         refused = None
-        if state == "complete" and trial.user_attrs.get("group") is not None:
-            refused = check_data(study, str(trial.user_attrs["group"]), self._data_of(run_id))
+        if state == "complete" and trial.user_attrs.get("cell") is not None:
+            refused = check_data(study, str(trial.user_attrs["cell"]), self._data_of(run_id))
             if refused:
                 state, res["kind"], res["reason"] = "failed", "error", refused
         times = dict(res.get("times") or {})
