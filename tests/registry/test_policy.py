@@ -130,7 +130,8 @@ def _demo_step_7(store, tmp_path, capsys) -> tuple[str, str]:
     out = tmp_path / "demo" / "model_ref"
     capsys.readouterr()
     main(["--tracking-uri", store.uri, "promote", "vinet", "latest", "--alias", "champion",
-          "--else-alias", "candidate", "--policy", str(DEMO_POLICY), "--ref-out", str(out)])  # fmt: skip
+          "--else-alias", "candidate", "--policy", str(DEMO_POLICY),
+          "--ref-out", str(out)])  # fmt: skip
     return out.read_text().strip(), capsys.readouterr().out
 
 

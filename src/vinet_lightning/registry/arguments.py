@@ -11,7 +11,7 @@ EPILOG = """examples:
   python -m vinet_lightning.registry register --ckpt runs/cls5/checkpoints/best.ckpt --controllers DIR
   python -m vinet_lightning.registry register --study cls5_backbones --best --controllers DIR
   python -m vinet_lightning.registry promote vinet 3 --alias champion
-  python -m vinet_lightning.registry promote vinet latest --alias champion --else-alias candidate --ref-out out/ref
+  python -m vinet_lightning.registry promote vinet latest --alias champion --else-alias candidate
   python -m vinet_lightning.registry list
   python -m vinet_lightning.registry show vinet@champion
 
