@@ -6,8 +6,8 @@ base modules beside them (``base``), and ``bench/``; lines are counted as ``wc -
 functions and those under ``TYPE_CHECKING`` included (the AST is walked); a circle is a strongly
 connected component of more than one node, among modules and among rooms. A deferred import is an
 import statement inside a function (it runs when the function is called, not when the module is
-imported); a lazy face is a module-level ``__getattr__``. ``tests/test_house.py`` checks the
-circles with the same graph code (``import_graph``, ``circles``, ``unit``).
+imported); a lazy face is a module-level ``__getattr__``. The graph and its circles are read by
+tests/house_graph.py, the code tests/test_house.py checks them with.
 
     python bench/bench_house.py --root /path/to/a/checkout --out bench/results/house_before.json
     python bench/bench_house.py --out bench/results/house_after.json   # this checkout
@@ -25,99 +25,9 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parents[1]
 FUNCTIONS = (ast.FunctionDef, ast.AsyncFunctionDef, ast.Lambda)
-
-
-def module_name(path: Path, pkg: Path) -> str:
-    """``src/vinet_lightning/a/b.py`` -> ``vinet_lightning.a.b`` (a package's ``__init__`` is
-    the package) for ``pkg`` = ``src/vinet_lightning``."""
-    parts = list(path.relative_to(pkg.parent).with_suffix("").parts)
-    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
-
-
-def import_graph(pkg: Path) -> dict[str, set[str]]:
-    """Module -> the project modules it imports anywhere in its code (top level, in functions,
-    under TYPE_CHECKING); ``from pkg import name`` counts as pkg.name when that is a module."""
-    files = {module_name(p, pkg): p for p in pkg.rglob("*.py")}
-    graph: dict[str, set[str]] = {}
-    for mod, path in files.items():
-        deps: set[str] = set()
-        for node in ast.walk(ast.parse(path.read_text("utf-8"), str(path))):
-            if isinstance(node, ast.Import):
-                names = [a.name for a in node.names]
-            elif isinstance(node, ast.ImportFrom):
-                base = node.module or ""
-                if node.level:
-                    here = mod.split(".") if path.name == "__init__.py" else mod.split(".")[:-1]
-                    here = here[: len(here) - (node.level - 1)]
-                    base = ".".join(here + ([node.module] if node.module else []))
-                names = [
-                    f"{base}.{a.name}" if f"{base}.{a.name}" in files else base for a in node.names
-                ]
-            else:
-                continue
-            for name in names:
-                while name and name not in files:  # an attribute: the module that holds it
-                    name = name.rpartition(".")[0]
-                if name and name != mod:
-                    deps.add(name)
-        graph[mod] = deps
-    return graph
-
-
-def circles(graph: dict[str, set[str]]) -> list[list[str]]:
-    """The strongly connected components with more than one node (Tarjan, iterative)."""
-    index: dict[str, int] = {}
-    low: dict[str, int] = {}
-    stack: list[str] = []
-    on_stack: set[str] = set()
-    out: list[list[str]] = []
-    for root in sorted(graph):
-        if root in index:
-            continue
-        work = [(root, iter(sorted(graph[root])))]
-        index[root] = low[root] = len(index)
-        stack.append(root)
-        on_stack.add(root)
-        while work:
-            v, it = work[-1]
-            w = next(it, None)
-            if w is not None:
-                if w not in index:
-                    index[w] = low[w] = len(index)
-                    stack.append(w)
-                    on_stack.add(w)
-                    work.append((w, iter(sorted(graph.get(w, ())))))
-                elif w in on_stack:
-                    low[v] = min(low[v], index[w])
-                continue
-            work.pop()
-            if work:
-                low[work[-1][0]] = min(low[work[-1][0]], low[v])
-            if low[v] == index[v]:
-                comp = []
-                while True:
-                    w = stack.pop()
-                    on_stack.discard(w)
-                    comp.append(w)
-                    if w == v:
-                        break
-                if len(comp) > 1:
-                    out.append(sorted(comp))
-    return sorted(out)
-
-
-def unit(module: str) -> str:
-    """The package (vinet_lightning.<pkg>) or base module a module belongs to."""
-    return ".".join(module.split(".")[:2])
-
-
-def package_graph(graph: dict[str, set[str]]) -> dict[str, set[str]]:
-    """The module graph folded onto packages (and base modules): unit -> the other units it
-    imports."""
-    out: dict[str, set[str]] = {}
-    for mod, deps in graph.items():
-        out.setdefault(unit(mod), set()).update(unit(d) for d in deps if unit(d) != unit(mod))
-    return out
+# the one import-graph reader, shared with tests/test_house.py
+sys.path.append(str(HERE / "tests"))
+from house_graph import circles, import_graph, package_graph  # noqa: E402
 
 
 def wc_lines(path: Path) -> int:

@@ -15,9 +15,10 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 PKG = ROOT / "src" / "vinet_lightning"
-# the one import-graph reader: bench/bench_house.py sizes the house (circles included) with it
+# the one import-graph reader (tests/house_graph.py); bench/bench_house.py sizes the house with it
 sys.path.insert(0, str(ROOT / "bench"))
-from bench_house import circles, import_graph, package_graph, size  # noqa: E402
+from bench_house import size  # noqa: E402
+from house_graph import circles, import_graph, package_graph  # noqa: E402
 
 
 def _packages() -> list[str]:
