@@ -19,6 +19,7 @@ from typing import Any
 from urllib.parse import unquote, urlparse
 
 import optuna
+from mlflow.store.artifact.artifact_repository_registry import get_artifact_repository
 from optuna.trial import TrialState
 
 from vinet_lightning.errors import UserError
@@ -78,8 +79,6 @@ def prune_study(
 ) -> PruneResult:
     """Keep the weights of the ``keep_top`` best completed trials (by the study's objective);
     delete every other trial's. UserError, nothing deleted, if one of them backs a version."""
-    from mlflow.store.artifact.artifact_repository_registry import get_artifact_repository
-
     if keep_top < 0:
         raise UserError(f"--keep-top {keep_top}: give 0 or more trials to keep")
     ranked = _ranked(study)
