@@ -63,6 +63,11 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--no-table", action="store_true", help="do not render the table at the end")
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
     r.add_argument("--check", action="store_true", help="only validate the spec and the storage")
+    r.add_argument(
+        "--force",
+        action="store_true",
+        help="start even when the disk estimate exceeds the free space (or cannot be made)",
+    )
     s = sub.add_parser("status", help="trials per state, failures with their reasons, running ones")
     common(s)
     pr = sub.add_parser(

@@ -38,6 +38,7 @@ def run_command(args: argparse.Namespace) -> int:
             runs_dir=args.runs,
             table=not args.no_table,
             progress=not args.no_progress,
+            force=args.force,
         )
         states = ", ".join(f"{n} {k.lower()}" for k, n in sorted(out["states"].items()))
         print(f"study {out['study']}: {states}; {out['wall_s']:.1f} s here")

@@ -15,7 +15,7 @@ import optuna
 from optuna.trial import TrialState
 
 from vinet_lightning.errors import UserError
-from vinet_lightning.sweep import tracking
+from vinet_lightning.sweep import disk, tracking
 from vinet_lightning.sweep.plots import write_plots
 from vinet_lightning.sweep.prune import PruneResult, prune_study
 from vinet_lightning.sweep.results import write_tables
@@ -148,12 +148,15 @@ def run_sweep(
     runs_dir: str | Path = "runs/sweeps",
     table: bool = True,
     progress: bool = True,
+    force: bool = False,
 ) -> dict[str, Any]:
     """Validate, then work on the study until nothing is left to run; render its table.
 
     Every check (spec, CLI keys, metrics, data, storage, MLflow) happens before any trial runs.
     Ctrl-C stops the running trainings (their cells rerun next time) and raises
-    KeyboardInterrupt.
+    KeyboardInterrupt. Before it, the study's disk use is estimated (sweep/disk.py): refused
+    when it will not fit the free space, unless ``force``; ``results_dir/<study>/disk.json``
+    records it and the bytes per trial at the end.
     """
     if workers < 1:
         raise UserError(f"--workers {workers}: give 1 or more")
@@ -170,6 +173,7 @@ def run_sweep(
         parent = tracking.ensure_parent_run(
             c, st_study, spec.experiment, public_url(url), str(spec.path)
         )
+    _check_disk(spec, st_study, c, parent, Path(runs_dir) / name, prof, force)
     threads = int(os.environ.get("OMP_NUM_THREADS") or max(1, (os.cpu_count() or 1) // workers))
     from tqdm import tqdm
 
@@ -211,6 +215,8 @@ def run_sweep(
     states = Counter(t.state for t in st_study.get_trials(deepcopy=False))
     finished = not interrupted and not states[TrialState.RUNNING] and not states[TrialState.WAITING]
     files = render(st_study, spec, Path(results_dir), c, finished) if table else []
+    sizes = disk.measure_trials(st_study, c, ctx.runs_dir)
+    files.append(disk.write_disk_json(Path(results_dir), st_study, sizes, None))
     if interrupted:
         raise KeyboardInterrupt
     if errors:
@@ -223,6 +229,41 @@ def run_sweep(
         "parent_run_id": parent,
         "trials_run_here": sum(w.done for w in pool),
     }
+
+
+def _check_disk(
+    spec: SweepSpec,
+    study: optuna.Study,
+    c: Any,
+    parent: str,
+    runs_dir: Path,
+    profile: str | None,
+    force: bool,
+) -> None:
+    """Estimate the study's disk use and refuse it if it will not fit (``force``: go on);
+    the first estimate of a study is kept in its user attrs for disk.json."""
+    try:
+        est = disk.estimate(spec, study, c, runs_dir, profile)
+    except UserError as exc:
+        if not force:
+            raise
+        print(f"warning: {exc} (--force: starting anyway)")
+        return
+    where = disk.check_fits(
+        est, study.study_name, runs_dir, c.get_run(parent).info.artifact_uri, force
+    )
+    if disk.ESTIMATE_ATTR not in study.user_attrs:
+        study.set_user_attr(
+            disk.ESTIMATE_ATTR,
+            {
+                "rule": est.rule,
+                "bytes_per_trial": est.per_trial,
+                "cells_left": est.cells_left,
+                "bytes": est.total,
+                **est.detail,
+                **where,
+            },
+        )
 
 
 def _update(bar: Any, study: optuna.Study) -> None:
@@ -311,7 +352,15 @@ def prune(
     storage: str | None = None,
     study: str | None = None,
     profile: str | None = None,
+    results_dir: str | Path = "sweeps/results",
+    runs_dir: str | Path = "runs/sweeps",
 ) -> PruneResult:
-    """Delete the weights of every trial of the study but its ``keep_top`` best (sweep/prune.py)."""
+    """Delete the weights of every trial of the study but its ``keep_top`` best (sweep/prune.py);
+    ``results_dir/<study>/disk.json`` gets the bytes per trial after it."""
     _spec, s = _load_existing(spec_name, storage, study, profile)
-    return prune_study(s, _mlflow_client(), keep_top)
+    c = _mlflow_client()
+    before = disk.measure_trials(s, c, Path(runs_dir) / s.study_name)
+    out = prune_study(s, c, keep_top)
+    after = disk.measure_trials(s, c, Path(runs_dir) / s.study_name)
+    disk.write_disk_json(Path(results_dir), s, before, after)
+    return out

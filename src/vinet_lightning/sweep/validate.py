@@ -16,7 +16,7 @@ from typing import Any
 from vinet_lightning.errors import ConfigError
 from vinet_lightning.sweep.spec import SweepSpec
 
-__all__ = ["KNOWN_METRICS", "check_metric", "validate_spec"]
+__all__ = ["KNOWN_METRICS", "check_metric", "parse_trial_lines", "validate_spec"]
 
 #: what a training logs (VINetModule, the SVM-PCA run): ``stage/name`` patterns
 KNOWN_METRICS = (
@@ -94,6 +94,12 @@ def _parser() -> Any:
     from vinet_lightning.lit.cli import build_parser_state
 
     return build_parser_state()[1]["_subcommand_parsers"]["fit"]
+
+
+def parse_trial_lines(spec: SweepSpec, profile: str | None) -> list[Any]:
+    """The parsed configuration of every distinct trial command line (nothing instantiated)."""
+    parser = _parser()
+    return [parser.parse_args(args) for _where, args in _trial_lines(spec, profile)]
 
 
 def validate_spec(spec: SweepSpec, profile: str | None, check_data: bool = True) -> int:
