@@ -33,7 +33,7 @@ def test_fit_measures_tracking_and_the_demo_policy_checks_it(tmp_path, capsys):
         assert m["samples"] > 100 and m["overall"] == v and len(m["commit"]) == 40
     rules = _rules()
     assert rules.tracking_rmse_max_m is not None
-    metrics = {"val/acc": 0.5, "test/acc_unknown": 0.5}
+    metrics = {"val/acc": 0.5, "test/acc_unknown": 0.5, "test/majority_baseline": 0.4}
     checks = evaluate(rules, metrics, ["black_carpet", "mulch"], list(rmse), rmse)
     assert [c for c in checks if "tracking RMSE" in c.rule] and all(c.ok for c in checks), checks
     # a tighter bound fails on the measured value, not on a missing one
