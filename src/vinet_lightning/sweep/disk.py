@@ -116,13 +116,20 @@ def parameter_count(net: VINetConfig, data: Any | None) -> int:
     return sum(p.numel() for p in model.parameters())
 
 
-def _cell_parameters(spec: SweepSpec, profile: str | None) -> int:
-    """The largest parameter count over the spec's distinct trial command lines."""
-    counts = []
-    for ns in parse_trial_lines(spec, profile):
-        net = from_dict(VINetConfig, ns["model"]["net"].as_dict(), "model.net")
-        counts.append(parameter_count(net, ns.get("data")))
-    return max(counts)
+def _cell_parameters(spec: SweepSpec, profile: str | None) -> tuple[int, dict[str, str]]:
+    """The largest parameter count over the spec's distinct trial command lines, and the lines
+    that could not be counted (where -> why: a cell whose network cannot be built fails in its
+    training, before it writes weights). ValueError when none could be counted."""
+    counts, failed = [], {}
+    for where, ns in parse_trial_lines(spec, profile):
+        try:
+            net = from_dict(VINetConfig, ns["model"]["net"].as_dict(), "model.net")
+            counts.append(parameter_count(net, ns.get("data")))
+        except Exception as exc:  # any config the count cannot read
+            failed[where] = (str(exc).splitlines() or [type(exc).__name__])[0]
+    if not counts:
+        raise ValueError(next(iter(failed.values()), "no trial command line"))
+    return max(counts), failed
 
 
 def estimate(
@@ -142,7 +149,7 @@ def estimate(
         per = round(sum(sizes) / len(sizes))
         return DiskEstimate("measured", per, left, {"finished_trials": len(sizes)})
     try:
-        n = _cell_parameters(spec, profile)
+        n, failed = _cell_parameters(spec, profile)
     except Exception as exc:  # any config the count cannot read: the user decides (--force)
         raise UserError(
             f"study {study.study_name!r}: its disk use cannot be estimated (no finished trial, "
@@ -150,7 +157,10 @@ def estimate(
             "run it with --force to start without the estimate"
         ) from None
     per = int(n * WEIGHT_BYTES * OVERHEAD) + FIGURES_BYTES
-    return DiskEstimate("parameters", per, left, {"parameters": n, "figures_bytes": FIGURES_BYTES})
+    detail = {"parameters": n, "figures_bytes": FIGURES_BYTES}
+    if failed:
+        detail["not_counted"] = failed
+    return DiskEstimate("parameters", per, left, detail)
 
 
 def _local_root(artifact_uri: str) -> Path | None:

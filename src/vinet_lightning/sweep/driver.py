@@ -249,6 +249,8 @@ def _check_disk(
             raise
         print(f"warning: {exc} (--force: starting anyway)")
         return
+    for where, why in est.detail.get("not_counted", {}).items():
+        print(f"warning: study {study.study_name}: {where} not in the disk estimate ({why})")
     where = disk.check_fits(
         est, study.study_name, runs_dir, c.get_run(parent).info.artifact_uri, force
     )

@@ -96,10 +96,11 @@ def _parser() -> Any:
     return build_parser_state()[1]["_subcommand_parsers"]["fit"]
 
 
-def parse_trial_lines(spec: SweepSpec, profile: str | None) -> list[Any]:
-    """The parsed configuration of every distinct trial command line (nothing instantiated)."""
+def parse_trial_lines(spec: SweepSpec, profile: str | None) -> list[tuple[str, Any]]:
+    """(where, parsed configuration) of every distinct trial command line (nothing
+    instantiated)."""
     parser = _parser()
-    return [parser.parse_args(args) for _where, args in _trial_lines(spec, profile)]
+    return [(where, parser.parse_args(args)) for where, args in _trial_lines(spec, profile)]
 
 
 def validate_spec(spec: SweepSpec, profile: str | None, check_data: bool = True) -> int:
