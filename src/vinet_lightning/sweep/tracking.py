@@ -33,8 +33,11 @@ PARENT_ATTR = "mlflow_parent_run_id"
 
 
 def client() -> mlflow.MlflowClient:
-    """A client on ``$MLFLOW_TRACKING_URI`` or the local ``sqlite:///registry/mlflow.db``."""
-    return mlflow.MlflowClient(tracking_uri=resolve_tracking_uri())
+    """A client on ``$MLFLOW_TRACKING_URI`` or the local ``sqlite:///registry/mlflow.db``, its
+    model registry in the same store (as the registry's own client): never the process-wide
+    registry URI that an earlier ``mlflow.set_registry_uri`` left behind."""
+    uri = resolve_tracking_uri()
+    return mlflow.MlflowClient(tracking_uri=uri, registry_uri=uri)
 
 
 def experiment_id(c: mlflow.MlflowClient, name: str) -> str:
