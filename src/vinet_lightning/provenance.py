@@ -38,6 +38,7 @@ from vinet_lightning.hashing import sha256_file
 
 __all__ = [
     "data_fingerprint",
+    "flatten",
     "git_state",
     "package_versions",
     "provenance",
@@ -234,7 +235,7 @@ def require_same_settings(
     keys in ``ignore`` (the ones that are meant to vary, e.g. ``seed`` or ``fold``) are skipped.
     """
     skip = set(ignore)
-    flat = {name: _flatten(s) for name, s in settings.items()}
+    flat = {name: flatten(s) for name, s in settings.items()}
     keys = sorted(
         {k for s in flat.values() for k in s if k.split(".")[-1] not in skip and k not in skip}
     )
@@ -252,12 +253,13 @@ def require_same_settings(
             )
 
 
-def _flatten(d: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+def flatten(d: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    """Nested mappings as one level of dotted keys: ``{"a": {"b": 1}}`` -> ``{"a.b": 1}``."""
     out: dict[str, Any] = {}
     for k, v in d.items():
         key = f"{prefix}{k}"
         if isinstance(v, Mapping):
-            out.update(_flatten(v, key + "."))
+            out.update(flatten(v, key + "."))
         else:
             out[key] = v
     return out

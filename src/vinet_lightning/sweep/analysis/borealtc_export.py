@@ -22,6 +22,7 @@ from vinet_lightning.artifacts.checkpoint_dict import datamodule_state, read_che
 from vinet_lightning.atomic import atomic_write_json
 from vinet_lightning.config import load_yaml, repo_root
 from vinet_lightning.errors import UserError
+from vinet_lightning.provenance import flatten
 from vinet_lightning.sweep.selection import choose
 from vinet_lightning.sweep.spec import Choice, SweepSpec, load_spec
 from vinet_lightning.sweep.storage import open_storage, resolve_url
@@ -46,23 +47,12 @@ ENCODERS = {"spectral": "spectral", "attention": "imu"}  # imu_encoder -> the re
 SETTINGS = {(100.0, 170): "protocol", (30.0, 60): "vinet"}  # (IMU rate, window) -> setting
 
 
-def _flat(d: dict[str, Any], prefix: str = "") -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    for k, v in d.items():
-        key = f"{prefix}{k}"
-        if isinstance(v, dict):
-            out.update(_flat(v, key + "."))
-        else:
-            out[key] = v
-    return out
-
-
 def candidate_hparams(option: Choice) -> dict[str, Any]:
     """A choice option's settings (its config fragments, then its ``set``), by record name."""
     keys: dict[str, Any] = {}
     for f in option.config:
         p = Path(f) if Path(f).is_file() else repo_root() / f
-        keys.update(_flat(load_yaml(p) or {}))
+        keys.update(flatten(load_yaml(p) or {}))
     keys.update(option.set)
     return {NAMES.get(k, k): v for k, v in keys.items()}
 
